@@ -1,0 +1,63 @@
+# perceive: two commands on a fresh machine — `make demo` (the main job end to end, everything
+# that exists so far) and `make test` (format check, clippy with -D warnings, every test).
+# Both install what they need. `make bench` runs the criterion benches beside the peers.
+
+SHELL := /bin/bash
+CARGO ?= cargo
+TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
+VENV := $(TARGET_DIR)/venv
+PY_PIN := $(VENV)/pin/bin/python
+# Debian packages the build needs (none beyond the toolchain yet); installed when missing.
+APT_PACKAGES := pkg-config
+# Extra packages for the benchmark peers (Eigen headers for native Pinocchio).
+APT_BENCH_PACKAGES := pkg-config libeigen3-dev g++
+
+.PHONY: all demo test bench golden deps deps-bench apt fmt clippy clean peers
+
+all: test
+
+deps:
+	@$(MAKE) --no-print-directory apt PACKAGES="$(APT_PACKAGES)"
+
+deps-bench:
+	@$(MAKE) --no-print-directory apt PACKAGES="$(APT_BENCH_PACKAGES)"
+
+apt:
+	@missing=""; for p in $(PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+fmt:
+	$(CARGO) fmt --all -- --check
+
+clippy: deps
+	$(CARGO) clippy --release --all-targets -- -D warnings
+
+test: deps fmt clippy
+	$(CARGO) test --release
+
+demo: deps
+	$(CARGO) build --release
+	$(TARGET_DIR)/release/perceive inspect robot robots/human_arm_7dof.urdf
+	$(TARGET_DIR)/release/perceive identify --urdf robots/human_arm_7dof.urdf --trials 6 --seed 1 -o reports/identify
+
+# Python venv with Pinocchio (the peer and the golden-fixture generator).
+$(PY_PIN):
+	python3 -m venv $(VENV)/pin
+	$(VENV)/pin/bin/pip install -q -r benches/peers/requirements.txt
+
+golden: $(PY_PIN)
+	$(PY_PIN) tests/fixtures/pinocchio/generate.py > tests/fixtures/pinocchio/human_arm_7dof.json.tmp
+	mv tests/fixtures/pinocchio/human_arm_7dof.json.tmp tests/fixtures/pinocchio/human_arm_7dof.json
+
+peers: deps-bench $(PY_PIN)
+	bash benches/peers/run_pinocchio.sh $(PY_PIN) $(TARGET_DIR)/peers
+
+bench: deps peers
+	PERCEIVE_PEER_DIR=$(TARGET_DIR)/peers $(CARGO) bench --bench dynamics
+
+clean:
+	$(CARGO) clean

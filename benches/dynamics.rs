@@ -1,0 +1,160 @@
+//! Hot paths of the dynamics module on the 7-DoF arm (robots/human_arm_7dof.urdf), per call:
+//! RNEA, CRBA, ABA and the joint-torque regressor, over 1,024 random states cycled like the
+//! peer's. After criterion's run it prints each median beside native Pinocchio's on the same
+//! URDF (benches/peers/pinocchio_urdf_bench.cpp, built and run by `make bench` into
+//! `$PERCEIVE_PEER_DIR/pinocchio_native.json`).
+//!
+//! Target (issue: each no slower than Pinocchio in C++ on the same machine); figures recorded
+//! on the shared 2-core machine for the peer's own arm: RNEA 0.86 µs, ABA 2.03 µs,
+//! regressor 1.91 µs.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use criterion::{Criterion, Throughput};
+use perceive::dynamics::{aba, crba, joint_torque_regressor, load_urdf_file, rnea};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const STATES: usize = 1024;
+
+struct States {
+    q: Vec<Vec<f64>>,
+    qd: Vec<Vec<f64>>,
+    qdd: Vec<Vec<f64>>,
+    tau: Vec<Vec<f64>>,
+}
+
+fn states(model: &perceive::dynamics::Model) -> States {
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let n = model.dof();
+    let mut s = States {
+        q: vec![],
+        qd: vec![],
+        qdd: vec![],
+        tau: vec![],
+    };
+    for _ in 0..STATES {
+        s.q.push(
+            model
+                .joints
+                .iter()
+                .map(|j| {
+                    let (lo, hi) = j.limits.unwrap_or((-3.14, 3.14));
+                    rng.random_range(lo..=hi)
+                })
+                .collect(),
+        );
+        s.qd.push((0..n).map(|_| rng.random_range(-2.0..2.0)).collect());
+        s.qdd.push((0..n).map(|_| rng.random_range(-5.0..5.0)).collect());
+        s.tau.push((0..n).map(|_| rng.random_range(-20.0..20.0)).collect());
+    }
+    s
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"))
+}
+
+fn bench_dynamics(c: &mut Criterion) {
+    let model = load_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/robots/human_arm_7dof.urdf"
+    ))
+    .expect("the committed URDF loads");
+    let s = states(&model);
+    let mut data = model.data();
+    let mut group = c.benchmark_group("dynamics");
+    group.throughput(Throughput::Elements(1));
+    let mut i = 0usize;
+    group.bench_function("rnea", |b| {
+        b.iter(|| {
+            i = (i + 1) % STATES;
+            black_box(rnea(&model, &mut data, &s.q[i], &s.qd[i], &s.qdd[i]).map(|t| t[0]))
+        })
+    });
+    group.bench_function("crba", |b| {
+        b.iter(|| {
+            i = (i + 1) % STATES;
+            black_box(crba(&model, &mut data, &s.q[i]).map(|m| m[(0, 0)]))
+        })
+    });
+    group.bench_function("aba", |b| {
+        b.iter(|| {
+            i = (i + 1) % STATES;
+            black_box(aba(&model, &mut data, &s.q[i], &s.qd[i], &s.tau[i]).map(|t| t[0]))
+        })
+    });
+    group.bench_function("regressor", |b| {
+        b.iter(|| {
+            i = (i + 1) % STATES;
+            black_box(
+                joint_torque_regressor(&model, &mut data, &s.q[i], &s.qd[i], &s.qdd[i])
+                    .map(|y| y[(0, 0)]),
+            )
+        })
+    });
+    group.finish();
+}
+
+/// Median of a finished criterion benchmark, in µs.
+fn our_median_us(name: &str) -> Option<f64> {
+    let path = target_dir()
+        .join("criterion/dynamics")
+        .join(name)
+        .join("new/estimates.json");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
+    Some(v["median"]["point_estimate"].as_f64()? / 1000.0)
+}
+
+fn print_peer_comparison() {
+    let peer_dir = std::env::var_os("PERCEIVE_PEER_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| target_dir().join("peers"));
+    let peer: Option<serde_json::Value> = std::fs::read(peer_dir.join("pinocchio_native.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok());
+    println!("\nper call on robots/human_arm_7dof.urdf (median, µs):");
+    println!(
+        "{:<12} {:>10} {:>16} {:>8}",
+        "algorithm", "perceive", "Pinocchio C++", "ratio"
+    );
+    for (ours, theirs) in [
+        ("rnea", "rnea_us"),
+        ("crba", "crba_us"),
+        ("aba", "aba_us"),
+        ("regressor", "joint_torque_regressor_us"),
+    ] {
+        let mine = our_median_us(ours);
+        let peer_us = peer
+            .as_ref()
+            .and_then(|p| p["results"][theirs]["median"].as_f64());
+        let fmt = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3}"));
+        let ratio = match (mine, peer_us) {
+            (Some(a), Some(b)) => format!("{:.2}", a / b),
+            _ => "—".into(),
+        };
+        println!(
+            "{ours:<12} {:>10} {:>16} {ratio:>8}",
+            fmt(mine),
+            fmt(peer_us)
+        );
+    }
+    if peer.is_none() {
+        println!(
+            "(no peer figures in {}: `make bench` builds and runs the Pinocchio peer)",
+            peer_dir.display()
+        );
+    }
+}
+
+fn main() {
+    let mut c = Criterion::default()
+        .output_directory(&target_dir().join("criterion"))
+        .configure_from_args();
+    bench_dynamics(&mut c);
+    c.final_summary();
+    print_peer_comparison();
+}

@@ -1,0 +1,26 @@
+//! Command-line interface of the `perceive` binary: arguments parsed with clap derive, one
+//! subcommand per file under `commands/`.
+
+use clap::{Parser, Subcommand};
+
+/// perceive: robots that learn to perceive and act (Talbott 2015, Learning to Perceive).
+#[derive(Debug, Parser)]
+#[command(name = "perceive", version, about, long_about = None)]
+pub struct Cli {
+    /// More log output (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Describe a file: a robot (URDF).
+    Inspect(crate::commands::inspect::InspectArgs),
+    /// Estimate material densities of a held object from simulated joint torques (seed 4.19).
+    Identify(crate::commands::identify::IdentifyArgs),
+}

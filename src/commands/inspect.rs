@@ -1,0 +1,128 @@
+//! `perceive inspect robot FILE.urdf`: the kinematic tree, link masses, total mass, degrees of
+//! freedom and number of base inertial parameters of a robot description.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+
+use perceive::dynamics::{base_parameters, load_urdf_file, Model, PARAMETERS_PER_LINK};
+
+/// Arguments of `perceive inspect`.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// What kind of file.
+    #[command(subcommand)]
+    pub what: InspectWhat,
+}
+
+/// The kinds of file `inspect` describes.
+#[derive(Debug, Subcommand)]
+pub enum InspectWhat {
+    /// A robot description (URDF).
+    Robot {
+        /// The URDF file.
+        file: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs the subcommand.
+pub fn run(args: InspectArgs) -> Result<()> {
+    match args.what {
+        InspectWhat::Robot { file, json } => {
+            let model = load_urdf_file(&file)
+                .with_context(|| format!("loading robot {}", file.display()))?;
+            let base = base_parameters(&model, 64, 0)
+                .with_context(|| format!("base parameters of {}", file.display()))?;
+            if json {
+                println!("{}", robot_json(&model, base.count()));
+            } else {
+                print!("{}", robot_report(&model, base.count()));
+            }
+            Ok(())
+        }
+    }
+}
+
+fn robot_json(model: &Model, base_count: usize) -> serde_json::Value {
+    serde_json::json!({
+        "name": model.name,
+        "root": model.root,
+        "dof": model.dof(),
+        "total_mass_kg": model.total_mass(),
+        "moving_mass_kg": model.moving_mass(),
+        "inertial_parameters": model.dof() * PARAMETERS_PER_LINK,
+        "base_parameters": base_count,
+        "joints": model.joints.iter().map(|j| serde_json::json!({
+            "name": j.name,
+            "link": j.link,
+            "parent": j.parent.map(|p| model.joints[p].name.clone()),
+            "axis": j.axis.vector().as_slice(),
+            "limits": j.limits.map(|(lo, hi)| [lo, hi]),
+            "damping": j.damping,
+            "body_mass_kg": j.inertia.mass,
+        })).collect::<Vec<_>>(),
+        "links": model.frames.iter().map(|f| serde_json::json!({
+            "name": f.name,
+            "mass_kg": f.link_mass,
+            "moves_with": f.body.map(|b| model.joints[b].name.clone()),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// The text report: a tree of links and joints, then the totals.
+pub fn robot_report(model: &Model, base_count: usize) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "robot {:?}", model.name);
+    let _ = writeln!(out, "kinematic tree (link [mass]  <- joint type axis range):");
+    let _ = writeln!(
+        out,
+        "{} [{:.3} kg]  (fixed base)",
+        model.root, model.frames[0].link_mass
+    );
+    let mut depth: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    depth.insert(model.root.as_str(), 0);
+    for frame in model.frames.iter().skip(1) {
+        let parent = frame.parent_link.as_deref().unwrap_or(model.root.as_str());
+        let joint_name = frame.joint.as_deref().unwrap_or("?");
+        let label = match frame.body.map(|b| &model.joints[b]) {
+            Some(j) if j.link == frame.name => {
+                let range = match j.limits {
+                    Some((lo, hi)) => format!("[{lo:.3}, {hi:.3}] rad"),
+                    None => "continuous".into(),
+                };
+                let a = j.axis.vector();
+                format!(
+                    "<- {joint_name}: revolute, axis ({:.3}, {:.3}, {:.3}), {range}, η {} N·m·s/rad",
+                    a.x, a.y, a.z, j.damping
+                )
+            }
+            _ => format!("<- {joint_name}: fixed"),
+        };
+        let d = depth.get(parent).copied().unwrap_or(0) + 1;
+        depth.insert(frame.name.as_str(), d);
+        let _ = writeln!(
+            out,
+            "{}{} [{:.3} kg]  {label}",
+            "  ".repeat(d),
+            frame.name,
+            frame.link_mass
+        );
+    }
+    let _ = writeln!(out, "degrees of freedom: {}", model.dof());
+    let _ = writeln!(out, "links: {}", model.frames.len());
+    let _ = writeln!(out, "total mass: {:.4} kg", model.total_mass());
+    let _ = writeln!(out, "moving mass: {:.4} kg", model.moving_mass());
+    let _ = writeln!(
+        out,
+        "inertial parameters: {} ({} per link: m, m·b, Vec6[I], η)",
+        model.dof() * PARAMETERS_PER_LINK,
+        PARAMETERS_PER_LINK
+    );
+    let _ = writeln!(out, "base parameters: {base_count}");
+    out
+}

@@ -1,0 +1,4 @@
+//! One module per `perceive` subcommand.
+
+pub mod identify;
+pub mod inspect;

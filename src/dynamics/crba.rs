@@ -1,0 +1,68 @@
+//! Composite-rigid-body algorithm: the joint-space mass matrix `M(θ)` of (A.6), `M = Σ M_i`
+//! with `M_i = m_i J_i'J_i + (rotational part)` (A.8), computed from composite inertias
+//! (Featherstone 2008, §6.2) in O(n·depth).
+
+use nalgebra::DMatrix;
+
+use super::model::{joint_placements, Data, Model};
+use super::DynamicsError;
+
+/// The full symmetric mass matrix at configuration `q` (written to `data.mass_matrix`).
+pub fn crba<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> Result<&'d DMatrix<f64>, DynamicsError> {
+    model.check_vector("q", q)?;
+    joint_placements(model, data, q);
+    for (i, joint) in model.joints.iter().enumerate() {
+        data.composite[i] = joint.inertia;
+    }
+    for i in (0..model.dof()).rev() {
+        let joint = &model.joints[i];
+        let axis = joint.axis.vector();
+        let ic = data.composite[i];
+        // F = I_c S with S = (u, 0): moment I_o u, force u × h.
+        let mut moment = ic.rotational * axis;
+        let mut force = axis.cross(&ic.first_moment);
+        data.mass_matrix[(i, i)] = axis.dot(&moment);
+        let mut j = i;
+        while let Some(p) = model.joints[j].parent {
+            let (n, f) = data.local[j].force_to_parent(&moment, &force);
+            moment = n;
+            force = f;
+            let value = model.joints[p].axis.vector().dot(&moment);
+            data.mass_matrix[(i, p)] = value;
+            data.mass_matrix[(p, i)] = value;
+            j = p;
+        }
+        if let Some(p) = joint.parent {
+            let up = ic.to_parent(&data.local[i]);
+            data.composite[p] = data.composite[p].add(&up);
+        }
+    }
+    // Entries between joints on different branches are zero.
+    zero_unrelated(model, &mut data.mass_matrix);
+    Ok(&data.mass_matrix)
+}
+
+fn zero_unrelated(model: &Model, m: &mut DMatrix<f64>) {
+    let n = model.dof();
+    // A chain (every parent is i-1) has no unrelated pairs; skip the check then.
+    if model
+        .joints
+        .iter()
+        .enumerate()
+        .all(|(i, j)| j.parent == i.checked_sub(1))
+    {
+        return;
+    }
+    for i in 0..n {
+        for k in 0..i {
+            if !model.ancestors(i).any(|a| a == k) {
+                m[(i, k)] = 0.0;
+                m[(k, i)] = 0.0;
+            }
+        }
+    }
+}

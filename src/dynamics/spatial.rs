@@ -1,0 +1,428 @@
+//! Small spatial-algebra toolkit in 3-vector form: rigid transforms, rigid-body inertia about a
+//! frame origin, and articulated inertia as 3×3 blocks.
+//!
+//! Spatial vectors are kept as pairs of 3-vectors, angular part first (Featherstone 2008,
+//! ch. 2): a motion `(ω, v)` holds the angular velocity and the velocity of the frame origin, a
+//! force `(n, f)` the moment about the frame origin and the linear force. Writing the 6×6 products
+//! out in 3×3 blocks avoids the zero blocks of the 6×6 form and is what makes the algorithms of
+//! this module fast.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// The cross-product matrix `[v]×` with `[v]× w = v × w` (seed notation `[·]×`).
+#[inline]
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Rotation matrix from URDF roll-pitch-yaw (fixed axes X, then Y, then Z: `R = Rz(y) Ry(p) Rx(r)`).
+pub fn rotation_from_rpy(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
+    let (sr, cr) = roll.sin_cos();
+    let (sp, cp) = pitch.sin_cos();
+    let (sy, cy) = yaw.sin_cos();
+    Matrix3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+/// The direction of a revolute joint axis, specialised where it is a coordinate axis so that the
+/// joint rotation costs one `sin_cos` and no matrix arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointAxis {
+    /// +x
+    X,
+    /// +y
+    Y,
+    /// +z
+    Z,
+    /// Any other unit vector.
+    General(Vector3<f64>),
+}
+
+impl JointAxis {
+    /// Classifies a unit vector (already normalised).
+    pub fn from_unit(axis: Vector3<f64>) -> Self {
+        let eps = 1e-12;
+        if (axis - Vector3::x()).norm() < eps {
+            JointAxis::X
+        } else if (axis - Vector3::y()).norm() < eps {
+            JointAxis::Y
+        } else if (axis - Vector3::z()).norm() < eps {
+            JointAxis::Z
+        } else {
+            JointAxis::General(axis)
+        }
+    }
+
+    /// The unit vector.
+    #[inline]
+    pub fn vector(&self) -> Vector3<f64> {
+        match self {
+            JointAxis::X => Vector3::x(),
+            JointAxis::Y => Vector3::y(),
+            JointAxis::Z => Vector3::z(),
+            JointAxis::General(a) => *a,
+        }
+    }
+
+    /// `exp([u θ]×)`, the rotation by `angle` about the axis (seed A.1).
+    #[inline]
+    pub fn rotation(&self, angle: f64) -> Matrix3<f64> {
+        let (s, c) = angle.sin_cos();
+        match self {
+            JointAxis::X => Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
+            JointAxis::Y => Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
+            JointAxis::Z => Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
+            JointAxis::General(a) => {
+                let t = 1.0 - c;
+                Matrix3::new(
+                    c + t * a.x * a.x,
+                    t * a.x * a.y - s * a.z,
+                    t * a.x * a.z + s * a.y,
+                    t * a.x * a.y + s * a.z,
+                    c + t * a.y * a.y,
+                    t * a.y * a.z - s * a.x,
+                    t * a.x * a.z - s * a.y,
+                    t * a.y * a.z + s * a.x,
+                    c + t * a.z * a.z,
+                )
+            }
+        }
+    }
+}
+
+/// A rigid transform `parent_from_child`: the child frame's axes (columns of `rotation`) and
+/// origin (`translation`), both in parent coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    /// Child axes in parent coordinates.
+    pub rotation: Matrix3<f64>,
+    /// Child origin in parent coordinates.
+    pub translation: Vector3<f64>,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Self::identity()
+    }
+}
+
+impl Transform {
+    /// The identity.
+    pub fn identity() -> Self {
+        Self {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
+    }
+
+    /// `self ∘ other`: `a_from_c = a_from_b * b_from_c`.
+    #[inline]
+    pub fn compose(&self, other: &Transform) -> Transform {
+        Transform {
+            rotation: self.rotation * other.rotation,
+            translation: self.translation + self.rotation * other.translation,
+        }
+    }
+
+    /// The inverse transform `child_from_parent`.
+    pub fn inverse(&self) -> Transform {
+        let rt = self.rotation.transpose();
+        Transform {
+            rotation: rt,
+            translation: -(rt * self.translation),
+        }
+    }
+
+    /// A point given in child coordinates, in parent coordinates.
+    #[inline]
+    pub fn transform_point(&self, point_in_child: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * point_in_child + self.translation
+    }
+
+    /// Motion `(ω, v)` of the parent frame expressed in the child frame (`X` in Featherstone).
+    #[inline]
+    pub fn motion_to_child(
+        &self,
+        omega: &Vector3<f64>,
+        vel: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let rt = self.rotation.transpose();
+        (rt * omega, rt * (vel + omega.cross(&self.translation)))
+    }
+
+    /// Force `(n, f)` given in the child frame, expressed in the parent frame (`Xᵀ`).
+    #[inline]
+    pub fn force_to_parent(
+        &self,
+        moment: &Vector3<f64>,
+        force: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let f = self.rotation * force;
+        (self.rotation * moment + self.translation.cross(&f), f)
+    }
+}
+
+/// Inertia of a rigid body about the origin of its frame, in the ten parameters that the
+/// dynamics are linear in (seed A.51, C.10): mass `m`, first moment `h = m·c` and the rotational
+/// inertia `I_o` about the frame origin (not about the centre of mass).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidInertia {
+    /// Mass (kg).
+    pub mass: f64,
+    /// First moment of mass `m·c` (kg·m), `c` the centre of mass in this frame.
+    pub first_moment: Vector3<f64>,
+    /// Rotational inertia about the frame origin (kg·m²).
+    pub rotational: Matrix3<f64>,
+}
+
+impl Default for RigidInertia {
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+impl RigidInertia {
+    /// A massless body.
+    pub fn zero() -> Self {
+        Self {
+            mass: 0.0,
+            first_moment: Vector3::zeros(),
+            rotational: Matrix3::zeros(),
+        }
+    }
+
+    /// From mass, centre of mass and the rotational inertia about the centre of mass (the URDF
+    /// `<inertial>` form), by the parallel-axis theorem (seed 4.7): `I_o = I_c − m [c]×²`.
+    pub fn from_com(mass: f64, com: Vector3<f64>, inertia_about_com: Matrix3<f64>) -> Self {
+        let s = skew(&com);
+        Self {
+            mass,
+            first_moment: com * mass,
+            rotational: inertia_about_com - s * s * mass,
+        }
+    }
+
+    /// The centre of mass, or the origin for a massless body.
+    pub fn com(&self) -> Vector3<f64> {
+        if self.mass > 0.0 {
+            self.first_moment / self.mass
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    /// The rotational inertia about the centre of mass, `I_c = I_o + m [c]×²`.
+    pub fn inertia_about_com(&self) -> Matrix3<f64> {
+        if self.mass > 0.0 {
+            let c = self.com();
+            let s = skew(&c);
+            self.rotational + s * s * self.mass
+        } else {
+            self.rotational
+        }
+    }
+
+    /// This inertia, given in a child frame, expressed in the parent frame of `parent_from_child`.
+    #[inline]
+    pub fn to_parent(&self, parent_from_child: &Transform) -> RigidInertia {
+        let r = &parent_from_child.rotation;
+        let p = &parent_from_child.translation;
+        let rh = r * self.first_moment;
+        let m = self.mass;
+        // Σ m (|r|² E − r rᵀ) with r = p + R x, expanded (parallel axes, seed 4.7):
+        let p_dot = p.dot(&rh);
+        let mut rot = r * self.rotational * r.transpose();
+        let pp = p.dot(p);
+        rot += Matrix3::identity() * (m * pp + 2.0 * p_dot);
+        rot -= p * p.transpose() * m + p * rh.transpose() + rh * p.transpose();
+        RigidInertia {
+            mass: m,
+            first_moment: rh + p * m,
+            rotational: rot,
+        }
+    }
+
+    /// Sum of two inertias given in the same frame.
+    pub fn add(&self, other: &RigidInertia) -> RigidInertia {
+        RigidInertia {
+            mass: self.mass + other.mass,
+            first_moment: self.first_moment + other.first_moment,
+            rotational: self.rotational + other.rotational,
+        }
+    }
+
+    /// The force `I·(α, a) + (ω, v) ×* I·(ω, v)` (Newton-Euler in spatial form).
+    #[inline]
+    pub fn newton_euler(
+        &self,
+        omega: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        alpha: &Vector3<f64>,
+        acc: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let h = &self.first_moment;
+        let m = self.mass;
+        let ang_momentum = self.rotational * omega + h.cross(vel);
+        let lin_momentum = vel * m + omega.cross(h);
+        let moment = self.rotational * alpha
+            + h.cross(acc)
+            + omega.cross(&ang_momentum)
+            + vel.cross(&lin_momentum);
+        let force = acc * m + alpha.cross(h) + omega.cross(&lin_momentum);
+        (moment, force)
+    }
+
+    /// The ten parameters in the seed's layout (A.51 per link, A.29 for `Vec6`):
+    /// `[m, h_x, h_y, h_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz]`.
+    pub fn to_parameters(&self) -> [f64; 10] {
+        let h = &self.first_moment;
+        let i = &self.rotational;
+        [
+            self.mass,
+            h.x,
+            h.y,
+            h.z,
+            i[(0, 0)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 1)],
+            i[(1, 2)],
+            i[(2, 2)],
+        ]
+    }
+
+    /// The inverse of [`RigidInertia::to_parameters`].
+    pub fn from_parameters(p: &[f64]) -> RigidInertia {
+        RigidInertia {
+            mass: p[0],
+            first_moment: Vector3::new(p[1], p[2], p[3]),
+            rotational: Matrix3::new(p[4], p[5], p[6], p[5], p[7], p[8], p[6], p[8], p[9]),
+        }
+    }
+}
+
+/// An articulated-body inertia as three 3×3 blocks `[[A, B], [Bᵀ, C]]` (angular first), with
+/// `A` and `C` symmetric (Featherstone 2008, §7.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArticulatedInertia {
+    /// Angular-angular block.
+    pub aa: Matrix3<f64>,
+    /// Angular-linear block.
+    pub al: Matrix3<f64>,
+    /// Linear-linear block.
+    pub ll: Matrix3<f64>,
+}
+
+impl Default for ArticulatedInertia {
+    fn default() -> Self {
+        Self {
+            aa: Matrix3::zeros(),
+            al: Matrix3::zeros(),
+            ll: Matrix3::zeros(),
+        }
+    }
+}
+
+impl ArticulatedInertia {
+    /// The 6×6 spatial inertia of a rigid body: `[[I_o, [h]×], [−[h]×, m E]]`.
+    #[inline]
+    pub fn from_rigid(inertia: &RigidInertia) -> Self {
+        Self {
+            aa: inertia.rotational,
+            al: skew(&inertia.first_moment),
+            ll: Matrix3::identity() * inertia.mass,
+        }
+    }
+
+    /// `I · (ω, v)`.
+    #[inline]
+    pub fn mul_motion(
+        &self,
+        omega: &Vector3<f64>,
+        vel: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        (
+            self.aa * omega + self.al * vel,
+            self.al.tr_mul(omega) + self.ll * vel,
+        )
+    }
+
+    /// `Xᵀ I X`: this inertia, given in a child frame, in the parent frame.
+    #[inline]
+    pub fn to_parent(&self, parent_from_child: &Transform) -> ArticulatedInertia {
+        let r = &parent_from_child.rotation;
+        let rt = r.transpose();
+        let a1 = r * self.aa * rt;
+        let b1 = r * self.al * rt;
+        let c1 = r * self.ll * rt;
+        let p = skew(&parent_from_child.translation);
+        let pc = p * c1;
+        let pb = p * b1.transpose();
+        ArticulatedInertia {
+            aa: a1 + pb + pb.transpose() - pc * p,
+            al: b1 + pc,
+            ll: c1,
+        }
+    }
+
+    /// In-place sum.
+    #[inline]
+    pub fn add_assign(&mut self, other: &ArticulatedInertia) {
+        self.aa += other.aa;
+        self.al += other.al;
+        self.ll += other.ll;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn rpy_matches_axis_rotations() {
+        let r = rotation_from_rpy(0.3, -0.2, 1.1);
+        let expected =
+            JointAxis::Z.rotation(1.1) * JointAxis::Y.rotation(-0.2) * JointAxis::X.rotation(0.3);
+        assert_relative_eq!(r, expected, epsilon = 1e-14);
+    }
+
+    #[test]
+    fn general_axis_rotation_equals_specialised_one() {
+        for (axis, general) in [
+            (JointAxis::X, Vector3::x()),
+            (JointAxis::Y, Vector3::y()),
+            (JointAxis::Z, Vector3::z()),
+        ] {
+            let g = JointAxis::General(general);
+            assert_relative_eq!(axis.rotation(0.7), g.rotation(0.7), epsilon = 1e-14);
+        }
+    }
+
+    #[test]
+    fn inertia_transform_matches_articulated_transform() {
+        let body = RigidInertia::from_com(
+            1.3,
+            Vector3::new(0.1, -0.2, 0.05),
+            Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.01),
+        );
+        let x = Transform {
+            rotation: rotation_from_rpy(0.4, 0.1, -0.9),
+            translation: Vector3::new(0.3, 0.2, -0.1),
+        };
+        let rigid = ArticulatedInertia::from_rigid(&body.to_parent(&x));
+        let artic = ArticulatedInertia::from_rigid(&body).to_parent(&x);
+        assert_relative_eq!(rigid.aa, artic.aa, epsilon = 1e-13);
+        assert_relative_eq!(rigid.al, artic.al, epsilon = 1e-13);
+        assert_relative_eq!(rigid.ll, artic.ll, epsilon = 1e-13);
+    }
+}

@@ -1,0 +1,5 @@
+//! perceive: robots that learn to perceive and act, after Talbott (2015), *Learning to
+//! Perceive*. See the README for the map of modules to chapters of the dissertation.
+
+pub mod dynamics;
+pub mod io;

@@ -1,0 +1,81 @@
+//! The `perceive` binary: `inspect robot` prints the tree and totals; bad input exits non-zero
+//! with one clear message; `identify` writes its report deterministically.
+
+use std::process::Command;
+
+use super::common::repo_path;
+
+fn perceive() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_perceive"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+#[test]
+fn inspect_robot_prints_tree_masses_and_base_parameters() {
+    let out = perceive()
+        .args(["inspect", "robot", "robots/human_arm_7dof.urdf"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for fragment in [
+        "degrees of freedom: 7",
+        "upper_arm [1.963 kg]",
+        "<- elbow_flexion: revolute",
+        "grasp [0.000 kg]  <- grasp_fixed: fixed",
+        "total mass: 17.92",
+        "base parameters: ",
+    ] {
+        assert!(text.contains(fragment), "missing {fragment:?} in\n{text}");
+    }
+    let json = perceive()
+        .args(["inspect", "robot", "robots/human_arm_7dof.urdf", "--json"])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v["dof"], 7);
+    assert_eq!(v["joints"].as_array().unwrap().len(), 7);
+    let base = v["base_parameters"].as_u64().unwrap();
+    assert!(base > 7 && base < 77);
+}
+
+#[test]
+fn inspect_bad_urdf_fails_with_one_message() {
+    let path = repo_path("tests/fixtures/urdf/unknown_joint_type.urdf");
+    let out = perceive().args(["inspect", "robot"]).arg(&path).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.starts_with("error: loading robot"), "{err}");
+    assert!(err.contains("\"slide\"") && err.contains("\"arm\""), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn identify_writes_the_same_report_twice() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |sub: &str| {
+        let out_dir = dir.path().join(sub);
+        let out = perceive()
+            .args(["identify", "--trials", "3", "--seconds", "1", "--seed", "5", "-o"])
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        for f in ["report.md", "densities.svg", "results.json"] {
+            assert!(out_dir.join(f).is_file(), "{f} missing");
+        }
+        (
+            std::fs::read(out_dir.join("results.json")).unwrap(),
+            std::fs::read(out_dir.join("densities.svg")).unwrap(),
+        )
+    };
+    assert_eq!(run("a"), run("b"));
+    let bad = perceive()
+        .args(["identify", "--noise", "-1", "-o"])
+        .arg(dir.path().join("c"))
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(!dir.path().join("c").exists(), "nothing written on bad input");
+}
