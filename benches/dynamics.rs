@@ -35,19 +35,12 @@ fn states(model: &perceive::dynamics::Model) -> States {
         tau: vec![],
     };
     for _ in 0..STATES {
-        s.q.push(
-            model
-                .joints
-                .iter()
-                .map(|j| {
-                    let (lo, hi) = j.limits.unwrap_or((-3.14, 3.14));
-                    rng.random_range(lo..=hi)
-                })
-                .collect(),
-        );
+        s.q.push(model.random_configuration(&mut rng));
         s.qd.push((0..n).map(|_| rng.random_range(-2.0..2.0)).collect());
-        s.qdd.push((0..n).map(|_| rng.random_range(-5.0..5.0)).collect());
-        s.tau.push((0..n).map(|_| rng.random_range(-20.0..20.0)).collect());
+        s.qdd
+            .push((0..n).map(|_| rng.random_range(-5.0..5.0)).collect());
+        s.tau
+            .push((0..n).map(|_| rng.random_range(-20.0..20.0)).collect());
     }
     s
 }

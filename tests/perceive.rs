@@ -1,10 +1,10 @@
 //! Integration tests of the root package, one binary (see tests/perceive/ for the modules).
 
 mod perceive {
+    mod cli;
     pub mod common;
     mod density;
     mod dynamics_properties;
     mod pinocchio_golden;
     mod urdf_errors;
-    mod cli;
 }

@@ -2,8 +2,11 @@
 // regressor per call, on the same random states for every algorithm. Adapted from the shared
 // peer ../shared/peers/pinocchio_native/rnea_bench.cpp (same timing method: mean over N calls,
 // median/min/max over REPEATS), but the model comes from the URDF file that perceive benches.
-// Algorithms are instantiated in this file, built with -O3 -march=native.
-// usage: pinocchio_urdf_bench FILE.urdf [N=100000] [REPEATS=7]   (prints one JSON line)
+// The model is the one Pinocchio's own URDF parser builds, dumped by dump_pinocchio_model.py
+// (the pip wheel ships no urdfdom headers) and rebuilt here joint by joint with the same
+// joint types (RX/RY/RZ specialisations). Algorithms are instantiated in this file, built with
+// -O3 -march=native.
+// usage: pinocchio_urdf_bench MODEL.txt [N=100000] [REPEATS=7]   (prints one JSON line)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -13,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "pinocchio/parsers/urdf.hpp"
+#include <fstream>
 #include "pinocchio/multibody.hpp"
 #include "pinocchio/algorithm/aba.hpp"
 #include "pinocchio/algorithm/crba.hpp"
@@ -57,13 +60,44 @@ int main(int argc, char** argv) {
   int n = argc > 2 ? std::atoi(argv[2]) : 100000;
   int repeats = argc > 3 ? std::atoi(argv[3]) : 7;
   pin::Model model;
-  pin::urdf::buildModel(argv[1], model);
+  {
+    std::ifstream in(argv[1]);
+    int njoints = 0;
+    in >> njoints;
+    if (!in || njoints <= 0) { std::fprintf(stderr, "cannot read model %s\n", argv[1]); return 2; }
+    for (int i = 0; i < njoints; ++i) {
+      std::string name, kind; int parent; double ax[3], R[9], p[3], mass, c[3], I[6];
+      in >> name >> parent >> kind;
+      for (double& v : ax) in >> v;
+      for (double& v : R) in >> v;
+      for (double& v : p) in >> v;
+      in >> mass;
+      for (double& v : c) in >> v;
+      for (double& v : I) in >> v;
+      Eigen::Matrix3d rot; rot << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
+      pin::SE3 placement(rot, Eigen::Vector3d(p[0], p[1], p[2]));
+      pin::JointIndex j;
+      if (kind == "RX") j = model.addJoint(parent, pin::JointModelRX(), placement, name);
+      else if (kind == "RY") j = model.addJoint(parent, pin::JointModelRY(), placement, name);
+      else if (kind == "RZ") j = model.addJoint(parent, pin::JointModelRZ(), placement, name);
+      else j = model.addJoint(parent, pin::JointModelRevoluteUnaligned(Eigen::Vector3d(ax[0], ax[1], ax[2])), placement, name);
+      Eigen::Matrix3d inertia;
+      inertia << I[0], I[1], I[3], I[1], I[2], I[4], I[3], I[4], I[5];
+      model.appendBodyToJoint(j, pin::Inertia(mass, Eigen::Vector3d(c[0], c[1], c[2]), inertia));
+    }
+    for (int k = 0; k < model.nq; ++k) in >> model.lowerPositionLimit[k];
+    for (int k = 0; k < model.nq; ++k) in >> model.upperPositionLimit[k];
+    if (!in) { std::fprintf(stderr, "truncated model %s\n", argv[1]); return 2; }
+  }
   model.gravity.linear(Eigen::Vector3d(0, 0, -9.80665));
   pin::Data data(model);
   const int nv = model.nv;
   std::mt19937_64 rng(0);
-  std::vector<Eigen::VectorXd> Q(n), V(n), A(n), T(n);
-  for (int i = 0; i < n; ++i) {
+  // 1,024 states cycled, as perceive's criterion bench does (cache-resident; the shared peer
+  // draws n distinct states instead, which adds cache misses to every call).
+  const int states = 1024;
+  std::vector<Eigen::VectorXd> Q(states), V(states), A(states), T(states);
+  for (int i = 0; i < states; ++i) {
     Q[i].resize(nv); V[i].resize(nv); A[i].resize(nv); T[i].resize(nv);
     for (int k = 0; k < nv; ++k) {
       std::uniform_real_distribution<double> uq(model.lowerPositionLimit[k], model.upperPositionLimit[k]);
@@ -71,15 +105,19 @@ int main(int argc, char** argv) {
       Q[i][k] = uq(rng); V[i][k] = uv(rng); A[i][k] = ua(rng); T[i][k] = ut(rng);
     }
   }
-  std::string r1 = bench("rnea_us", [&](int i) { return pin::rnea(model, data, Q[i], V[i], A[i])[0]; }, n, repeats);
-  std::string r2 = bench("crba_us", [&](int i) { return pin::crba(model, data, Q[i])(0, 0); }, n, repeats);
-  std::string r3 = bench("aba_us", [&](int i) {
+  std::string r1 = bench("rnea_us", [&](int i) { i &= states - 1;
+    return pin::rnea(model, data, Q[i], V[i], A[i])[0]; }, n, repeats);
+  std::string r2 = bench("crba_us", [&](int i) { i &= states - 1;
+    return pin::crba(model, data, Q[i])(0, 0); }, n, repeats);
+  std::string r3 = bench("aba_us", [&](int i) { i &= states - 1;
     return pin::aba(model, data, Q[i], V[i], T[i], pin::Convention::LOCAL)[0]; }, n, repeats);
-  std::string r4 = bench("joint_torque_regressor_us", [&](int i) {
+  std::string r3w = bench("aba_world_convention_us", [&](int i) { i &= states - 1;
+    return pin::aba(model, data, Q[i], V[i], T[i], pin::Convention::WORLD)[0]; }, n, repeats);
+  std::string r4 = bench("joint_torque_regressor_us", [&](int i) { i &= states - 1;
     return pin::computeJointTorqueRegressor(model, data, Q[i], V[i], A[i])(0, 0); }, n, repeats);
-  std::printf("{\"bench\": \"pinocchio_urdf\", \"urdf\": \"%s\", \"unit\": \"us/call\", "
+  std::printf("{\"bench\": \"pinocchio_urdf\", \"model\": \"%s\", \"unit\": \"us/call\", "
               "\"versions\": {\"pinocchio\": \"%s\"}, \"params\": {\"n_calls\": %d, \"repeats\": %d}, "
-              "\"results\": {%s, %s, %s, %s}}\n",
-              argv[1], PINOCCHIO_VERSION, n, repeats, r1.c_str(), r2.c_str(), r3.c_str(), r4.c_str());
+              "\"results\": {%s, %s, %s, %s, %s}}\n",
+              argv[1], PINOCCHIO_VERSION, n, repeats, r1.c_str(), r2.c_str(), r3.c_str(), r3w.c_str(), r4.c_str());
   return 0;
 }

@@ -17,9 +17,9 @@ if [ ! -x "$bin" ] || [ "$here/pinocchio_urdf_bench.cpp" -nt "$bin" ]; then
   echo "building $bin (about 2 minutes)" >&2
   g++ -std=c++17 -Wno-stringop-overread -O3 -march=native -DNDEBUG $DEFS -I"$PREFIX/include" $EIGEN \
       "$here/pinocchio_urdf_bench.cpp" -o "$bin" \
-      -L"$PREFIX/lib" -lpinocchio_parsers -lpinocchio_default -lurdfdom_model -lconsole_bridge \
-      -Wl,-rpath,"$PREFIX/lib"
+      -L"$PREFIX/lib" -Wl,-rpath,"$PREFIX/lib"
 fi
-"$bin" "$root/robots/human_arm_7dof.urdf" "${PEER_CALLS:-100000}" "${PEER_REPEATS:-7}" > "$OUT/pinocchio_native.json.tmp"
+"$PY" "$here/dump_pinocchio_model.py" "$root/robots/human_arm_7dof.urdf" > "$OUT/human_arm_7dof.model.txt"
+"$bin" "$OUT/human_arm_7dof.model.txt" "${PEER_CALLS:-100000}" "${PEER_REPEATS:-7}" > "$OUT/pinocchio_native.json.tmp"
 mv "$OUT/pinocchio_native.json.tmp" "$OUT/pinocchio_native.json"
 cat "$OUT/pinocchio_native.json"

@@ -83,13 +83,9 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
     }
     let model = load_urdf_file(&args.urdf)
         .with_context(|| format!("loading robot {}", args.urdf.display()))?;
-    let hand = model.joint_index(&args.hand_joint).with_context(|| {
-        format!(
-            "no joint {:?} in {}",
-            args.hand_joint,
-            args.urdf.display()
-        )
-    })?;
+    let hand = model
+        .joint_index(&args.hand_joint)
+        .with_context(|| format!("no joint {:?} in {}", args.hand_joint, args.urdf.display()))?;
     let eta = args.eta.unwrap_or(1.0 / (args.noise * args.noise));
     // The object hangs from the grasp point, 0.0945 m below the wrist along the hand.
     let grasp = Transform {
@@ -122,7 +118,10 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
     }
 
     let mut md = String::new();
-    let _ = writeln!(md, "# Density of a held object from joint torques (seed 4.3.1, eq. 4.19)\n");
+    let _ = writeln!(
+        md,
+        "# Density of a held object from joint torques (seed 4.3.1, eq. 4.19)\n"
+    );
     let _ = writeln!(
         md,
         "Robot `{}`, object held by `{}`: a wooden handle and a steel head (two ellipsoids). \
@@ -142,7 +141,11 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
     );
     let _ = writeln!(md, "|---|---|---|");
     for (t, (mean, sd)) in rows.iter().enumerate() {
-        let label = if t == 0 { "prior".to_string() } else { t.to_string() };
+        let label = if t == 0 {
+            "prior".to_string()
+        } else {
+            t.to_string()
+        };
         let _ = writeln!(
             md,
             "| {label} | {:.1} ± {:.1} | {:.1} ± {:.1} |",

@@ -78,7 +78,10 @@ fn robot_json(model: &Model, base_count: usize) -> serde_json::Value {
 pub fn robot_report(model: &Model, base_count: usize) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "robot {:?}", model.name);
-    let _ = writeln!(out, "kinematic tree (link [mass]  <- joint type axis range):");
+    let _ = writeln!(
+        out,
+        "kinematic tree (link [mass]  <- joint type axis range):"
+    );
     let _ = writeln!(
         out,
         "{} [{:.3} kg]  (fixed base)",

@@ -85,8 +85,8 @@ pub fn aba<'d>(
         let (al, ac) = data.local[i].motion_to_child(&alpha_p, &acc_p);
         let al = al + data.c_ang[i];
         let ac = ac + data.c_lin[i];
-        let qdd = (data.u_scalar[i] - data.u_ang[i].dot(&al) - data.u_lin[i].dot(&ac))
-            * data.d_inv[i];
+        let qdd =
+            (data.u_scalar[i] - data.u_ang[i].dot(&al) - data.u_lin[i].dot(&ac)) * data.d_inv[i];
         data.qdd[i] = qdd;
         data.alpha[i] = al + joint.axis.vector() * qdd;
         data.acc[i] = ac;

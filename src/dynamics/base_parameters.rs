@@ -64,18 +64,7 @@ pub fn base_parameters(
     let mut data = model.data();
     let mut stacked = DMatrix::zeros(samples * n, cols);
     for s in 0..samples {
-        let q: Vec<f64> = model
-            .joints
-            .iter()
-            .map(|j| {
-                let (lo, hi) = j.limits.unwrap_or((-std::f64::consts::PI, std::f64::consts::PI));
-                if hi > lo {
-                    rng.random_range(lo..hi)
-                } else {
-                    lo
-                }
-            })
-            .collect();
+        let q = model.random_configuration(&mut rng);
         let qd: Vec<f64> = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
         let qdd: Vec<f64> = (0..n).map(|_| rng.random_range(-5.0..5.0)).collect();
         let w = joint_torque_regressor(model, &mut data, &q, &qd, &qdd)?;

@@ -41,7 +41,11 @@ pub enum InertiaViolation {
 /// Principal moments (ascending) of a symmetric matrix.
 pub fn principal_moments(inertia: &Matrix3<f64>) -> [f64; 3] {
     let sym = (inertia + inertia.transpose()) * 0.5;
-    let mut e: Vec<f64> = SymmetricEigen::new(sym).eigenvalues.iter().copied().collect();
+    let mut e: Vec<f64> = SymmetricEigen::new(sym)
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
     e.sort_by(f64::total_cmp);
     [e[0], e[1], e[2]]
 }

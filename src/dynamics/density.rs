@@ -253,5 +253,12 @@ pub fn simulate_holding_trial(
         states.push(state);
     }
     let mut robot_data = model.data();
-    ObjectTrial::from_measurements(model, &mut robot_data, hand, object_in_hand, &states, &torques)
+    ObjectTrial::from_measurements(
+        model,
+        &mut robot_data,
+        hand,
+        object_in_hand,
+        &states,
+        &torques,
+    )
 }

@@ -66,7 +66,11 @@ impl EllipsoidObject {
     /// Checks the geometry and material indices.
     pub fn new(parts: Vec<Ellipsoid>, materials: usize) -> Result<Self, DynamicsError> {
         for (i, p) in parts.iter().enumerate() {
-            let finite = p.center.iter().chain(p.semi_axes.iter()).all(|v| v.is_finite());
+            let finite = p
+                .center
+                .iter()
+                .chain(p.semi_axes.iter())
+                .all(|v| v.is_finite());
             if !finite || p.semi_axes.iter().any(|&a| a <= 0.0) {
                 return Err(DynamicsError::InvalidObject {
                     part: i,
@@ -120,18 +124,13 @@ impl EllipsoidObject {
             let d = p.center;
             let s = skew(&d);
             let g = p.unit_inertia() - s * s;
-            let col = [
-                1.0,
-                d.x,
-                d.y,
-                d.z,
-                g[(0, 0)],
-                g[(0, 1)],
-                g[(0, 2)],
-                g[(1, 1)],
-                g[(1, 2)],
-                g[(2, 2)],
-            ];
+            // A unit-mass body at d_i with inertia G_i about its centre, in the ten-parameter form.
+            let col = RigidInertia {
+                mass: 1.0,
+                first_moment: d,
+                rotational: g,
+            }
+            .to_parameters();
             h.column_mut(i).copy_from_slice(&col);
         }
         h
@@ -152,9 +151,8 @@ impl EllipsoidObject {
                 found: densities.len(),
             });
         }
-        Ok(self
-            .parts
-            .iter()
-            .fold(RigidInertia::zero(), |acc, p| acc.add(&p.inertia(densities[p.material]))))
+        Ok(self.parts.iter().fold(RigidInertia::zero(), |acc, p| {
+            acc.add(&p.inertia(densities[p.material]))
+        }))
     }
 }

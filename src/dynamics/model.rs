@@ -27,6 +27,8 @@ pub struct Joint {
     pub parent: Option<usize>,
     /// Placement of the joint frame in the parent body frame at zero angle.
     pub parent_from_joint: Transform,
+    /// Whether `parent_from_joint` has no rotation (precomputed: skips a matrix product).
+    pub placement_is_translation: bool,
     /// Rotation axis in the joint frame (unit).
     pub axis: JointAxis,
     /// Inertia of the moving body (the child link plus every link fixed to it), in the joint frame.
@@ -165,7 +167,11 @@ impl Model {
 
     /// A copy of this model with `inertia` (given in the frame of joint `joint`'s body) rigidly
     /// attached to that body: a grasped object.
-    pub fn with_attached(&self, joint: usize, inertia: &RigidInertia) -> Result<Model, DynamicsError> {
+    pub fn with_attached(
+        &self,
+        joint: usize,
+        inertia: &RigidInertia,
+    ) -> Result<Model, DynamicsError> {
         if joint >= self.dof() {
             return Err(DynamicsError::DimensionMismatch {
                 what: "joint index",
@@ -176,6 +182,23 @@ impl Model {
         let mut model = self.clone();
         model.joints[joint].inertia = model.joints[joint].inertia.add(inertia);
         Ok(model)
+    }
+
+    /// A configuration drawn uniformly within the joint limits (±π for continuous joints).
+    pub fn random_configuration(&self, rng: &mut impl rand::Rng) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|j| {
+                let (lo, hi) = j
+                    .limits
+                    .unwrap_or((-std::f64::consts::PI, std::f64::consts::PI));
+                if hi > lo {
+                    rng.random_range(lo..hi)
+                } else {
+                    lo
+                }
+            })
+            .collect()
     }
 
     /// Joint indices from `joint` up to the root, `joint` first.
@@ -210,6 +233,8 @@ pub struct Data {
     pub(crate) u_scalar: Vec<f64>,
     pub(crate) c_ang: Vec<Vector3<f64>>,
     pub(crate) c_lin: Vec<Vector3<f64>>,
+    /// Joint axes in world coordinates (regressor scratch).
+    pub(crate) axis_world: Vec<Vector3<f64>>,
     /// Joint torques of the last inverse-dynamics call (N·m).
     pub tau: DVector<f64>,
     /// Joint accelerations of the last forward-dynamics call (rad/s²).
@@ -243,7 +268,8 @@ impl Data {
             d_inv: vec![0.0; n],
             u_scalar: vec![0.0; n],
             c_ang: v.clone(),
-            c_lin: v,
+            c_lin: v.clone(),
+            axis_world: v,
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
             mass_matrix: DMatrix::zeros(n, n),
@@ -263,8 +289,13 @@ impl Data {
 pub(crate) fn joint_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for (i, joint) in model.joints.iter().enumerate() {
         let placement = &joint.parent_from_joint;
+        let rotation = if joint.placement_is_translation {
+            joint.axis.rotation(q[i])
+        } else {
+            joint.axis.post_rotate(&placement.rotation, q[i])
+        };
         data.local[i] = Transform {
-            rotation: placement.rotation * joint.axis.rotation(q[i]),
+            rotation,
             translation: placement.translation,
         };
     }

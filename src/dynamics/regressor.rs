@@ -33,73 +33,62 @@ pub fn joint_torque_regressor<'d>(
     update_world_placements(model, data);
     data.regressor.fill(0.0);
     let n = model.dof();
-    // World-frame joint screws S_j = (z_j, o_j × z_j), so that τ_j = S_j · (n₀, f₀) for a
-    // force given at the world origin.
-    let mut screw_ang = [Vector3::zeros(); 64];
-    let mut screw_lin = [Vector3::zeros(); 64];
-    let mut heap_ang = Vec::new();
-    let mut heap_lin = Vec::new();
-    let (s_ang, s_lin): (&mut [Vector3<f64>], &mut [Vector3<f64>]) = if n <= 64 {
-        (&mut screw_ang[..n], &mut screw_lin[..n])
-    } else {
-        heap_ang.resize(n, Vector3::zeros());
-        heap_lin.resize(n, Vector3::zeros());
-        (&mut heap_ang[..], &mut heap_lin[..])
-    };
+    let rows = n;
+    // Joint axes in world coordinates, once per joint.
     for j in 0..n {
         let w = &data.world[j];
-        let z = w.rotation * model.joints[j].axis.vector();
-        s_ang[j] = z;
-        s_lin[j] = w.translation.cross(&z);
+        data.axis_world[j] = w.rotation * model.joints[j].axis.vector();
     }
+    let out = data.regressor.as_mut_slice();
     for i in 0..n {
-        let columns = body_regressor(&data.omega[i], &data.vel[i], &data.alpha[i], &data.acc[i]);
-        let w = data.world[i];
+        let wi = &data.world[i];
+        let (omega, alpha) = (&data.omega[i], &data.alpha[i]);
+        // Classical linear acceleration of the body origin (the mass column's force).
+        let lin_acc = data.acc[i] + omega.cross(&data.vel[i]);
+        let omega_sq = omega.norm_squared();
         let base = i * PARAMETERS_PER_LINK;
-        for (k, (moment, force)) in columns.iter().enumerate() {
-            let f0 = w.rotation * force;
-            let n0 = w.rotation * moment + w.translation.cross(&f0);
-            let mut j = Some(i);
-            while let Some(jj) = j {
-                data.regressor[(jj, base + k)] = s_ang[jj].dot(&n0) + s_lin[jj].dot(&f0);
-                j = model.joints[jj].parent;
+        let mut j = Some(i);
+        while let Some(jj) = j {
+            // Joint jj's axis z and a point on it r, in body i's frame, so that
+            // τ_jj = z · (n − r × f) = z · n + (r × z) · f for a body force (n, f) about the
+            // body origin.
+            let (z, r) = if jj == i {
+                (model.joints[i].axis.vector(), Vector3::zeros())
+            } else {
+                (
+                    wi.rotation.tr_mul(&data.axis_world[jj]),
+                    wi.rotation
+                        .tr_mul(&(data.world[jj].translation - wi.translation)),
+                )
+            };
+            let e = r.cross(&z);
+            let mut put = |k: usize, v: f64| out[(base + k) * rows + jj] = v;
+            // m: n = 0, f = a + ω × v.
+            put(0, e.dot(&lin_acc));
+            // h_k: n = e_k × lin_acc, f = α × e_k + ω × (ω × e_k)
+            //   z · (e_k × L) = (L × z)_k;  e · (α × e_k) = (e × α)_k;
+            //   e · (ω (ω·e_k) − e_k |ω|²) = (e·ω) ω_k − e_k |ω|².
+            let lz = lin_acc.cross(&z);
+            let ea = e.cross(alpha);
+            let ew = e.dot(omega);
+            for k in 0..3 {
+                put(1 + k, lz[k] + ea[k] + ew * omega[k] - e[k] * omega_sq);
             }
+            // Vec6[I]: n = I α + ω × (I ω), f = 0:  z·(I α) + (z × ω)·(I ω).
+            let u = z.cross(omega);
+            let (a, w) = (alpha, omega);
+            put(4, z.x * a.x + u.x * w.x);
+            put(5, z.x * a.y + z.y * a.x + u.x * w.y + u.y * w.x);
+            put(6, z.x * a.z + z.z * a.x + u.x * w.z + u.z * w.x);
+            put(7, z.y * a.y + u.y * w.y);
+            put(8, z.y * a.z + z.z * a.y + u.y * w.z + u.z * w.y);
+            put(9, z.z * a.z + u.z * w.z);
+            j = model.joints[jj].parent;
         }
         // Viscous friction (A.47): diag[θ̇].
-        data.regressor[(i, base + 10)] = qd[i];
+        out[(base + 10) * rows + i] = qd[i];
     }
     Ok(&data.regressor)
-}
-
-/// `Y_i`: the body force `(moment, force)` produced by each of the ten parameters at unit value,
-/// for body velocity `(ω, v)` and spatial acceleration `(α, a)`, all in the body frame.
-#[inline]
-fn body_regressor(
-    omega: &Vector3<f64>,
-    vel: &Vector3<f64>,
-    alpha: &Vector3<f64>,
-    acc: &Vector3<f64>,
-) -> [(Vector3<f64>, Vector3<f64>); 10] {
-    let zero = Vector3::zeros();
-    // Mass: force a + ω × v (classical acceleration of the origin).
-    let lin_acc = acc + omega.cross(vel);
-    // First moment h: moment h × (a + ω × v), force α × h + ω × (ω × h).
-    let h = |e: Vector3<f64>| (e.cross(&lin_acc), alpha.cross(&e) + omega.cross(&omega.cross(&e)));
-    // Rotational inertia: moment I α + ω × (I ω), linear in Vec6[I].
-    let (a, w) = (alpha, omega);
-    let inertia = |la: Vector3<f64>, lw: Vector3<f64>| (la + w.cross(&lw), zero);
-    [
-        (zero, lin_acc),
-        h(Vector3::x()),
-        h(Vector3::y()),
-        h(Vector3::z()),
-        inertia(Vector3::new(a.x, 0.0, 0.0), Vector3::new(w.x, 0.0, 0.0)),
-        inertia(Vector3::new(a.y, a.x, 0.0), Vector3::new(w.y, w.x, 0.0)),
-        inertia(Vector3::new(a.z, 0.0, a.x), Vector3::new(w.z, 0.0, w.x)),
-        inertia(Vector3::new(0.0, a.y, 0.0), Vector3::new(0.0, w.y, 0.0)),
-        inertia(Vector3::new(0.0, a.z, a.y), Vector3::new(0.0, w.z, w.y)),
-        inertia(Vector3::new(0.0, 0.0, a.z), Vector3::new(0.0, 0.0, w.z)),
-    ]
 }
 
 /// Which links' parameters are known (B.1): their torque `τ^k = c^k γ^k` is subtracted and

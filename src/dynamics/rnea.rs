@@ -32,13 +32,8 @@ pub fn bias_forces<'d>(
     q: &[f64],
     qd: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    model.check_vector("q", q)?;
-    model.check_vector("qd", qd)?;
-    joint_placements(model, data, q);
     let zeros = vec![0.0; model.dof()];
-    forward_pass(model, data, qd, &zeros, true);
-    backward_pass(model, data, qd);
-    Ok(&data.tau)
+    rnea(model, data, q, qd, &zeros)
 }
 
 /// Gravity torques alone, `−τ^g` of (A.41).
@@ -48,11 +43,7 @@ pub fn gravity_torques<'d>(
     q: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
     let zeros = vec![0.0; model.dof()];
-    model.check_vector("q", q)?;
-    joint_placements(model, data, q);
-    forward_pass(model, data, &zeros, &zeros, true);
-    backward_pass(model, data, &zeros);
-    Ok(&data.tau)
+    rnea(model, data, q, &zeros, &zeros)
 }
 
 /// Velocities and accelerations of every body in its own frame, with gravity folded into the
@@ -74,7 +65,12 @@ pub(crate) fn forward_pass(
         let x = data.local[i];
         let (omega_p, vel_p, alpha_p, acc_p) = match joint.parent {
             Some(p) => (data.omega[p], data.vel[p], data.alpha[p], data.acc[p]),
-            None => (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), base_acc),
+            None => (
+                Vector3::zeros(),
+                Vector3::zeros(),
+                Vector3::zeros(),
+                base_acc,
+            ),
         };
         let axis = joint.axis.vector();
         let (w, v) = x.motion_to_child(&omega_p, &vel_p);
@@ -93,9 +89,10 @@ pub(crate) fn forward_pass(
 #[inline]
 pub(crate) fn backward_pass(model: &Model, data: &mut Data, qd: &[f64]) {
     for (i, joint) in model.joints.iter().enumerate() {
-        let (n, f) = joint
-            .inertia
-            .newton_euler(&data.omega[i], &data.vel[i], &data.alpha[i], &data.acc[i]);
+        let (n, f) =
+            joint
+                .inertia
+                .newton_euler(&data.omega[i], &data.vel[i], &data.alpha[i], &data.acc[i]);
         data.moment[i] = n;
         data.force[i] = f;
     }

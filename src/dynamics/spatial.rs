@@ -99,6 +99,31 @@ impl JointAxis {
     }
 }
 
+impl JointAxis {
+    /// `m · exp([u θ]×)`: a fixed rotation followed by the joint rotation, computed column-wise
+    /// for coordinate axes (12 multiplications instead of 27).
+    #[inline]
+    pub fn post_rotate(&self, m: &Matrix3<f64>, angle: f64) -> Matrix3<f64> {
+        let (s, c) = angle.sin_cos();
+        let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+        match self {
+            // Rx = [1 0 0; 0 c -s; 0 s c]: columns (e0, c e1 + s e2, -s e1 + c e2)
+            JointAxis::X => {
+                Matrix3::from_columns(&[c0.into_owned(), c1 * c + c2 * s, c2 * c - c1 * s])
+            }
+            // Ry = [c 0 s; 0 1 0; -s 0 c]: columns (c e0 - s e2, e1, s e0 + c e2)
+            JointAxis::Y => {
+                Matrix3::from_columns(&[c0 * c - c2 * s, c1.into_owned(), c0 * s + c2 * c])
+            }
+            // Rz = [c -s 0; s c 0; 0 0 1]: columns (c e0 + s e1, -s e0 + c e1, e2)
+            JointAxis::Z => {
+                Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2.into_owned()])
+            }
+            JointAxis::General(_) => m * self.rotation(angle),
+        }
+    }
+}
+
 /// A rigid transform `parent_from_child`: the child frame's axes (columns of `rotation`) and
 /// origin (`translation`), both in parent coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -405,6 +430,23 @@ mod tests {
         ] {
             let g = JointAxis::General(general);
             assert_relative_eq!(axis.rotation(0.7), g.rotation(0.7), epsilon = 1e-14);
+        }
+    }
+
+    #[test]
+    fn post_rotate_equals_the_product() {
+        let m = rotation_from_rpy(0.3, -0.7, 1.9);
+        for axis in [
+            JointAxis::X,
+            JointAxis::Y,
+            JointAxis::Z,
+            JointAxis::General(Vector3::new(0.6, 0.0, 0.8)),
+        ] {
+            assert_relative_eq!(
+                axis.post_rotate(&m, 0.45),
+                m * axis.rotation(0.45),
+                epsilon = 1e-14
+            );
         }
     }
 

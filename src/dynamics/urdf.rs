@@ -103,7 +103,9 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<RigidInertia, DynamicsError> {
     )?;
     check_finite(&link.name, "inertial origin xyz", &inertial.origin.xyz.0)?;
     check_finite(&link.name, "inertial origin rpy", &inertial.origin.rpy.0)?;
-    let about_com = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let about_com = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
     let frame = pose(&inertial.origin);
     let rotated = frame.rotation * about_com * frame.rotation.transpose();
     let mass = inertial.mass.value;
@@ -226,7 +228,9 @@ pub fn build_model<'r>(robot: &'r urdf_rs::Robot) -> Result<Model, DynamicsError
             }
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
                 let index = model.joints.len();
-                model.joints.push(revolute_joint(joint, body, body_from_joint, inertia)?);
+                model
+                    .joints
+                    .push(revolute_joint(joint, body, body_from_joint, inertia)?);
                 model.frames.push(Frame {
                     name: child.name.clone(),
                     joint: Some(joint.name.clone()),
@@ -302,6 +306,7 @@ fn revolute_joint(
         name: joint.name.clone(),
         link: joint.child.link.clone(),
         parent,
+        placement_is_translation: parent_from_joint.rotation == Matrix3::identity(),
         parent_from_joint,
         axis: JointAxis::from_unit(axis / norm),
         inertia,

@@ -17,7 +17,11 @@ fn inspect_robot_prints_tree_masses_and_base_parameters() {
         .args(["inspect", "robot", "robots/human_arm_7dof.urdf"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     for fragment in [
         "degrees of freedom: 7",
@@ -43,11 +47,18 @@ fn inspect_robot_prints_tree_masses_and_base_parameters() {
 #[test]
 fn inspect_bad_urdf_fails_with_one_message() {
     let path = repo_path("tests/fixtures/urdf/unknown_joint_type.urdf");
-    let out = perceive().args(["inspect", "robot"]).arg(&path).output().unwrap();
+    let out = perceive()
+        .args(["inspect", "robot"])
+        .arg(&path)
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.starts_with("error: loading robot"), "{err}");
-    assert!(err.contains("\"slide\"") && err.contains("\"arm\""), "{err}");
+    assert!(
+        err.contains("\"slide\"") && err.contains("\"arm\""),
+        "{err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 }
 
@@ -57,11 +68,24 @@ fn identify_writes_the_same_report_twice() {
     let run = |sub: &str| {
         let out_dir = dir.path().join(sub);
         let out = perceive()
-            .args(["identify", "--trials", "3", "--seconds", "1", "--seed", "5", "-o"])
+            .args([
+                "identify",
+                "--trials",
+                "3",
+                "--seconds",
+                "1",
+                "--seed",
+                "5",
+                "-o",
+            ])
             .arg(&out_dir)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         for f in ["report.md", "densities.svg", "results.json"] {
             assert!(out_dir.join(f).is_file(), "{f} missing");
         }
@@ -77,5 +101,8 @@ fn identify_writes_the_same_report_twice() {
         .output()
         .unwrap();
     assert!(!bad.status.success());
-    assert!(!dir.path().join("c").exists(), "nothing written on bad input");
+    assert!(
+        !dir.path().join("c").exists(),
+        "nothing written on bad input"
+    );
 }

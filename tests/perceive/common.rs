@@ -103,7 +103,18 @@ pub fn tree_spec() -> impl Strategy<Value = TreeSpec> {
             joints: joints
                 .into_iter()
                 .map(
-                    |(parent, xyz, rpy, axis, mass, com, inertia_rpy, (a, b, t), damping, fixed)| {
+                    |(
+                        parent,
+                        xyz,
+                        rpy,
+                        axis,
+                        mass,
+                        com,
+                        inertia_rpy,
+                        (a, b, t),
+                        damping,
+                        fixed,
+                    )| {
                         let lo = (a - b).abs();
                         let c = lo + t * (a + b - lo);
                         JointSpec {
@@ -131,5 +142,8 @@ pub fn tree_model(spec: &TreeSpec) -> Model {
 /// Largest absolute entry difference.
 pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }

@@ -19,7 +19,11 @@ fn object() -> EllipsoidObject {
     };
     EllipsoidObject::new(
         vec![
-            Ellipsoid::aligned(Vector3::new(0.0, 0.0, -0.07), Vector3::new(0.02, 0.02, 0.09), 0),
+            Ellipsoid::aligned(
+                Vector3::new(0.0, 0.0, -0.07),
+                Vector3::new(0.02, 0.02, 0.09),
+                0,
+            ),
             Ellipsoid {
                 center: Vector3::new(0.01, 0.0, -0.17),
                 semi_axes: Vector3::new(0.05, 0.02, 0.025),
@@ -40,13 +44,20 @@ fn run_trials(seed: u64, trials: usize, noise: f64) -> Vec<DensityBelief> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut belief = DensityBelief::independent(&[1000.0, 1000.0], &[4000.0, 4000.0]).unwrap();
     let mut out = vec![belief.clone()];
-    let eta = if noise > 0.0 { 1.0 / (noise * noise) } else { 1e12 };
+    let eta = if noise > 0.0 {
+        1.0 / (noise * noise)
+    } else {
+        1e12
+    };
     for _ in 0..trials {
         let traj = ExcitationTrajectory::random(&model, 0.5, &mut rng);
-        let trial =
-            simulate_holding_trial(&model, hand, &obj, &TRUTH, &traj, 1.0, 100.0, noise, &mut rng)
-                .unwrap();
-        belief.update(&trial.design, &trial.object_torques, eta).unwrap();
+        let trial = simulate_holding_trial(
+            &model, hand, &obj, &TRUTH, &traj, 1.0, 100.0, noise, &mut rng,
+        )
+        .unwrap();
+        belief
+            .update(&trial.design, &trial.object_torques, eta)
+            .unwrap();
         out.push(belief.clone());
     }
     out
@@ -58,10 +69,17 @@ fn density_map_equals_direct_sum() {
     let gamma = obj.density_map() * DVector::from_column_slice(&TRUTH);
     let direct = obj.inertia(&TRUTH).unwrap().to_parameters();
     for k in 0..10 {
-        assert!((gamma[k] - direct[k]).abs() < 1e-12 * (1.0 + direct[k].abs()), "parameter {k}");
+        assert!(
+            (gamma[k] - direct[k]).abs() < 1e-12 * (1.0 + direct[k].abs()),
+            "parameter {k}"
+        );
     }
     // Mass is Σ ρ_i v_i.
-    let mass: f64 = obj.parts.iter().map(|p| TRUTH[p.material] * p.volume()).sum();
+    let mass: f64 = obj
+        .parts
+        .iter()
+        .map(|p| TRUTH[p.material] * p.volume())
+        .sum();
     assert!((gamma[0] - mass).abs() < 1e-12);
 }
 
@@ -69,9 +87,9 @@ fn density_map_equals_direct_sum() {
 fn noise_free_torques_recover_densities_within_one_percent() {
     let beliefs = run_trials(3, 1, 0.0);
     let last = beliefs.last().unwrap();
-    for k in 0..2 {
-        let rel = (last.mean[k] - TRUTH[k]).abs() / TRUTH[k];
-        assert!(rel < 0.01, "material {k}: {} vs {}", last.mean[k], TRUTH[k]);
+    for (k, truth) in TRUTH.iter().enumerate() {
+        let rel = (last.mean[k] - truth).abs() / truth;
+        assert!(rel < 0.01, "material {k}: {} vs {truth}", last.mean[k]);
     }
 }
 
@@ -97,7 +115,10 @@ fn noisy_estimates_hold_the_truth_within_two_sigma_and_shrink() {
         }
     }
     // Both marginals inside 2σ: about 0.95² ≈ 90 % for a calibrated posterior.
-    assert!(covered >= 32, "truth within 2σ in only {covered} of {runs} runs");
+    assert!(
+        covered >= 32,
+        "truth within 2σ in only {covered} of {runs} runs"
+    );
 }
 
 #[test]

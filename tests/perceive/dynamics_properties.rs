@@ -40,7 +40,9 @@ fn check_mass_matrix(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) {
 fn check_forward_inverse(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) {
     let mut data = model.data();
     let tau = rnea(model, &mut data, q, qd, qdd).unwrap().clone();
-    let back = aba(model, &mut data, q, qd, tau.as_slice()).unwrap().clone();
+    let back = aba(model, &mut data, q, qd, tau.as_slice())
+        .unwrap()
+        .clone();
     assert!(
         max_abs_diff(back.as_slice(), qdd) < 1e-8 * (1.0 + back.amax()),
         "ABA(RNEA(qdd)) = {back} != {qdd:?}"
@@ -52,7 +54,11 @@ fn check_forward_inverse(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) {
 /// Rotation vector of a small rotation `r` (the skew part; exact to O(θ³), better
 /// conditioned than an arccos-based log map for the 1e-6 steps used here).
 fn log_rotation(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5
+    Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5
 }
 
 fn check_jacobians(model: &Model, q: &[f64]) {
@@ -75,8 +81,14 @@ fn check_jacobians(model: &Model, q: &[f64]) {
             let ang = log_rotation(&(xp.rotation * xm.rotation.transpose())) / (2.0 * h);
             let col = jac.column(k);
             for r in 0..3 {
-                assert!((col[r] - lin[r]).abs() < 1e-6, "frame {frame} joint {k} linear row {r}");
-                assert!((col[3 + r] - ang[r]).abs() < 1e-6, "frame {frame} joint {k} angular row {r}");
+                assert!(
+                    (col[r] - lin[r]).abs() < 1e-6,
+                    "frame {frame} joint {k} linear row {r}"
+                );
+                assert!(
+                    (col[3 + r] - ang[r]).abs() < 1e-6,
+                    "frame {frame} joint {k} angular row {r}"
+                );
             }
         }
     }
@@ -125,7 +137,10 @@ fn base_parameters_reproduce_the_full_regressor() {
     let model = human_arm();
     let base = base_parameters(&model, 60, 7).unwrap();
     assert!(base.count() < model.dof() * PARAMETERS_PER_LINK);
-    assert!(base.count() > model.dof(), "at least the friction terms are identifiable");
+    assert!(
+        base.count() > model.dof(),
+        "at least the friction terms are identifiable"
+    );
     let beta = base.from_full(&model.parameters());
     let mut data = model.data();
     // States not used to find the base: W γ = W_b β.
@@ -134,7 +149,9 @@ fn base_parameters_reproduce_the_full_regressor() {
         let q: Vec<f64> = (0..7).map(|j| (t + j as f64).sin() * 0.8 - 0.3).collect();
         let qd: Vec<f64> = (0..7).map(|j| (2.0 * t + j as f64).cos()).collect();
         let qdd: Vec<f64> = (0..7).map(|j| (3.0 * t - j as f64).sin() * 3.0).collect();
-        let w = joint_torque_regressor(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
+        let w = joint_torque_regressor(&model, &mut data, &q, &qd, &qdd)
+            .unwrap()
+            .clone();
         let full = &w * model.parameters();
         let reduced = base.reduce_regressor(&w) * &beta;
         assert!(max_abs_diff(full.as_slice(), reduced.as_slice()) < 1e-9);
@@ -153,7 +170,9 @@ fn known_unknown_split_isolates_a_link() {
     let (q, qd, qdd) = (vec![0.2; 7], vec![-0.4; 7], vec![1.1; 7]);
     let mut data = model.data();
     let tau = rnea(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
-    let y = joint_torque_regressor(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
+    let y = joint_torque_regressor(&model, &mut data, &q, &qd, &qdd)
+        .unwrap()
+        .clone();
     let gamma = model.parameters();
     let (cu, rhs) = split.reduce(&y, &tau, &gamma);
     assert_eq!(cu.ncols(), PARAMETERS_PER_LINK);
@@ -179,7 +198,10 @@ fn dimension_and_nan_errors_name_the_argument() {
     let model = human_arm();
     let mut data = model.data();
     let err = rnea(&model, &mut data, &[0.0; 6], &[0.0; 7], &[0.0; 7]).unwrap_err();
-    assert!(err.to_string().contains("q has 6 entries, expected 7"), "{err}");
+    assert!(
+        err.to_string().contains("q has 6 entries, expected 7"),
+        "{err}"
+    );
     let mut qd = vec![0.0; 7];
     qd[3] = f64::NAN;
     let err = aba(&model, &mut data, &[0.0; 7], &qd, &[0.0; 7]).unwrap_err();
@@ -215,9 +237,15 @@ fn energy_balance_without_friction() {
     let e0 = energy(&mut data, &q, &qd);
     let dt = 1e-4;
     let zero = vec![0.0; 7];
-    let f = |q: &[f64], qd: &[f64]| aba(&model, &mut model.data(), q, qd, &zero).unwrap().clone();
+    let f = |q: &[f64], qd: &[f64]| {
+        aba(&model, &mut model.data(), q, qd, &zero)
+            .unwrap()
+            .clone()
+    };
     for _ in 0..5000 {
-        let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x + s * y).collect() };
+        let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> {
+            a.iter().zip(b).map(|(x, y)| x + s * y).collect()
+        };
         let k1v = f(&q, &qd);
         let k1q = qd.clone();
         let k2q = add(&qd, k1v.as_slice(), dt / 2.0);
@@ -232,5 +260,8 @@ fn energy_balance_without_friction() {
         }
     }
     let e1 = energy(&mut data, &q, &qd);
-    assert!((e1 - e0).abs() < 1e-7 * (1.0 + e0.abs()), "energy {e0} -> {e1}");
+    assert!(
+        (e1 - e0).abs() < 1e-7 * (1.0 + e0.abs()),
+        "energy {e0} -> {e1}"
+    );
 }

@@ -77,17 +77,26 @@ fn dynamics_match_pinocchio() {
     assert!(g.states.len() >= 16);
     for (s, st) in g.states.iter().enumerate() {
         let tau = rnea(&model, &mut data, &st.q, &st.v, &st.a).unwrap();
-        assert!(max_abs_diff(tau.as_slice(), &st.rnea) < TOL, "state {s}: rnea");
+        assert!(
+            max_abs_diff(tau.as_slice(), &st.rnea) < TOL,
+            "state {s}: rnea"
+        );
 
         let m = crba(&model, &mut data, &st.q).unwrap();
         for r in 0..n {
             for c in 0..n {
-                assert!((m[(r, c)] - st.mass_matrix[r][c]).abs() < TOL, "state {s}: M[{r},{c}]");
+                assert!(
+                    (m[(r, c)] - st.mass_matrix[r][c]).abs() < TOL,
+                    "state {s}: M[{r},{c}]"
+                );
             }
         }
 
         let qdd = aba(&model, &mut data, &st.q, &st.v, &st.tau_in).unwrap();
-        assert!(max_abs_diff(qdd.as_slice(), &st.aba) < TOL, "state {s}: aba");
+        assert!(
+            max_abs_diff(qdd.as_slice(), &st.aba) < TOL,
+            "state {s}: aba"
+        );
 
         let y = joint_torque_regressor(&model, &mut data, &st.q, &st.v, &st.a).unwrap();
         for r in 0..n {
@@ -114,7 +123,10 @@ fn dynamics_match_pinocchio() {
         let jac = frame_jacobian(&model, &mut data, &st.q, grasp).unwrap();
         for r in 0..6 {
             for c in 0..n {
-                assert!((jac[(r, c)] - st.grasp_jacobian[r][c]).abs() < TOL, "state {s}: J[{r},{c}]");
+                assert!(
+                    (jac[(r, c)] - st.grasp_jacobian[r][c]).abs() < TOL,
+                    "state {s}: J[{r},{c}]"
+                );
             }
         }
     }

@@ -6,12 +6,21 @@ use super::common::repo_path;
 
 /// (fixture, fragments the message must contain)
 const CASES: &[(&str, &[&str])] = &[
-    ("unknown_joint_type", &["\"slide\"", "\"arm\"", "\"slider\""]),
+    (
+        "unknown_joint_type",
+        &["\"slide\"", "\"arm\"", "\"slider\""],
+    ),
     ("prismatic_joint", &["\"rail\"", "\"arm\"", "prismatic"]),
     ("negative_mass", &["\"arm\"", "negative"]),
-    ("not_positive_definite", &["\"arm\"", "not positive definite"]),
+    (
+        "not_positive_definite",
+        &["\"arm\"", "not positive definite"],
+    ),
     ("triangle_inequality", &["\"arm\"", "triangle inequality"]),
-    ("undefined_link", &["\"shoulder\"", "\"forearm\"", "not defined"]),
+    (
+        "undefined_link",
+        &["\"shoulder\"", "\"forearm\"", "not defined"],
+    ),
     ("two_roots", &["more than one root", "stray"]),
     ("nan_origin", &["\"arm\"", "NaN"]),
     ("zero_axis", &["\"shoulder\"", "axis"]),
@@ -38,7 +47,9 @@ fn every_malformed_urdf_names_the_problem() {
 
 #[test]
 fn missing_file_names_the_path() {
-    let err = load_urdf_file("/nonexistent/robot.urdf").unwrap_err().to_string();
+    let err = load_urdf_file("/nonexistent/robot.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("/nonexistent/robot.urdf"), "{err}");
 }
 
@@ -51,7 +62,9 @@ fn fixed_links_merge_into_the_moving_body() {
     let grasp = &model.frames[model.frame_index("grasp").unwrap()];
     assert_eq!(grasp.body, model.joint_index("wrist_deviation"));
     // Ice ellipsoids: upper arm 4/3 π 0.056² 0.163 917 kg.
-    let upper = model.joints[model.joint_index("shoulder_rotation").unwrap()].inertia.mass;
+    let upper = model.joints[model.joint_index("shoulder_rotation").unwrap()]
+        .inertia
+        .mass;
     let expected = 4.0 / 3.0 * std::f64::consts::PI * 0.056 * 0.056 * 0.163 * 917.0;
     assert!((upper - expected).abs() < 1e-6, "{upper} vs {expected}");
 }
