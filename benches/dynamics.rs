@@ -1,8 +1,9 @@
-//! Hot paths of the dynamics module on the 7-DoF arm (robots/human_arm_7dof.urdf), per call:
-//! RNEA, CRBA, ABA and the joint-torque regressor, over 1,024 random states cycled like the
-//! peer's. After criterion's run it prints each median beside native Pinocchio's on the same
-//! URDF (benches/peers/pinocchio_urdf_bench.cpp, built and run by `make bench` into
-//! `$PERCEIVE_PEER_DIR/pinocchio_native.json`).
+//! Hot paths of the dynamics module per call: RNEA, CRBA, ABA and the joint-torque regressor,
+//! over 1,024 random states cycled like the peer's, on two 7-DoF arms: the seed's human arm
+//! (robots/human_arm_7dof.urdf) and the shared Pinocchio peer's arm
+//! (benches/fixtures/pinocchio_peer_arm.urdf). After criterion's run it prints each median
+//! beside native Pinocchio's on the same URDF (benches/peers/pinocchio_urdf_bench.cpp, built and
+//! run by `make bench` into `$PERCEIVE_PEER_DIR/pinocchio_<model>.json`).
 //!
 //! Target (issue: each no slower than Pinocchio in C++ on the same machine); figures recorded
 //! on the shared 2-core machine for the peer's own arm: RNEA 0.86 µs, ABA 2.03 µs,
@@ -51,15 +52,21 @@ fn target_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"))
 }
 
-fn bench_dynamics(c: &mut Criterion) {
-    let model = load_urdf_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/robots/human_arm_7dof.urdf"
-    ))
-    .expect("the committed URDF loads");
+/// (criterion group, URDF relative to the package root)
+const MODELS: [(&str, &str); 2] = [
+    ("human_arm_7dof", "robots/human_arm_7dof.urdf"),
+    (
+        "pinocchio_peer_arm",
+        "benches/fixtures/pinocchio_peer_arm.urdf",
+    ),
+];
+
+fn bench_dynamics(c: &mut Criterion, group_name: &str, urdf: &str) {
+    let model = load_urdf_file(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(urdf))
+        .expect("the committed URDF loads");
     let s = states(&model);
     let mut data = model.data();
-    let mut group = c.benchmark_group("dynamics");
+    let mut group = c.benchmark_group(group_name);
     group.throughput(Throughput::Elements(1));
     let mut i = 0usize;
     group.bench_function("rnea", |b| {
@@ -93,23 +100,25 @@ fn bench_dynamics(c: &mut Criterion) {
 }
 
 /// Median of a finished criterion benchmark, in µs.
-fn our_median_us(name: &str) -> Option<f64> {
+fn our_median_us(group: &str, name: &str) -> Option<f64> {
     let path = target_dir()
-        .join("criterion/dynamics")
+        .join("criterion")
+        .join(group)
         .join(name)
         .join("new/estimates.json");
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
     Some(v["median"]["point_estimate"].as_f64()? / 1000.0)
 }
 
-fn print_peer_comparison() {
+fn print_peer_comparison(group: &str, urdf: &str) {
     let peer_dir = std::env::var_os("PERCEIVE_PEER_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| target_dir().join("peers"));
-    let peer: Option<serde_json::Value> = std::fs::read(peer_dir.join("pinocchio_native.json"))
+    let peer_file = peer_dir.join(format!("pinocchio_{group}.json"));
+    let peer: Option<serde_json::Value> = std::fs::read(&peer_file)
         .ok()
         .and_then(|b| serde_json::from_slice(&b).ok());
-    println!("\nper call on robots/human_arm_7dof.urdf (median, µs):");
+    println!("\nper call on {urdf} (median, µs):");
     println!(
         "{:<12} {:>10} {:>16} {:>8}",
         "algorithm", "perceive", "Pinocchio C++", "ratio"
@@ -120,7 +129,7 @@ fn print_peer_comparison() {
         ("aba", "aba_us"),
         ("regressor", "joint_torque_regressor_us"),
     ] {
-        let mine = our_median_us(ours);
+        let mine = our_median_us(group, ours);
         let peer_us = peer
             .as_ref()
             .and_then(|p| p["results"][theirs]["median"].as_f64());
@@ -138,7 +147,7 @@ fn print_peer_comparison() {
     if peer.is_none() {
         println!(
             "(no peer figures in {}: `make bench` builds and runs the Pinocchio peer)",
-            peer_dir.display()
+            peer_file.display()
         );
     }
 }
@@ -147,7 +156,11 @@ fn main() {
     let mut c = Criterion::default()
         .output_directory(&target_dir().join("criterion"))
         .configure_from_args();
-    bench_dynamics(&mut c);
+    for (group, urdf) in MODELS {
+        bench_dynamics(&mut c, group, urdf);
+    }
     c.final_summary();
-    print_peer_comparison();
+    for (group, urdf) in MODELS {
+        print_peer_comparison(group, urdf);
+    }
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Builds and runs the native Pinocchio peer on robots/human_arm_7dof.urdf.
+# Builds and runs the native Pinocchio peer on the URDFs that `cargo bench --bench dynamics`
+# times: robots/human_arm_7dof.urdf and benches/fixtures/pinocchio_peer_arm.urdf.
 # usage: bash benches/peers/run_pinocchio.sh PYTHON_WITH_PIN OUTDIR
-# Writes OUTDIR/pinocchio_native.json (read by `cargo bench --bench dynamics`).
+# Writes OUTDIR/pinocchio_<model>.json (read by the bench).
 # Needs g++ and Eigen headers (Debian libeigen3-dev; `make bench` installs it).
 set -euo pipefail
 PY="${1:?python of a venv with pin installed}"
@@ -19,7 +20,10 @@ if [ ! -x "$bin" ] || [ "$here/pinocchio_urdf_bench.cpp" -nt "$bin" ]; then
       "$here/pinocchio_urdf_bench.cpp" -o "$bin" \
       -L"$PREFIX/lib" -Wl,-rpath,"$PREFIX/lib"
 fi
-"$PY" "$here/dump_pinocchio_model.py" "$root/robots/human_arm_7dof.urdf" > "$OUT/human_arm_7dof.model.txt"
-"$bin" "$OUT/human_arm_7dof.model.txt" "${PEER_CALLS:-100000}" "${PEER_REPEATS:-7}" > "$OUT/pinocchio_native.json.tmp"
-mv "$OUT/pinocchio_native.json.tmp" "$OUT/pinocchio_native.json"
-cat "$OUT/pinocchio_native.json"
+for urdf in robots/human_arm_7dof.urdf benches/fixtures/pinocchio_peer_arm.urdf; do
+  name="$(basename "$urdf" .urdf)"
+  "$PY" "$here/dump_pinocchio_model.py" "$root/$urdf" > "$OUT/$name.model.txt"
+  "$bin" "$OUT/$name.model.txt" "${PEER_CALLS:-100000}" "${PEER_REPEATS:-7}" > "$OUT/pinocchio_$name.json.tmp"
+  mv "$OUT/pinocchio_$name.json.tmp" "$OUT/pinocchio_$name.json"
+  cat "$OUT/pinocchio_$name.json"
+done

@@ -31,7 +31,7 @@ pub fn aba<'d>(
             None => (Vector3::zeros(), Vector3::zeros()),
         };
         let (w, v) = x.motion_to_child(&omega_p, &vel_p);
-        let joint_rate = joint.axis.vector() * qd[i];
+        let joint_rate = joint.axis.scaled(qd[i]);
         let omega = w + joint_rate;
         data.omega[i] = omega;
         data.vel[i] = v;
@@ -46,10 +46,11 @@ pub fn aba<'d>(
     // Pass 2: articulated inertias and bias forces towards the root.
     for i in (0..n).rev() {
         let joint = &model.joints[i];
-        let axis = joint.axis.vector();
+        let axis = &joint.axis;
         let ia = data.articulated[i];
-        let u_ang = ia.aa * axis;
-        let u_lin = ia.al.tr_mul(&axis);
+        // U = I^A S = (A u, Bᵀ u); Bᵀ u is row u of B.
+        let u_ang = axis.mul_by(&ia.aa);
+        let u_lin = axis.mul_by(&ia.al.transpose());
         let d = axis.dot(&u_ang);
         let d_inv = 1.0 / d;
         let u = tau[i] - joint.damping * qd[i] - axis.dot(&data.moment[i]);
@@ -88,7 +89,7 @@ pub fn aba<'d>(
         let qdd =
             (data.u_scalar[i] - data.u_ang[i].dot(&al) - data.u_lin[i].dot(&ac)) * data.d_inv[i];
         data.qdd[i] = qdd;
-        data.alpha[i] = al + joint.axis.vector() * qdd;
+        data.alpha[i] = al + joint.axis.scaled(qdd);
         data.acc[i] = ac;
     }
     Ok(&data.qdd)

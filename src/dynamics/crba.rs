@@ -20,10 +20,10 @@ pub fn crba<'d>(
     }
     for i in (0..model.dof()).rev() {
         let joint = &model.joints[i];
-        let axis = joint.axis.vector();
+        let axis = &joint.axis;
         let ic = data.composite[i];
         // F = I_c S with S = (u, 0): moment I_o u, force u × h.
-        let mut moment = ic.rotational * axis;
+        let mut moment = axis.mul_by(&ic.rotational);
         let mut force = axis.cross(&ic.first_moment);
         data.mass_matrix[(i, i)] = axis.dot(&moment);
         let mut j = i;
@@ -31,7 +31,7 @@ pub fn crba<'d>(
             let (n, f) = data.local[j].force_to_parent(&moment, &force);
             moment = n;
             force = f;
-            let value = model.joints[p].axis.vector().dot(&moment);
+            let value = model.joints[p].axis.dot(&moment);
             data.mass_matrix[(i, p)] = value;
             data.mass_matrix[(p, i)] = value;
             j = p;

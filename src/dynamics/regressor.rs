@@ -37,7 +37,7 @@ pub fn joint_torque_regressor<'d>(
     // Joint axes in world coordinates, once per joint.
     for j in 0..n {
         let w = &data.world[j];
-        data.axis_world[j] = w.rotation * model.joints[j].axis.vector();
+        data.axis_world[j] = model.joints[j].axis.mul_by(&w.rotation);
     }
     let out = data.regressor.as_mut_slice();
     for i in 0..n {

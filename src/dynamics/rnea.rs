@@ -72,15 +72,14 @@ pub(crate) fn forward_pass(
                 base_acc,
             ),
         };
-        let axis = joint.axis.vector();
         let (w, v) = x.motion_to_child(&omega_p, &vel_p);
         let (al, ac) = x.motion_to_child(&alpha_p, &acc_p);
-        let joint_rate = axis * qd[i];
+        let joint_rate = joint.axis.scaled(qd[i]);
         let omega = w + joint_rate;
         data.omega[i] = omega;
         data.vel[i] = v;
         // a_i = X a_p + S θ̈ + v_i × S θ̇ (spatial acceleration; S θ̇ has no linear part).
-        data.alpha[i] = al + axis * qdd[i] + omega.cross(&joint_rate);
+        data.alpha[i] = al + joint.axis.scaled(qdd[i]) + omega.cross(&joint_rate);
         data.acc[i] = ac + v.cross(&joint_rate);
     }
 }
@@ -98,7 +97,7 @@ pub(crate) fn backward_pass(model: &Model, data: &mut Data, qd: &[f64]) {
     }
     for i in (0..model.dof()).rev() {
         let joint = &model.joints[i];
-        data.tau[i] = joint.axis.vector().dot(&data.moment[i]) + joint.damping * qd[i];
+        data.tau[i] = joint.axis.dot(&data.moment[i]) + joint.damping * qd[i];
         if let Some(p) = joint.parent {
             let (n, f) = data.local[i].force_to_parent(&data.moment[i], &data.force[i]);
             data.moment[p] += n;

@@ -100,6 +100,50 @@ impl JointAxis {
 }
 
 impl JointAxis {
+    /// `u · v`.
+    #[inline]
+    pub fn dot(&self, v: &Vector3<f64>) -> f64 {
+        match self {
+            JointAxis::X => v.x,
+            JointAxis::Y => v.y,
+            JointAxis::Z => v.z,
+            JointAxis::General(a) => a.dot(v),
+        }
+    }
+
+    /// `u s`.
+    #[inline]
+    pub fn scaled(&self, s: f64) -> Vector3<f64> {
+        match self {
+            JointAxis::X => Vector3::new(s, 0.0, 0.0),
+            JointAxis::Y => Vector3::new(0.0, s, 0.0),
+            JointAxis::Z => Vector3::new(0.0, 0.0, s),
+            JointAxis::General(a) => a * s,
+        }
+    }
+
+    /// `m u`.
+    #[inline]
+    pub fn mul_by(&self, m: &Matrix3<f64>) -> Vector3<f64> {
+        match self {
+            JointAxis::X => m.column(0).into_owned(),
+            JointAxis::Y => m.column(1).into_owned(),
+            JointAxis::Z => m.column(2).into_owned(),
+            JointAxis::General(a) => m * a,
+        }
+    }
+
+    /// `u × v`.
+    #[inline]
+    pub fn cross(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            JointAxis::X => Vector3::new(0.0, -v.z, v.y),
+            JointAxis::Y => Vector3::new(v.z, 0.0, -v.x),
+            JointAxis::Z => Vector3::new(-v.y, v.x, 0.0),
+            JointAxis::General(a) => a.cross(v),
+        }
+    }
+
     /// `m · exp([u θ]×)`: a fixed rotation followed by the joint rotation, computed column-wise
     /// for coordinate axes (12 multiplications instead of 27).
     #[inline]
@@ -430,6 +474,19 @@ mod tests {
         ] {
             let g = JointAxis::General(general);
             assert_relative_eq!(axis.rotation(0.7), g.rotation(0.7), epsilon = 1e-14);
+        }
+    }
+
+    #[test]
+    fn specialised_axis_products_equal_the_general_ones() {
+        let m = rotation_from_rpy(0.3, -0.7, 1.9) * 2.0;
+        let v = Vector3::new(0.3, -1.2, 0.7);
+        for axis in [JointAxis::X, JointAxis::Y, JointAxis::Z] {
+            let a = axis.vector();
+            assert_eq!(axis.dot(&v), a.dot(&v));
+            assert_eq!(axis.scaled(1.5), a * 1.5);
+            assert_eq!(axis.mul_by(&m), m * a);
+            assert_eq!(axis.cross(&v), a.cross(&v));
         }
     }
 
