@@ -3,6 +3,7 @@
 
 pub mod dynamics;
 pub mod io;
+pub mod pneumatics;
 
 /// The README's examples, compiled and run as doctests.
 #[doc = include_str!("../README.md")]

@@ -6,5 +6,6 @@ mod perceive {
     mod density;
     mod dynamics_properties;
     mod pinocchio_golden;
+    mod pneumatics;
     mod urdf_errors;
 }
