@@ -14,7 +14,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use perceive::dynamics::density::{simulate_holding_trial, ExcitationTrajectory};
-use perceive::dynamics::{load_urdf_file, DensityBelief, Ellipsoid, EllipsoidObject, Transform};
+use perceive::dynamics::{load_urdf_file, CompositeObject, DensityBelief, Part, Transform};
 use perceive::io::write_atomic;
 
 /// Arguments of `perceive identify`.
@@ -52,15 +52,15 @@ const PRIOR_MEAN: [f64; 2] = [1000.0, 1000.0];
 const PRIOR_SD: [f64; 2] = [3000.0, 3000.0];
 
 /// A hammer-like object: a wooden handle ellipsoid and a steel head, hanging below the hand.
-fn hammer() -> Result<EllipsoidObject> {
-    Ok(EllipsoidObject::new(
+fn hammer() -> Result<CompositeObject> {
+    Ok(CompositeObject::new(
         vec![
-            Ellipsoid::aligned(
+            Part::ellipsoid(
                 Vector3::new(0.0, 0.0, -0.06),
                 Vector3::new(0.015, 0.015, 0.08),
                 0,
             ),
-            Ellipsoid::aligned(
+            Part::ellipsoid(
                 Vector3::new(0.0, 0.0, -0.16),
                 Vector3::new(0.05, 0.02, 0.02),
                 1,

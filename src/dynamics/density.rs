@@ -8,7 +8,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::ellipsoid::EllipsoidObject;
+use super::ellipsoid::CompositeObject;
 use super::model::{Data, Model, PARAMETERS_PER_LINK};
 use super::regressor::joint_torque_regressor;
 use super::rnea::rnea;
@@ -129,7 +129,7 @@ impl ObjectTrial {
         model: &Model,
         data: &mut Data,
         hand: usize,
-        object_in_hand: &EllipsoidObject,
+        object_in_hand: &CompositeObject,
         states: &[[Vec<f64>; 3]],
         measured_torques: &[Vec<f64>],
     ) -> Result<Self, DynamicsError> {
@@ -229,7 +229,7 @@ impl ExcitationTrajectory {
 pub fn simulate_holding_trial(
     model: &Model,
     hand: usize,
-    object_in_hand: &EllipsoidObject,
+    object_in_hand: &CompositeObject,
     true_densities: &[f64],
     trajectory: &ExcitationTrajectory,
     seconds: f64,

@@ -46,7 +46,7 @@ pub use base_parameters::{base_parameters, BaseParameters};
 pub use consistency::{check_model_parameters, check_parameters, InertiaViolation};
 pub use crba::crba;
 pub use density::{DensityBelief, ObjectTrial};
-pub use ellipsoid::{Ellipsoid, EllipsoidObject};
+pub use ellipsoid::{CompositeObject, Part, Shape};
 pub use jacobian::frame_jacobian;
 pub use kinematics::{forward_kinematics, frame_placement};
 pub use model::{Data, Frame, Joint, Model, PARAMETERS_PER_LINK, STANDARD_GRAVITY};

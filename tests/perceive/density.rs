@@ -4,7 +4,7 @@
 
 use nalgebra::{DVector, Vector3};
 use perceive::dynamics::density::{simulate_holding_trial, ExcitationTrajectory};
-use perceive::dynamics::{DensityBelief, Ellipsoid, EllipsoidObject, Transform};
+use perceive::dynamics::{CompositeObject, DensityBelief, Part, Transform};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -12,22 +12,24 @@ use super::common::human_arm;
 
 const TRUTH: [f64; 2] = [650.0, 7850.0];
 
-fn object() -> EllipsoidObject {
+fn object() -> CompositeObject {
     let grasp = Transform {
         rotation: nalgebra::Matrix3::identity(),
         translation: Vector3::new(0.0, 0.0, -0.0945),
     };
-    EllipsoidObject::new(
+    CompositeObject::new(
         vec![
-            Ellipsoid::aligned(
+            Part::ellipsoid(
                 Vector3::new(0.0, 0.0, -0.07),
                 Vector3::new(0.02, 0.02, 0.09),
                 0,
             ),
-            Ellipsoid {
+            Part {
                 center: Vector3::new(0.01, 0.0, -0.17),
-                semi_axes: Vector3::new(0.05, 0.02, 0.025),
                 rotation: perceive::dynamics::spatial::rotation_from_rpy(0.0, 0.3, 0.2),
+                shape: perceive::dynamics::Shape::Ellipsoid {
+                    semi_axes: Vector3::new(0.05, 0.02, 0.025),
+                },
                 material: 1,
             },
         ],
@@ -81,6 +83,17 @@ fn density_map_equals_direct_sum() {
         .map(|p| TRUTH[p.material] * p.volume())
         .sum();
     assert!((gamma[0] - mass).abs() < 1e-12);
+}
+
+#[test]
+fn cylinder_inertia_matches_the_textbook_formula() {
+    // Rod 3 of Table 5.3: r = 2.5 cm, L = 23 cm, 550 g.
+    let rod = Part::cylinder(Vector3::zeros(), 0.025, 0.23, 0);
+    let density = 0.55 / rod.volume();
+    let i = rod.inertia(density).inertia_about_com();
+    let (m, r, l) = (0.55, 0.025, 0.23);
+    assert!((i[(0, 0)] - m * (3.0 * r * r + l * l) / 12.0).abs() < 1e-15);
+    assert!((i[(2, 2)] - m * r * r / 2.0).abs() < 1e-15);
 }
 
 #[test]
