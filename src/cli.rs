@@ -23,4 +23,6 @@ pub enum Command {
     Inspect(crate::commands::inspect::InspectArgs),
     /// Estimate material densities of a held object from simulated joint torques (seed 4.19).
     Identify(crate::commands::identify::IdentifyArgs),
+    /// Run a scenario on the simulated pneumatic arm under the baseline PID (seed 5.2.1).
+    Sim(crate::commands::sim::SimArgs),
 }

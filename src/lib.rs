@@ -1,9 +1,11 @@
 //! perceive: robots that learn to perceive and act, after Talbott (2015), *Learning to
 //! Perceive*. See the README for the map of modules to chapters of the dissertation.
 
+pub mod control;
 pub mod dynamics;
 pub mod io;
 pub mod pneumatics;
+pub mod sim;
 
 /// The README's examples, compiled and run as doctests.
 #[doc = include_str!("../README.md")]

@@ -23,6 +23,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         cli::Command::Inspect(args) => commands::inspect::run(args),
         cli::Command::Identify(args) => commands::identify::run(args),
+        cli::Command::Sim(args) => commands::sim::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

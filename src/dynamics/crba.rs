@@ -15,6 +15,37 @@ pub fn crba<'d>(
 ) -> Result<&'d DMatrix<f64>, DynamicsError> {
     model.check_vector("q", q)?;
     joint_placements(model, data, q);
+    composite_rigid_body(model, data);
+    Ok(&data.mass_matrix)
+}
+
+/// The mass matrix and the bias torques `b(q, q̇)` of one configuration, sharing the joint
+/// placements (what a semi-implicit integrator needs each step).
+pub fn mass_matrix_and_bias<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(&'d DMatrix<f64>, &'d nalgebra::DVector<f64>), DynamicsError> {
+    model.check_vector("q", q)?;
+    model.check_vector("qd", qd)?;
+    joint_placements(model, data, q);
+    let zeros = [0.0; 64];
+    let heap;
+    let qdd: &[f64] = if model.dof() <= 64 {
+        &zeros[..model.dof()]
+    } else {
+        heap = vec![0.0; model.dof()];
+        &heap
+    };
+    super::rnea::forward_pass(model, data, qd, qdd, true);
+    super::rnea::backward_pass(model, data, qd);
+    composite_rigid_body(model, data);
+    Ok((&data.mass_matrix, &data.tau))
+}
+
+/// CRBA proper, from the placements in `data`.
+fn composite_rigid_body(model: &Model, data: &mut Data) {
     for (i, joint) in model.joints.iter().enumerate() {
         data.composite[i] = joint.inertia;
     }
@@ -43,7 +74,6 @@ pub fn crba<'d>(
     }
     // Entries between joints on different branches are zero.
     zero_unrelated(model, &mut data.mass_matrix);
-    Ok(&data.mass_matrix)
 }
 
 fn zero_unrelated(model: &Model, m: &mut DMatrix<f64>) {

@@ -44,7 +44,7 @@ pub mod urdf;
 pub use aba::{aba, forward_dynamics_crba};
 pub use base_parameters::{base_parameters, BaseParameters};
 pub use consistency::{check_model_parameters, check_parameters, InertiaViolation};
-pub use crba::crba;
+pub use crba::{crba, mass_matrix_and_bias};
 pub use density::{DensityBelief, ObjectTrial};
 pub use ellipsoid::{CompositeObject, Part, Shape};
 pub use jacobian::frame_jacobian;

@@ -8,6 +8,7 @@ use super::cylinder::CylinderConfig;
 use super::friction::FrictionConfig;
 use super::gas::Gas;
 use super::linkage::LinkageConfig;
+use super::orifice::OrificeLaw;
 use super::supply::SupplyConfig;
 use super::valve::ValveConfig;
 use super::PneumaticsError;
@@ -64,6 +65,7 @@ pub struct Actuator {
     pub gas: Gas,
     /// Cylinder length at full retraction (m): rod extension is `L(θ) − retracted_length`.
     pub retracted_length_m: f64,
+    law: OrificeLaw,
 }
 
 impl Actuator {
@@ -104,6 +106,7 @@ impl Actuator {
             supply,
             gas,
             retracted_length_m: 0.5 * (l_min + l_max) - 0.5 * config.cylinder.stroke_m,
+            law: OrificeLaw::new(&gas),
         })
     }
 
@@ -139,7 +142,27 @@ impl Actuator {
     #[inline]
     pub fn torque(&self, state: &ActuatorState, theta: f64, theta_rate: f64) -> f64 {
         let arm = self.config.linkage.moment_arm(theta);
+        self.torque_with_arm(state, arm, theta_rate)
+    }
+
+    /// [`Actuator::torque`] with the moment arm `J(θ)` already known.
+    #[inline]
+    pub fn torque_with_arm(&self, state: &ActuatorState, arm: f64, theta_rate: f64) -> f64 {
         arm * self.rod_force(state, arm * theta_rate)
+    }
+
+    /// `−∂τ/∂θ̇ = J² F_f'(J θ̇)` (N·m·s/rad): the damping the seal friction adds at this rate.
+    #[inline]
+    pub fn friction_damping(&self, theta: f64, theta_rate: f64) -> f64 {
+        self.friction_damping_with_arm(self.config.linkage.moment_arm(theta), theta_rate)
+    }
+
+    /// [`Actuator::friction_damping`] with the moment arm known.
+    #[inline]
+    pub fn friction_damping_with_arm(&self, arm: f64, theta_rate: f64) -> f64 {
+        self.config
+            .friction
+            .map_or(0.0, |f| arm * arm * f.slope(arm * theta_rate))
     }
 
     /// Advances the state by `dt` seconds with valve commands `(u_e, u_f)` (V) while the joint
@@ -156,8 +179,9 @@ impl Actuator {
         let steps = (dt / self.config.max_substep_secs).ceil().max(1.0) as usize;
         let h = dt / steps as f64;
         let cyl = &self.config.cylinder;
-        let x = self.extension(theta);
-        let x_rate = self.config.linkage.moment_arm(theta) * theta_rate;
+        let (length, arm) = self.config.linkage.length_and_arm(theta);
+        let x = length - self.retracted_length_m;
+        let x_rate = arm * theta_rate;
         let (v1, v2) = cyl.volumes(x);
         // Volume rates vanish once the rod sits against an end of the stroke.
         let inside = x > 0.0 && x < cyl.stroke_m;
@@ -168,13 +192,17 @@ impl Actuator {
         };
         let (ps, pa) = (self.supply.supply_pa, self.supply.atmosphere_pa);
         let valve = &self.config.valve;
+        let decay = valve.spool_decay(h);
+        let rt = self.gas.gas_constant * self.gas.temperature_k;
         for _ in 0..steps {
-            state.spool_ext = valve.advance_spool(state.spool_ext, u_e, h);
-            state.spool_flex = valve.advance_spool(state.spool_flex, u_f, h);
+            state.spool_ext = valve.follow(state.spool_ext, u_e, decay);
+            state.spool_flex = valve.follow(state.spool_flex, u_f, decay);
             let ports_e = valve.port_areas(state.spool_ext);
             let ports_f = valve.port_areas(state.spool_flex);
-            state.p_ext = advance_pressure(&self.gas, &ports_e, state.p_ext, v1, dv1, ps, pa, h);
-            state.p_flex = advance_pressure(&self.gas, &ports_f, state.p_flex, v2, dv2, ps, pa, h);
+            state.p_ext =
+                advance_pressure(&self.law, rt, &ports_e, state.p_ext, v1, dv1, ps, pa, h);
+            state.p_flex =
+                advance_pressure(&self.law, rt, &ports_f, state.p_flex, v2, dv2, ps, pa, h);
         }
     }
 

@@ -12,7 +12,7 @@
 //! stable for any step length.
 
 use super::gas::Gas;
-use super::orifice::mass_flow;
+use super::orifice::OrificeLaw;
 use super::valve::PortAreas;
 
 /// Polytropic exponent `n` (Richer & Hurmuzlu's α = 1.2 for the piston term).
@@ -21,7 +21,21 @@ pub const POLYTROPIC_EXPONENT: f64 = 1.2;
 /// Net mass inflow `ṁ_in − ṁ_out` (kg/s) through both ports.
 #[inline]
 pub fn net_inflow(gas: &Gas, ports: &PortAreas, p: f64, p_supply: f64, p_atm: f64) -> f64 {
-    mass_flow(gas, ports.supply_m2, p_supply, p) - mass_flow(gas, ports.exhaust_m2, p, p_atm)
+    net_inflow_with(&OrificeLaw::new(gas), ports, p, p_supply, p_atm).0
+}
+
+/// `(ṁ_in − ṁ_out, its derivative with respect to the chamber pressure)`.
+#[inline]
+pub fn net_inflow_with(
+    law: &OrificeLaw,
+    ports: &PortAreas,
+    p: f64,
+    p_supply: f64,
+    p_atm: f64,
+) -> (f64, f64) {
+    let (from_supply, _, d_in) = law.mass_flow(ports.supply_m2, p_supply, p);
+    let (to_atm, d_out, _) = law.mass_flow(ports.exhaust_m2, p, p_atm);
+    (from_supply - to_atm, d_in - d_out)
 }
 
 /// `Ṗ` (Pa/s) at pressure `p`, volume `volume` and volume rate `volume_rate`.
@@ -41,11 +55,12 @@ pub fn pressure_rate(
 }
 
 /// One linearised implicit Euler step of length `dt`: `p' = p + dt f(p) / (1 − dt ∂f/∂p)`,
-/// with `∂f/∂p` by a central difference. Clamped to stay positive.
+/// with the analytic `∂f/∂p` of the orifice law. Clamped to stay positive.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn advance_pressure(
-    gas: &Gas,
+    law: &OrificeLaw,
+    rt: f64,
     ports: &PortAreas,
     p: f64,
     volume: f64,
@@ -54,10 +69,10 @@ pub fn advance_pressure(
     p_atm: f64,
     dt: f64,
 ) -> f64 {
-    let f = |x: f64| pressure_rate(gas, ports, x, volume, volume_rate, p_supply, p_atm);
-    let h = 1.0 + 1e-6 * p.abs();
-    let f0 = f(p);
-    let dfdp = (f(p + h) - f(p - h)) / (2.0 * h);
+    let (net, dnet) = net_inflow_with(law, ports, p, p_supply, p_atm);
+    let scale = POLYTROPIC_EXPONENT / volume;
+    let f0 = scale * (rt * net - p * volume_rate);
+    let dfdp = scale * (rt * dnet - volume_rate);
     let denom = 1.0 - dt * dfdp.min(0.0);
     (p + dt * f0 / denom).max(1.0)
 }

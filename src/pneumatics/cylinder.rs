@@ -8,7 +8,7 @@ use super::PneumaticsError;
 
 /// Cylinder geometry.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct CylinderConfig {
     /// Bore diameter (m).
     pub bore_m: f64,

@@ -17,33 +17,83 @@ pub const LAMINAR_RATIO: f64 = 0.999;
 
 /// Mass flow (kg/s) from `p_from` to `p_to` (absolute Pa) through effective area `area_m2`
 /// (discharge coefficient included). Negative when the flow runs backwards.
-#[inline]
+/// Builds the constants each call; hot loops keep an [`OrificeLaw`].
 pub fn mass_flow(gas: &Gas, area_m2: f64, p_from: f64, p_to: f64) -> f64 {
-    if area_m2 <= 0.0 || p_from == p_to {
-        return 0.0;
-    }
-    if p_to > p_from {
-        return -mass_flow(gas, area_m2, p_to, p_from);
-    }
-    let (pu, pd) = (p_from, p_to);
-    let ratio = pd / pu;
-    let sqrt_t = gas.temperature_k.sqrt();
-    if ratio <= gas.critical_ratio() {
-        return area_m2 * gas.choked_coefficient() * pu / sqrt_t;
-    }
-    if ratio < LAMINAR_RATIO {
-        return subsonic(gas, area_m2, pu, ratio, sqrt_t);
-    }
-    // Linear continuation: ṁ ∝ (1 − r), equal to the subsonic value at r = LAMINAR_RATIO.
-    let at_junction = subsonic(gas, area_m2, pu, LAMINAR_RATIO, sqrt_t);
-    at_junction * (1.0 - ratio) / (1.0 - LAMINAR_RATIO)
+    OrificeLaw::new(gas).mass_flow(area_m2, p_from, p_to).0
 }
 
-#[inline]
-fn subsonic(gas: &Gas, area_m2: f64, pu: f64, ratio: f64, sqrt_t: f64) -> f64 {
-    let k = gas.heat_ratio;
-    let term = 1.0 - ratio.powf((k - 1.0) / k);
-    area_m2 * gas.subsonic_coefficient() * pu / sqrt_t * ratio.powf(1.0 / k) * term.max(0.0).sqrt()
+/// The orifice law with its gas constants folded in once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrificeLaw {
+    inv_k: f64,
+    critical_ratio: f64,
+    /// `C1 / √T`.
+    choked: f64,
+    /// `C2 / √T`.
+    subsonic: f64,
+    /// `C2 φ(r_l) / ((1 − r_l) √T)`: the laminar continuation's conductance per area.
+    laminar: f64,
+}
+
+impl OrificeLaw {
+    /// The constants for `gas`.
+    pub fn new(gas: &Gas) -> Self {
+        let sqrt_t = gas.temperature_k.sqrt();
+        let inv_k = 1.0 / gas.heat_ratio;
+        let phi = |r: f64| {
+            let a = r.powf(inv_k);
+            a * (1.0 - r / a).max(0.0).sqrt()
+        };
+        let subsonic = gas.subsonic_coefficient() / sqrt_t;
+        Self {
+            inv_k,
+            critical_ratio: gas.critical_ratio(),
+            choked: gas.choked_coefficient() / sqrt_t,
+            subsonic,
+            laminar: subsonic * phi(LAMINAR_RATIO) / (1.0 - LAMINAR_RATIO),
+        }
+    }
+
+    /// `(ṁ, ∂ṁ/∂p_from, ∂ṁ/∂p_to)`: mass flow (kg/s) from `p_from` to `p_to` and its
+    /// derivatives, negative when the flow runs backwards.
+    #[inline]
+    pub fn mass_flow(&self, area_m2: f64, p_from: f64, p_to: f64) -> (f64, f64, f64) {
+        if area_m2 <= 0.0 || p_from == p_to {
+            let g = if area_m2 > 0.0 {
+                self.laminar * area_m2
+            } else {
+                0.0
+            };
+            return (0.0, g, -g);
+        }
+        if p_to > p_from {
+            let (m, d_up, d_down) = self.forward(area_m2, p_to, p_from);
+            return (-m, -d_down, -d_up);
+        }
+        self.forward(area_m2, p_from, p_to)
+    }
+
+    /// Flow from `pu` down to `pd ≤ pu`.
+    #[inline]
+    fn forward(&self, area: f64, pu: f64, pd: f64) -> (f64, f64, f64) {
+        let r = pd / pu;
+        if r <= self.critical_ratio {
+            let c = area * self.choked;
+            return (c * pu, c, 0.0);
+        }
+        if r >= LAMINAR_RATIO {
+            let g = area * self.laminar;
+            return (g * (pu - pd), g, -g);
+        }
+        // φ(r) = a √s with a = r^(1/k), s = 1 − r/a (r^((k−1)/k) = r/a);
+        // φ'(r) = a √s / (k r) − (1 − 1/k) / (2 √s).
+        let a = r.powf(self.inv_k);
+        let sq = (1.0 - r / a).max(1e-300).sqrt();
+        let phi = a * sq;
+        let dphi = phi * self.inv_k / r - (1.0 - self.inv_k) / (2.0 * sq);
+        let k = area * self.subsonic;
+        (k * pu * phi, k * (phi - r * dphi), k * dphi)
+    }
 }
 
 #[cfg(test)]
@@ -73,6 +123,33 @@ mod tests {
             mass_flow(&gas, 1e-6, 2e5, 3e5),
             -mass_flow(&gas, 1e-6, 3e5, 2e5)
         );
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let law = OrificeLaw::new(&Gas::default());
+        for (pu, pd) in [
+            (6e5, 2e5),
+            (6e5, 4e5),
+            (6e5, 5.9e5),
+            (3e5, 2.9985e5),
+            (2e5, 5e5),
+        ] {
+            let (_, d_up, d_down) = law.mass_flow(2e-6, pu, pd);
+            let h = 1e-3;
+            let fu =
+                (law.mass_flow(2e-6, pu + h, pd).0 - law.mass_flow(2e-6, pu - h, pd).0) / (2.0 * h);
+            let fd =
+                (law.mass_flow(2e-6, pu, pd + h).0 - law.mass_flow(2e-6, pu, pd - h).0) / (2.0 * h);
+            assert!(
+                (fu - d_up).abs() < 1e-6 * (1e-9 + fu.abs()) + 1e-16,
+                "{pu} {pd}: {fu} vs {d_up}"
+            );
+            assert!(
+                (fd - d_down).abs() < 1e-6 * (1e-9 + fd.abs()) + 1e-16,
+                "{pu} {pd}: {fd} vs {d_down}"
+            );
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::PneumaticsError;
 
 /// Supply and atmosphere.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct SupplyConfig {
     /// Supply pressure, absolute (Pa).
     pub supply_pa: f64,

@@ -8,7 +8,7 @@ use super::PneumaticsError;
 
 /// Valve geometry and dynamics.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ValveConfig {
     /// Effective area (discharge coefficient included) of a fully open port (m²).
     pub max_area_m2: f64,
@@ -89,11 +89,24 @@ impl ValveConfig {
     /// (exact solution of the first-order lag).
     #[inline]
     pub fn advance_spool(&self, spool_volts: f64, command_volts: f64, dt: f64) -> f64 {
-        let target = command_volts.clamp(0.0, 10.0);
+        self.follow(spool_volts, command_volts, self.spool_decay(dt))
+    }
+
+    /// `exp(−dt/τ_v)`, the fraction of the spool error left after `dt` (0 for an ideal valve).
+    #[inline]
+    pub fn spool_decay(&self, dt: f64) -> f64 {
         if self.time_constant_secs <= 0.0 {
-            return target;
+            0.0
+        } else {
+            (-dt / self.time_constant_secs).exp()
         }
-        target + (spool_volts - target) * (-dt / self.time_constant_secs).exp()
+    }
+
+    /// The spool position after a step whose [`ValveConfig::spool_decay`] is `decay`.
+    #[inline]
+    pub fn follow(&self, spool_volts: f64, command_volts: f64, decay: f64) -> f64 {
+        let target = command_volts.clamp(0.0, 10.0);
+        target + (spool_volts - target) * decay
     }
 }
 

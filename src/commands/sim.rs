@@ -1,0 +1,212 @@
+//! `perceive sim --scenario FILE --object N`: runs a scenario on the simulated pneumatic arm
+//! under the baseline cascaded PID and writes `summary.md`, `results.json`, `trace.csv` and a
+//! plot of the elbow potentiometer trace (`elbow.svg`).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+
+use perceive::io::write_atomic;
+use perceive::sim::{rod, run_scenario, seed_rods, ArmConfig, PneumaticArm, Scenario, Trace};
+
+/// Arguments of `perceive sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// Scenario file (TOML), e.g. scenarios/mounoud_bower.toml.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Rod presented: 1, 2, 3, decoy, 4, or none.
+    #[arg(long, default_value = "none")]
+    pub object: String,
+    /// Arm configuration (TOML).
+    #[arg(long, default_value = "robots/pneumatic_arm.toml")]
+    pub arm: PathBuf,
+    /// Seed of sensor noise, calibration offsets and free motions.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(short, long, default_value = "reports/sim")]
+    pub out: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(args: SimArgs) -> Result<()> {
+    let object = match args.object.as_str() {
+        "none" => None,
+        label => Some(rod(label).with_context(|| {
+            let labels: Vec<String> = seed_rods().into_iter().map(|r| r.label).collect();
+            format!("--object {label:?}: not one of {labels:?} or \"none\"")
+        })?),
+    };
+    let scenario = Scenario::load(&args.scenario).context("loading the scenario")?;
+    let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
+    let mut arm = PneumaticArm::new(config, args.seed)
+        .with_context(|| format!("building the arm of {}", args.arm.display()))?;
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("sim {}", scenario.name));
+    let started = std::time::Instant::now();
+    let trace = run_scenario(&mut arm, &scenario, object.clone(), args.seed, |f| {
+        bar.set_position((f * 1000.0) as u64)
+    })
+    .with_context(|| format!("running scenario {:?}", scenario.name))?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let elbow = trace
+        .joints
+        .iter()
+        .position(|j| j == "elbow_flexion")
+        .unwrap_or(0);
+    let rms = trace.rms_error(0.0);
+    let drop = trace.drop_after_grasp(elbow, 0.5);
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Scenario `{}` on the simulated pneumatic arm\n",
+        scenario.name
+    );
+    let _ = writeln!(
+        md,
+        "{}. Object: {}. Seed {}. {:.1} s simulated in {:.2} s ({:.0}× real time), cascaded PID (5.6)-(5.8).\n",
+        scenario.description,
+        object.as_ref().map_or("none".to_string(), |r| format!(
+            "rod {} ({:.1} cm, {:.0} g)",
+            r.label,
+            r.length_m * 100.0,
+            r.mass_kg * 1000.0
+        )),
+        args.seed,
+        scenario.duration_secs,
+        wall,
+        scenario.duration_secs / wall.max(1e-9)
+    );
+    if let Some(t) = trace.grasp_time_secs {
+        let _ = writeln!(
+            md,
+            "Grasped at {t:.2} s; elbow drop in the 0.5 s after: {:.3} V.\n",
+            drop.unwrap_or(0.0)
+        );
+    }
+    let _ = writeln!(md, "| joint | RMS tracking error (V) |\n|---|---|");
+    for (j, name) in trace.joints.iter().enumerate() {
+        let _ = writeln!(md, "| {name} | {:.4} |", rms[j]);
+    }
+    let _ = writeln!(md, "\n![elbow potentiometer](elbow.svg)");
+    if trace
+        .q_volts
+        .iter()
+        .flatten()
+        .chain(trace.pressure_difference_volts.iter().flatten())
+        .any(|v| !v.is_finite())
+    {
+        bail!("the trace holds non-finite values; nothing written");
+    }
+    let svg = plot_joint(&trace, elbow)?;
+    let json = serde_json::json!({
+        "scenario": scenario.name,
+        "object": object,
+        "seed": args.seed,
+        "grasp_time_secs": trace.grasp_time_secs,
+        "elbow_drop_volts": drop,
+        "rms_error_volts": trace.joints.iter().zip(&rms).map(|(n, e)| (n.clone(), *e)).collect::<std::collections::BTreeMap<_, _>>(),
+    });
+    let mut csv = String::from("time_secs");
+    for n in &trace.joints {
+        let _ = write!(
+            csv,
+            ",{n}_desired_volts,{n}_volts,{n}_pressure_difference_volts,{n}_u_volts"
+        );
+    }
+    csv.push_str(",holding\n");
+    for i in 0..trace.time_secs.len() {
+        let _ = write!(csv, "{:.3}", trace.time_secs[i]);
+        for j in 0..trace.joints.len() {
+            let _ = write!(
+                csv,
+                ",{:.5},{:.5},{:.5},{:.5}",
+                trace.q_desired_volts[i][j],
+                trace.q_volts[i][j],
+                trace.pressure_difference_volts[i][j],
+                trace.u_volts[i][j]
+            );
+        }
+        let _ = writeln!(csv, ",{}", u8::from(trace.holding[i]));
+    }
+    write_atomic(&args.out.join("elbow.svg"), svg.as_bytes())?;
+    write_atomic(&args.out.join("trace.csv"), csv.as_bytes())?;
+    write_atomic(
+        &args.out.join("results.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    write_atomic(&args.out.join("summary.md"), md.as_bytes())?;
+    print!("{md}");
+    println!("\nwrote {}", args.out.join("summary.md").display());
+    Ok(())
+}
+
+fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
+    let t = &trace.time_secs;
+    let desired = Trace::column(&trace.q_desired_volts, j);
+    let measured = Trace::column(&trace.q_volts, j);
+    let (lo, hi) = desired
+        .iter()
+        .chain(&measured)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let pad = 0.05 * (hi - lo).max(0.1);
+    let t_end = t.last().copied().unwrap_or(1.0).max(1e-3);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 400)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{}: potentiometer (V)", trace.joints[j]),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("volts")
+            .draw()?;
+        chart
+            .draw_series(LineSeries::new(
+                t.iter().copied().zip(desired),
+                RED.stroke_width(2),
+            ))?
+            .label("desired")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
+        chart
+            .draw_series(LineSeries::new(t.iter().copied().zip(measured), BLUE))?
+            .label("measured")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLUE));
+        if let Some(g) = trace.grasp_time_secs {
+            chart
+                .draw_series(LineSeries::new(
+                    [(g, lo - pad), (g, hi + pad)],
+                    BLACK.mix(0.5),
+                ))?
+                .label("grasp")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.mix(0.5)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+    }
+    Ok(svg)
+}

@@ -1,0 +1,202 @@
+//! The simulated arm's configuration (TOML, e.g. `robots/pneumatic_arm.toml`): the URDF, one
+//! actuator, potentiometer and PID gain set per joint (the joint count is whatever the URDF and
+//! this file name), sensors, rates and the switchable unmodelled effects.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::effects::{Hose, SoftLimits};
+use super::SimError;
+use crate::control::pid::PidGains;
+use crate::pneumatics::{ActuatorConfig, SupplyConfig};
+
+/// Sensor noise and resolution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// Potentiometer noise (V).
+    pub pot_noise_volts: f64,
+    /// Potentiometer ADC bits.
+    pub pot_bits: u32,
+    /// Pressure sensor gain ν (V per Pa gauge).
+    pub pressure_volts_per_pa: f64,
+    /// Pressure sensor offset η (V at atmospheric pressure).
+    pub pressure_offset_volts: f64,
+    /// Pressure sensor noise (V).
+    pub pressure_noise_volts: f64,
+    /// Pressure ADC bits.
+    pub pressure_bits: u32,
+}
+
+impl Default for SensorConfig {
+    /// PARAMETERS.md §5: pots σ 2 mV, 12 bit; pressure 0-1 MPa gauge → 1-5 V, σ 1 kPa, 12 bit.
+    fn default() -> Self {
+        Self {
+            pot_noise_volts: 0.002,
+            pot_bits: 12,
+            pressure_volts_per_pa: 4.0e-6,
+            pressure_offset_volts: 1.0,
+            pressure_noise_volts: 0.004,
+            pressure_bits: 12,
+        }
+    }
+}
+
+/// Switches for the effects a parametric model leaves out (see [`super::effects`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EffectsConfig {
+    /// Cylinder seal friction.
+    pub seal_friction: bool,
+    /// Hoses and cables as springs across joints.
+    pub hoses: bool,
+    /// Soft joint limits.
+    pub soft_limits: bool,
+    /// Potentiometer offsets drawn per session (seeded), unknown to a nominal model.
+    pub calibration_offsets: bool,
+    /// Standard deviation of those offsets (V).
+    pub calibration_offset_sd_volts: f64,
+    /// Soft-limit spring and damper.
+    pub soft_limit: SoftLimits,
+}
+
+impl Default for EffectsConfig {
+    fn default() -> Self {
+        Self {
+            seal_friction: true,
+            hoses: true,
+            soft_limits: true,
+            calibration_offsets: true,
+            calibration_offset_sd_volts: 0.02,
+            soft_limit: SoftLimits::default(),
+        }
+    }
+}
+
+/// One joint's hardware.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointConfig {
+    /// URDF joint name.
+    pub name: String,
+    /// Potentiometer gain γ (V/rad); its sign must make extension raise the reading.
+    pub pot_gain: f64,
+    /// Potentiometer offset β (V).
+    pub pot_offset: f64,
+    /// The actuator.
+    #[serde(default)]
+    pub actuator: ActuatorConfig,
+    /// Gains of the cascaded PID (5.6)-(5.8).
+    #[serde(default)]
+    pub pid: PidGains,
+    /// Rest angle the joint starts at (rad); the middle of its range if absent.
+    #[serde(default)]
+    pub initial_rad: Option<f64>,
+}
+
+/// The whole arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmConfig {
+    /// Robot description, relative to the config file.
+    pub urdf: PathBuf,
+    /// The joint that closes the hand.
+    pub hand_joint: String,
+    /// The frame where a grasped rod is held.
+    pub grasp_frame: String,
+    /// Physics rate (Hz).
+    #[serde(default = "default_physics_hz")]
+    pub physics_hz: f64,
+    /// Control and sensing rate (Hz).
+    #[serde(default = "default_control_hz")]
+    pub control_hz: f64,
+    /// A joint faster than this (rad/s) stops the run as a blow-up.
+    #[serde(default = "default_max_speed")]
+    pub max_joint_speed_rad_s: f64,
+    /// Supply and atmosphere.
+    #[serde(default)]
+    pub supply: SupplyConfig,
+    /// Sensors.
+    #[serde(default)]
+    pub sensors: SensorConfig,
+    /// Unmodelled effects.
+    #[serde(default)]
+    pub effects: EffectsConfig,
+    /// Hoses and cable bundles.
+    #[serde(default)]
+    pub hose: Vec<Hose>,
+    /// One entry per URDF joint.
+    pub joint: Vec<JointConfig>,
+}
+
+fn default_physics_hz() -> f64 {
+    1000.0
+}
+fn default_control_hz() -> f64 {
+    100.0
+}
+fn default_max_speed() -> f64 {
+    40.0
+}
+
+impl ArmConfig {
+    /// Reads a config file; the URDF path is resolved against the file's directory.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let mut config: ArmConfig = toml::from_str(&text).map_err(|e| SimError::Parse {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        if config.urdf.is_relative() {
+            let dir = path.parent().unwrap_or_else(|| Path::new("."));
+            config.urdf = dir.join(&config.urdf);
+        }
+        Ok(config)
+    }
+
+    /// Checks rates and the physics step.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |what: &str, reason: String| {
+            Err(SimError::Config {
+                what: what.to_string(),
+                reason,
+            })
+        };
+        if !(self.physics_hz.is_finite() && self.physics_hz >= 250.0) {
+            return bad(
+                "physics_hz",
+                format!(
+                    "{} Hz: the physics step must be at most 4 ms to stay stable",
+                    self.physics_hz
+                ),
+            );
+        }
+        if !(self.control_hz.is_finite() && self.control_hz > 0.0) {
+            return bad(
+                "control_hz",
+                format!("{} must be positive", self.control_hz),
+            );
+        }
+        let ratio = self.physics_hz / self.control_hz;
+        if (ratio - ratio.round()).abs() > 1e-9 || ratio < 1.0 {
+            return bad(
+                "control_hz",
+                format!(
+                    "physics rate {} Hz is not a whole multiple of the control rate {} Hz",
+                    self.physics_hz, self.control_hz
+                ),
+            );
+        }
+        if !(self.max_joint_speed_rad_s.is_finite() && self.max_joint_speed_rad_s > 0.0) {
+            return bad(
+                "max_joint_speed_rad_s",
+                format!("{} must be positive", self.max_joint_speed_rad_s),
+            );
+        }
+        Ok(())
+    }
+}

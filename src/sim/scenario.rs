@@ -1,0 +1,328 @@
+//! Scenarios as data (TOML): what the arm is asked to do, and the runner that drives the
+//! simulated arm through one with the baseline cascaded PID, recording a 100 Hz trace.
+//!
+//! - `keyframes`: joint targets (angles in rad, or potentiometer readings in V) at given times,
+//!   joined by minimum-jerk motions; e.g. the Mounoud & Bower trial (`scenarios/mounoud_bower.toml`):
+//!   the arm rises to horizontal, the rod is presented, the hand closes on it, the arm holds.
+//! - `free`: smooth random motions covering the workspace, like the seed's 120 s hand-guided
+//!   recordings (`scenarios/free_120s.toml`).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::arm::PneumaticArm;
+use super::objects::Rod;
+use super::robot::Robot;
+use super::SimError;
+use crate::control::{CascadedPid, KeyframeTrajectory, SmoothRandomTrajectory};
+use crate::pneumatics::valve_voltages;
+
+/// One keyframe: targets for some joints at a time; the others keep their previous target.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Keyframe {
+    /// When the targets are reached (s).
+    pub time_secs: f64,
+    /// Joint angle targets (rad).
+    #[serde(default)]
+    pub angles_rad: BTreeMap<String, f64>,
+    /// Potentiometer targets (V, nominal calibration).
+    #[serde(default)]
+    pub volts: BTreeMap<String, f64>,
+}
+
+/// How the desired trajectory is made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Motion {
+    /// Minimum-jerk motion through keyframes.
+    Keyframes {
+        /// The keyframes, in time order.
+        keyframe: Vec<Keyframe>,
+    },
+    /// Smooth random motion.
+    Free {
+        /// Fraction of each joint's half-range the motion may use.
+        #[serde(default = "default_fraction")]
+        range_fraction: f64,
+        /// Joints that hold their start angle.
+        #[serde(default)]
+        hold: Vec<String>,
+    },
+}
+
+fn default_fraction() -> f64 {
+    0.8
+}
+
+/// A scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// What it is.
+    #[serde(default)]
+    pub description: String,
+    /// Length (s).
+    pub duration_secs: f64,
+    /// When the rod (if any) is presented at the hand (s); it is grasped when the hand closes.
+    #[serde(default)]
+    pub present_object_at_secs: Option<f64>,
+    /// The desired motion.
+    pub motion: Motion,
+}
+
+impl Scenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let s: Scenario = toml::from_str(&text).map_err(|e| SimError::Parse {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        s.validate().map_err(|reason| SimError::Parse {
+            path: path.display().to_string(),
+            message: reason,
+        })?;
+        Ok(s)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        if !(self.duration_secs.is_finite()
+            && self.duration_secs > 0.0
+            && self.duration_secs <= 86_400.0)
+        {
+            return Err(format!(
+                "duration_secs {} must be in (0, 86400]",
+                self.duration_secs
+            ));
+        }
+        if let Motion::Keyframes { keyframe } = &self.motion {
+            if keyframe.is_empty() {
+                return Err("a keyframes motion needs at least one [[motion.keyframe]]".into());
+            }
+            for w in keyframe.windows(2) {
+                if w[1].time_secs.partial_cmp(&w[0].time_secs) != Some(std::cmp::Ordering::Greater)
+                {
+                    return Err(format!(
+                        "keyframe times must increase: {} then {}",
+                        w[0].time_secs, w[1].time_secs
+                    ));
+                }
+            }
+            for k in keyframe {
+                if let Some((j, v)) = k
+                    .angles_rad
+                    .iter()
+                    .chain(k.volts.iter())
+                    .find(|(_, v)| !v.is_finite())
+                {
+                    return Err(format!(
+                        "keyframe at {} s: {j} = {v} is not finite",
+                        k.time_secs
+                    ));
+                }
+            }
+        }
+        if let Motion::Free { range_fraction, .. } = &self.motion {
+            if !(*range_fraction > 0.0 && *range_fraction <= 1.0) {
+                return Err(format!("range_fraction {range_fraction} must be in (0, 1]"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The recorded run: one row per control period.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Trace {
+    /// Joint names.
+    pub joints: Vec<String>,
+    /// Time of each row (s).
+    pub time_secs: Vec<f64>,
+    /// Desired potentiometer readings (V).
+    pub q_desired_volts: Vec<Vec<f64>>,
+    /// Measured potentiometer readings (V).
+    pub q_volts: Vec<Vec<f64>>,
+    /// Measured pressure differences (V).
+    pub pressure_difference_volts: Vec<Vec<f64>>,
+    /// Commands u (V) of (5.3).
+    pub u_volts: Vec<Vec<f64>>,
+    /// True joint angles (rad), simulation only.
+    pub angles_rad: Vec<Vec<f64>>,
+    /// Whether the rod is held.
+    pub holding: Vec<bool>,
+    /// When the rod was grasped (s).
+    pub grasp_time_secs: Option<f64>,
+}
+
+/// The desired angles over time for `scenario` on `arm` (seeded for free motion).
+pub fn desired_trajectory(
+    scenario: &Scenario,
+    arm: &PneumaticArm,
+    seed: u64,
+) -> Result<Box<dyn Fn(f64) -> Vec<f64>>, SimError> {
+    let names = arm.joint_names().to_vec();
+    let start = arm.q.clone();
+    let index = |name: &str| {
+        names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| SimError::Config {
+                what: format!("scenario {:?}", scenario.name),
+                reason: format!("unknown joint {name:?}"),
+            })
+    };
+    match &scenario.motion {
+        Motion::Keyframes { keyframe } => {
+            let pots = arm.nominal_potentiometers().to_vec();
+            let mut current = start.clone();
+            let mut keys = vec![(0.0, start.clone())];
+            for k in keyframe {
+                for (name, angle) in &k.angles_rad {
+                    current[index(name)?] = *angle;
+                }
+                for (name, volts) in &k.volts {
+                    let j = index(name)?;
+                    current[j] = pots[j].value_of(*volts);
+                }
+                if k.time_secs <= 0.0 {
+                    keys[0].1 = current.clone();
+                } else {
+                    keys.push((k.time_secs, current.clone()));
+                }
+            }
+            let trajectory = KeyframeTrajectory::new(keys);
+            Ok(Box::new(move |t| trajectory.at(t)))
+        }
+        Motion::Free {
+            range_fraction,
+            hold,
+        } => {
+            let held: Vec<usize> = hold.iter().map(|h| index(h)).collect::<Result<_, _>>()?;
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f7a_1ec7);
+            let trajectory =
+                SmoothRandomTrajectory::new(arm.limits(), &start, *range_fraction, &mut rng);
+            Ok(Box::new(move |t| {
+                let mut q = trajectory.at(t);
+                for &j in &held {
+                    q[j] = start[j];
+                }
+                q
+            }))
+        }
+    }
+}
+
+/// Runs `scenario` on `arm` with the arm's configured PID gains, presenting `object` when the
+/// scenario says; `progress` is called with the fraction done after each control period.
+pub fn run_scenario(
+    arm: &mut PneumaticArm,
+    scenario: &Scenario,
+    object: Option<Rod>,
+    seed: u64,
+    mut progress: impl FnMut(f64),
+) -> Result<Trace, SimError> {
+    let desired = desired_trajectory(scenario, arm, seed)?;
+    let gains = arm.config().joint.iter().map(|j| j.pid).collect::<Vec<_>>();
+    // Gains in URDF joint order.
+    let gains: Vec<_> = arm
+        .joint_names()
+        .iter()
+        .map(|n| {
+            arm.config()
+                .joint
+                .iter()
+                .position(|j| &j.name == n)
+                .map(|i| gains[i])
+                .unwrap_or_default()
+        })
+        .collect();
+    let period = arm.control_period_secs();
+    let mut pid = CascadedPid::new(gains, period);
+    let pots = arm.nominal_potentiometers().to_vec();
+    let steps = (scenario.duration_secs / period).round() as usize;
+    let mut trace = Trace {
+        joints: arm.joint_names().to_vec(),
+        ..Trace::default()
+    };
+    let mut object = object;
+    for step in 0..steps {
+        let t = arm.time();
+        if let (Some(at), Some(_)) = (scenario.present_object_at_secs, &object) {
+            if t + 1e-9 >= at {
+                if let Some(rod) = object.take() {
+                    arm.present(rod);
+                }
+            }
+        }
+        let frame = arm.read_sensors();
+        let q_desired: Vec<f64> = desired(t)
+            .iter()
+            .zip(&pots)
+            .map(|(angle, pot)| pot.gain * angle + pot.offset)
+            .collect();
+        let d = frame.pressure_difference_volts();
+        let u = pid.step(&q_desired, &frame.q_volts, &d, None);
+        let (ext, flex): (Vec<f64>, Vec<f64>) = u.iter().map(|&u| valve_voltages(u)).unzip();
+        arm.write_valves(&ext, &flex)?;
+        trace.time_secs.push(t);
+        trace.q_desired_volts.push(q_desired);
+        trace.q_volts.push(frame.q_volts);
+        trace.pressure_difference_volts.push(d);
+        trace.u_volts.push(u);
+        trace.angles_rad.push(arm.q.clone());
+        let holding = arm.held().is_some();
+        if holding && trace.grasp_time_secs.is_none() {
+            trace.grasp_time_secs = Some(t);
+        }
+        trace.holding.push(holding);
+        arm.advance()?;
+        progress((step + 1) as f64 / steps as f64);
+    }
+    Ok(trace)
+}
+
+impl Trace {
+    /// Column of joint `j` in a per-row table.
+    pub fn column(rows: &[Vec<f64>], j: usize) -> Vec<f64> {
+        rows.iter().map(|r| r[j]).collect()
+    }
+
+    /// RMS tracking error per joint (V), over rows at or after `from_secs`.
+    pub fn rms_error(&self, from_secs: f64) -> Vec<f64> {
+        let n = self.joints.len();
+        let rows: Vec<usize> = (0..self.time_secs.len())
+            .filter(|&i| self.time_secs[i] >= from_secs)
+            .collect();
+        (0..n)
+            .map(|j| {
+                let s: f64 = rows
+                    .iter()
+                    .map(|&i| (self.q_desired_volts[i][j] - self.q_volts[i][j]).powi(2))
+                    .sum();
+                (s / rows.len().max(1) as f64).sqrt()
+            })
+            .collect()
+    }
+
+    /// Largest fall of joint `j`'s reading below its target in the `window_secs` after the
+    /// grasp (V); `None` without a grasp.
+    pub fn drop_after_grasp(&self, j: usize, window_secs: f64) -> Option<f64> {
+        let t0 = self.grasp_time_secs?;
+        self.time_secs
+            .iter()
+            .enumerate()
+            .filter(|(_, &t)| t >= t0 && t <= t0 + window_secs)
+            .map(|(i, _)| self.q_desired_volts[i][j] - self.q_volts[i][j])
+            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+    }
+}
