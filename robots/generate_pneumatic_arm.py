@@ -9,6 +9,9 @@ hand 0.140 m, 0.255 kg, 4.4e-4 (palm 0.155 kg + fingers and their linkage 0.10 k
 prolate ellipsoid of the same mass and length with the segment's radius (42 / 35 / 31 mm).
 The chest (what the torso joint moves) is a 6 kg ellipsoid 0.18 x 0.24 x 0.30 m.
 
+Viscous joint damping (URDF <dynamics damping>) is larger at the light distal joints, whose
+gears, tendons and bearings dominate their small inertia.
+
 Joints: torso_pitch; shoulder_flexion, shoulder_abduction, shoulder_rotation; elbow_flexion;
 forearm_rotation; wrist_flexion, wrist_deviation; hand_close (the fingers; closing grasps). All
 axes are +x / +y / +z; frames x forward, y left, z up, zero = arm hanging. Flexion of shoulder
@@ -77,13 +80,13 @@ def main():
     segment_link(out, "upper_arm")
     joint(out, "elbow_flexion", "upper_arm", "elbow_link", (0, 0, -0.242), "0 1 0", -2.4, 0.0, 0.02)
     out.append('  <link name="elbow_link"/>')
-    joint(out, "forearm_rotation", "elbow_link", "forearm", (0, 0, 0), "0 0 1", -1.3, 1.3, 0.01)
+    joint(out, "forearm_rotation", "elbow_link", "forearm", (0, 0, 0), "0 0 1", -1.3, 1.3, 0.05)
     segment_link(out, "forearm")
-    joint(out, "wrist_flexion", "forearm", "wrist_link", (0, 0, -0.190), "0 1 0", -1.0, 1.0, 0.01)
+    joint(out, "wrist_flexion", "forearm", "wrist_link", (0, 0, -0.190), "0 1 0", -1.0, 1.0, 0.05)
     out.append('  <link name="wrist_link"/>')
-    joint(out, "wrist_deviation", "wrist_link", "palm", (0, 0, 0), "1 0 0", -0.4, 0.4, 0.01)
+    joint(out, "wrist_deviation", "wrist_link", "palm", (0, 0, 0), "1 0 0", -0.4, 0.4, 0.05)
     segment_link(out, "palm")
-    joint(out, "hand_close", "palm", "fingers", (0, 0, -0.090), "1 0 0", 0.0, 1.4, 0.005)
+    joint(out, "hand_close", "palm", "fingers", (0, 0, -0.090), "1 0 0", 0.0, 1.4, 0.05)
     segment_link(out, "fingers")
     # The grasp frame: where a presented rod is held, its axis along the palm's y.
     out.append('  <joint name="grasp_fixed" type="fixed">')

@@ -75,7 +75,7 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.3" upper="1.3" effort="20" velocity="6"/>
-    <dynamics damping="0.01" friction="0"/>
+    <dynamics damping="0.05" friction="0"/>
   </joint>
   <link name="forearm">
     <inertial>
@@ -94,7 +94,7 @@
     <origin xyz="0 0 -0.19" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.0" upper="1.0" effort="20" velocity="6"/>
-    <dynamics damping="0.01" friction="0"/>
+    <dynamics damping="0.05" friction="0"/>
   </joint>
   <link name="wrist_link"/>
   <joint name="wrist_deviation" type="revolute">
@@ -103,7 +103,7 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-0.4" upper="0.4" effort="20" velocity="6"/>
-    <dynamics damping="0.01" friction="0"/>
+    <dynamics damping="0.05" friction="0"/>
   </joint>
   <link name="palm">
     <inertial>
@@ -122,7 +122,7 @@
     <origin xyz="0 0 -0.09" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="0.0" upper="1.4" effort="20" velocity="6"/>
-    <dynamics damping="0.005" friction="0"/>
+    <dynamics damping="0.05" friction="0"/>
   </joint>
   <link name="fingers">
     <inertial>

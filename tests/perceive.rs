@@ -7,5 +7,6 @@ mod perceive {
     mod dynamics_properties;
     mod pinocchio_golden;
     mod pneumatics;
+    mod sim;
     mod urdf_errors;
 }

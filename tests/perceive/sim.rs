@@ -1,0 +1,275 @@
+//! The simulated pneumatic arm under the baseline PID: it reaches and holds the horizontal
+//! pose, heavier rods make the elbow drop more, a step response settles, runs are
+//! bit-identical per seed, and bad configurations or a diverging run are clear errors.
+
+use std::path::Path;
+
+use perceive::sim::{rod, run_scenario, ArmConfig, PneumaticArm, Robot, Scenario, SimError};
+
+use super::common::repo_path;
+
+fn arm_config() -> ArmConfig {
+    ArmConfig::load(&repo_path("robots/pneumatic_arm.toml")).unwrap()
+}
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(&repo_path(&format!("scenarios/{name}.toml"))).unwrap()
+}
+
+fn joint(arm: &PneumaticArm, name: &str) -> usize {
+    arm.joint_names().iter().position(|n| n == name).unwrap()
+}
+
+#[test]
+fn pid_raises_the_arm_to_horizontal_and_holds_it() {
+    let mut arm = PneumaticArm::new(arm_config(), 1).unwrap();
+    let s = scenario("mounoud_bower");
+    let trace = run_scenario(&mut arm, &s, None, 1, |_| {}).unwrap();
+    let shoulder = joint(&arm, "shoulder_flexion");
+    let elbow = joint(&arm, "elbow_flexion");
+    // Between 6 and 8 s (after the 4 s rise, before the grasp) the arm holds the pose.
+    for (i, &t) in trace.time_secs.iter().enumerate() {
+        if (6.0..8.0).contains(&t) {
+            let angle = trace.angles_rad[i][shoulder];
+            assert!(
+                (angle + std::f64::consts::FRAC_PI_2).abs() < 0.08,
+                "t {t}: shoulder {angle}"
+            );
+            let q = trace.q_volts[i][elbow];
+            assert!((q - 1.4).abs() < 0.08, "t {t}: elbow reading {q} V");
+        }
+    }
+    // No object presented, so none is held.
+    assert!(trace.grasp_time_secs.is_none());
+}
+
+#[test]
+fn heavier_rod_makes_the_elbow_drop_more_under_pid() {
+    let drop = |label: &str| {
+        let mut arm = PneumaticArm::new(arm_config(), 2).unwrap();
+        let trace =
+            run_scenario(&mut arm, &scenario("mounoud_bower"), rod(label), 2, |_| {}).unwrap();
+        let t = trace.grasp_time_secs.expect("the hand closes on the rod");
+        assert!((8.5..9.5).contains(&t), "grasp at {t} s");
+        trace
+            .drop_after_grasp(joint(&arm, "elbow_flexion"), 0.5)
+            .unwrap()
+    };
+    let (light, heavy) = (drop("1"), drop("3"));
+    assert!(
+        heavy > light + 0.05,
+        "rod 3 drop {heavy} V vs rod 1 {light} V"
+    );
+}
+
+#[test]
+fn elbow_step_response_settles() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("step.toml");
+    std::fs::write(
+        &path,
+        r#"
+name = "elbow-step"
+duration_secs = 4.0
+[motion]
+kind = "keyframes"
+[[motion.keyframe]]
+time_secs = 0.5
+volts = { elbow_flexion = 1.3 }
+[[motion.keyframe]]
+time_secs = 0.51
+volts = { elbow_flexion = 2.3 }
+"#,
+    )
+    .unwrap();
+    let s = Scenario::load(&path).unwrap();
+    let mut arm = PneumaticArm::new(arm_config(), 3).unwrap();
+    let trace = run_scenario(&mut arm, &s, None, 3, |_| {}).unwrap();
+    let elbow = joint(&arm, "elbow_flexion");
+    let q: Vec<(f64, f64)> = trace
+        .time_secs
+        .iter()
+        .zip(&trace.q_volts)
+        .map(|(&t, row)| (t, row[elbow]))
+        .collect();
+    let rise = q
+        .iter()
+        .find(|(t, v)| *t > 0.5 && *v > 1.3 + 0.9 * 1.0)
+        .map(|(t, _)| t - 0.5);
+    let rise = rise.expect("reaches 90 % of the step");
+    assert!(rise < 1.0, "rise time {rise} s");
+    let peak = q.iter().map(|(_, v)| *v).fold(f64::MIN, f64::max);
+    assert!(peak < 2.3 + 0.3, "overshoot to {peak} V");
+    let settled: Vec<f64> = q
+        .iter()
+        .filter(|(t, _)| *t > 3.0)
+        .map(|(_, v)| *v)
+        .collect();
+    let mean = settled.iter().sum::<f64>() / settled.len() as f64;
+    assert!((mean - 2.3).abs() < 0.05, "settles at {mean} V");
+}
+
+#[test]
+fn same_seed_same_trajectory_other_seed_differs() {
+    let run = |seed| {
+        let mut arm = PneumaticArm::new(arm_config(), seed).unwrap();
+        run_scenario(&mut arm, &scenario("mounoud_bower"), rod("2"), seed, |_| {}).unwrap()
+    };
+    let a = run(7);
+    let b = run(7);
+    assert_eq!(a, b);
+    let bits = |t: &perceive::sim::Trace| -> Vec<u64> {
+        t.angles_rad.iter().flatten().map(|v| v.to_bits()).collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert_ne!(a.q_volts, run(8).q_volts);
+}
+
+fn config_error(edit: impl Fn(&str) -> String) -> String {
+    let text = std::fs::read_to_string(repo_path("robots/pneumatic_arm.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("arm.toml");
+    let edited = edit(&text).replace(
+        "urdf = \"pneumatic_arm.urdf\"",
+        &format!(
+            "urdf = {:?}",
+            repo_path("robots/pneumatic_arm.urdf").display().to_string()
+        ),
+    );
+    std::fs::write(&path, edited).unwrap();
+    match ArmConfig::load(&path).and_then(|c| PneumaticArm::new(c, 0)) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn invalid_configurations_are_clear_errors() {
+    let e = config_error(|t| t.replacen("bore_m = 0.025", "bore_m = -0.025", 1));
+    assert!(
+        e.contains("torso_pitch") && e.contains("bore_m = -0.025"),
+        "{e}"
+    );
+    let e = config_error(|t| t.replace("supply_pa = 701325.0", "supply_pa = 90000.0"));
+    assert!(e.contains("supply_pa") && e.contains("atmospheric"), "{e}");
+    let e = config_error(|t| t.replace("physics_hz = 1000.0", "physics_hz = 100.0"));
+    assert!(e.contains("physics_hz") && e.contains("stable"), "{e}");
+    let e = config_error(|t| t.replace("control_hz = 100.0", "control_hz = 300.0"));
+    assert!(e.contains("whole multiple"), "{e}");
+    let e = config_error(|t| t.replace("pot_gain = 0.95", "pot_gain = -0.95"));
+    assert!(e.contains("pot_gain") && e.contains("moment arm"), "{e}");
+    let e = config_error(|t| t.replace("seal_friction = true", "seal_friction = true\nbogus = 1"));
+    assert!(e.contains("arm.toml") && e.contains("bogus"), "{e}");
+    let e = config_error(|t| {
+        let i = t.find("[[joint]]\nname = \"hand_close\"").unwrap();
+        t[..i].to_string()
+    });
+    assert!(
+        e.contains("hand_close") && e.contains("no [[joint]] entry"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_valve_commands_are_refused() {
+    let mut arm = PneumaticArm::new(arm_config(), 0).unwrap();
+    let n = arm.joint_names().len();
+    assert!(matches!(
+        arm.write_valves(&vec![5.0; n - 1], &vec![5.0; n]),
+        Err(SimError::Command { .. })
+    ));
+    let mut bad = vec![5.0; n];
+    bad[2] = f64::NAN;
+    let e = arm
+        .write_valves(&bad, &vec![5.0; n])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shoulder_abduction") && e.contains("NaN"), "{e}");
+}
+
+#[test]
+fn a_blow_up_stops_the_run_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo_path("robots/pneumatic_arm.toml")).unwrap();
+    let arm = dir.path().join("arm.toml");
+    std::fs::write(
+        &arm,
+        text.replace(
+            "max_joint_speed_rad_s = 40.0",
+            "max_joint_speed_rad_s = 0.05",
+        )
+        .replace(
+            "urdf = \"pneumatic_arm.urdf\"",
+            &format!(
+                "urdf = {:?}",
+                repo_path("robots/pneumatic_arm.urdf").display().to_string()
+            ),
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("report");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_perceive"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "sim",
+            "--scenario",
+            "scenarios/mounoud_bower.toml",
+            "--object",
+            "3",
+            "--arm",
+        ])
+        .arg(&arm)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!status.status.success());
+    let err = String::from_utf8_lossy(&status.stderr);
+    assert!(
+        err.contains("blew up") && err.contains("rate beyond"),
+        "{err}"
+    );
+    assert!(!Path::new(&out).exists(), "no report after a blow-up");
+}
+
+#[test]
+fn sim_command_writes_a_deterministic_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |sub: &str| {
+        let out = dir.path().join(sub);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_perceive"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args([
+                "sim",
+                "--scenario",
+                "scenarios/mounoud_bower.toml",
+                "--object",
+                "decoy",
+                "--seed",
+                "4",
+                "-o",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (
+            std::fs::read(out.join("trace.csv")).unwrap(),
+            std::fs::read(out.join("elbow.svg")).unwrap(),
+        )
+    };
+    assert_eq!(run("a"), run("b"));
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_perceive"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "sim",
+            "--scenario",
+            "scenarios/mounoud_bower.toml",
+            "--object",
+            "7",
+        ])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--object \"7\""));
+}
