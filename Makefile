@@ -54,10 +54,10 @@ golden: $(PY_PIN)
 	mv tests/fixtures/pinocchio/human_arm_7dof.json.tmp tests/fixtures/pinocchio/human_arm_7dof.json
 
 peers: deps-bench $(PY_PIN)
-	bash benches/peers/run_pinocchio.sh $(PY_PIN) $(TARGET_DIR)/peers
+	bash benches/peers/run_peers.sh $(PY_PIN) $(TARGET_DIR)/peers
 
 bench: deps peers
-	PERCEIVE_PEER_DIR=$(TARGET_DIR)/peers $(CARGO) bench --bench dynamics
+	PERCEIVE_PEER_DIR=$(TARGET_DIR)/peers $(CARGO) bench --bench dynamics --bench sim
 
 clean:
 	$(CARGO) clean

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Builds and runs the native Pinocchio peer on the URDFs that `cargo bench --bench dynamics`
+# Builds and runs the peers: native Pinocchio on the URDFs that `cargo bench --bench dynamics`
 # times: robots/human_arm_7dof.urdf and benches/fixtures/pinocchio_peer_arm.urdf.
-# usage: bash benches/peers/run_pinocchio.sh PYTHON_WITH_PIN OUTDIR
+# usage: bash benches/peers/run_peers.sh PYTHON_WITH_PIN OUTDIR
 # Writes OUTDIR/pinocchio_<model>.json (read by the bench).
 # Needs g++ and Eigen headers (Debian libeigen3-dev; `make bench` installs it).
 set -euo pipefail
@@ -27,3 +27,7 @@ for urdf in robots/human_arm_7dof.urdf benches/fixtures/pinocchio_peer_arm.urdf;
   mv "$OUT/pinocchio_$name.json.tmp" "$OUT/pinocchio_$name.json"
   cat "$OUT/pinocchio_$name.json"
 done
+# MuJoCo steps the shared peer's arm (the twin of benches/fixtures/pinocchio_peer_arm.urdf).
+"$PY" "$here/mujoco_step.py" > "$OUT/mujoco_step.json.tmp"
+mv "$OUT/mujoco_step.json.tmp" "$OUT/mujoco_step.json"
+cat "$OUT/mujoco_step.json"
