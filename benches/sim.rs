@@ -74,6 +74,18 @@ fn bench_sim(c: &mut Criterion) {
             black_box(q[0])
         })
     });
+    // The same 9-DoF arm as a rapier multibody (torques only, no pneumatics): why the arm's
+    // joints are integrated with the articulated-body code.
+    let rapier_model = perceive::sim::rapier_arm::with_minimum_inertia(arm.model(), 0.02, 2e-6);
+    let mut rapier =
+        perceive::sim::rapier_arm::RapierArm::new(&rapier_model, 1e-3).expect("rapier arm");
+    let torques = vec![0.1; rapier_model.dof()];
+    group.bench_function("rapier_multibody_step_pneumatic_arm", |b| {
+        b.iter(|| {
+            rapier.step(&torques);
+            black_box(rapier.joint_state().0[0])
+        })
+    });
     group.finish();
 }
 
@@ -113,6 +125,9 @@ fn main() {
     }
     if let Some(step) = median_us("physics_step") {
         println!("pneumatic arm physics step alone: {step:.2} µs");
+    }
+    if let Some(step) = median_us("rapier_multibody_step_pneumatic_arm") {
+        println!("the same arm's rapier multibody step (rigid only): {step:.2} µs");
     }
     match (median_us("rigid_step_peer_arm"), mj) {
         (Some(ours), Some(theirs)) => println!(

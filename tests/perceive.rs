@@ -7,6 +7,7 @@ mod perceive {
     mod dynamics_properties;
     mod pinocchio_golden;
     mod pneumatics;
+    mod rapier_mirror;
     mod sim;
     mod urdf_errors;
 }

@@ -451,3 +451,21 @@ impl Robot for PneumaticArm {
         Ok(())
     }
 }
+
+/// One semi-implicit Euler step of the rigid-body dynamics under joint torques `tau`:
+/// `θ̇ += h ABA(θ, θ̇, τ)`, `θ += h θ̇` (the arm's integrator without the implicit damping).
+pub fn semi_implicit_euler_step(
+    model: &Model,
+    data: &mut Data,
+    q: &mut [f64],
+    qd: &mut [f64],
+    tau: &[f64],
+    h: f64,
+) -> Result<(), SimError> {
+    let qdd = crate::dynamics::aba(model, data, q, qd, tau)?;
+    for j in 0..q.len() {
+        qd[j] += h * qdd[j];
+        q[j] += h * qd[j];
+    }
+    Ok(())
+}

@@ -19,6 +19,7 @@ pub mod arm;
 pub mod config;
 pub mod effects;
 pub mod objects;
+pub mod rapier_arm;
 pub mod robot;
 pub mod scenario;
 pub mod sensors;
