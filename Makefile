@@ -43,6 +43,12 @@ demo: deps
 	$(CARGO) build --release
 	$(TARGET_DIR)/release/perceive inspect robot robots/human_arm_7dof.urdf
 	$(TARGET_DIR)/release/perceive identify --urdf robots/human_arm_7dof.urdf --trials 6 --seed 1 -o reports/identify
+	$(TARGET_DIR)/release/perceive inspect robot robots/pneumatic_arm.urdf
+	for rod in 1 3 decoy 4; do \
+	  $(TARGET_DIR)/release/perceive sim --scenario scenarios/mounoud_bower.toml --object $$rod --trials 8 -o reports/sim/mounoud_bower_rod_$$rod || exit 1; \
+	done
+	$(TARGET_DIR)/release/perceive sim --scenario scenarios/elbow_step.toml -o reports/sim/elbow_step
+	$(TARGET_DIR)/release/perceive sim --scenario scenarios/free_120s.toml -o reports/sim/free_120s
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):

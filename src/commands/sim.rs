@@ -31,6 +31,10 @@ pub struct SimArgs {
     /// Output directory.
     #[arg(short, long, default_value = "reports/sim")]
     pub out: PathBuf,
+    /// Run this many trials (seeds `seed`, `seed + 1`, ...) in parallel across cores and add a
+    /// table of their results; the plot and trace are the first trial's.
+    #[arg(long, default_value_t = 1)]
+    pub trials: u64,
 }
 
 /// Runs the subcommand.
@@ -46,6 +50,9 @@ pub fn run(args: SimArgs) -> Result<()> {
     let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
     let mut arm = PneumaticArm::new(config, args.seed)
         .with_context(|| format!("building the arm of {}", args.arm.display()))?;
+    if args.trials == 0 {
+        bail!("--trials must be at least 1");
+    }
     let bar = ProgressBar::new(1000);
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ETA {eta}")
@@ -59,6 +66,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     .with_context(|| format!("running scenario {:?}", scenario.name))?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
+    let extra = run_more_trials(&args, &scenario, object.as_ref())?;
     let elbow = trace
         .joints
         .iter()
@@ -74,7 +82,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     );
     let _ = writeln!(
         md,
-        "{}. Object: {}. Seed {}. {:.1} s simulated in {:.2} s ({:.0}× real time), cascaded PID (5.6)-(5.8).\n",
+        "{}. Object: {}. Seed {}. {:.1} s simulated under the cascaded PID (5.6)-(5.8).\n",
         scenario.description,
         object.as_ref().map_or("none".to_string(), |r| format!(
             "rod {} ({:.1} cm, {:.0} g)",
@@ -84,8 +92,6 @@ pub fn run(args: SimArgs) -> Result<()> {
         )),
         args.seed,
         scenario.duration_secs,
-        wall,
-        scenario.duration_secs / wall.max(1e-9)
     );
     if let Some(t) = trace.grasp_time_secs {
         let _ = writeln!(
@@ -97,6 +103,29 @@ pub fn run(args: SimArgs) -> Result<()> {
     let _ = writeln!(md, "| joint | RMS tracking error (V) |\n|---|---|");
     for (j, name) in trace.joints.iter().enumerate() {
         let _ = writeln!(md, "| {name} | {:.4} |", rms[j]);
+    }
+    if !extra.is_empty() {
+        let all: Vec<(u64, Option<f64>, f64)> =
+            std::iter::once((args.seed, drop, rms.iter().sum::<f64>() / rms.len() as f64))
+                .chain(extra.iter().copied())
+                .collect();
+        let _ = writeln!(
+            md,
+            "\n{} trials (run in parallel):\n\n| seed | elbow drop after grasp (V) | mean RMS error (V) |\n|---|---|---|",
+            all.len()
+        );
+        for (seed, d, e) in &all {
+            let d = d.map_or("—".to_string(), |d| format!("{d:.3}"));
+            let _ = writeln!(md, "| {seed} | {d} | {e:.4} |");
+        }
+        let drops: Vec<f64> = all.iter().filter_map(|t| t.1).collect();
+        if !drops.is_empty() {
+            let mean = drops.iter().sum::<f64>() / drops.len() as f64;
+            let sd = (drops.iter().map(|d| (d - mean).powi(2)).sum::<f64>()
+                / (drops.len().max(2) - 1) as f64)
+                .sqrt();
+            let _ = writeln!(md, "\nElbow drop: {mean:.3} ± {sd:.3} V (mean ± sd).");
+        }
     }
     let _ = writeln!(md, "\n![elbow potentiometer](elbow.svg)");
     if trace
@@ -147,8 +176,46 @@ pub fn run(args: SimArgs) -> Result<()> {
     )?;
     write_atomic(&args.out.join("summary.md"), md.as_bytes())?;
     print!("{md}");
-    println!("\nwrote {}", args.out.join("summary.md").display());
+    println!(
+        "\nfirst trial: {:.1} s simulated in {:.2} s ({:.0}× real time)",
+        scenario.duration_secs,
+        wall,
+        scenario.duration_secs / wall.max(1e-9)
+    );
+    println!("wrote {}", args.out.join("summary.md").display());
     Ok(())
+}
+
+/// Trials 2..N of `--trials`, in parallel: (seed, elbow drop, mean RMS error).
+fn run_more_trials(
+    args: &SimArgs,
+    scenario: &Scenario,
+    object: Option<&perceive::sim::Rod>,
+) -> Result<Vec<(u64, Option<f64>, f64)>> {
+    use rayon::prelude::*;
+    let config = ArmConfig::load(&args.arm)?;
+    let seeds: Vec<u64> = (1..args.trials)
+        .map(|k| args.seed.wrapping_add(k))
+        .collect();
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let mut arm = PneumaticArm::new(config.clone(), seed)?;
+            let trace = run_scenario(&mut arm, scenario, object.cloned(), seed, |_| {})
+                .with_context(|| format!("trial with seed {seed}"))?;
+            let elbow = trace
+                .joints
+                .iter()
+                .position(|j| j == "elbow_flexion")
+                .unwrap_or(0);
+            let rms = trace.rms_error(0.0);
+            Ok((
+                seed,
+                trace.drop_after_grasp(elbow, 0.5),
+                rms.iter().sum::<f64>() / rms.len().max(1) as f64,
+            ))
+        })
+        .collect()
 }
 
 fn plot_joint(trace: &Trace, j: usize) -> Result<String> {

@@ -247,15 +247,21 @@ fn sim_command_writes_a_deterministic_report() {
                 "decoy",
                 "--seed",
                 "4",
+                "--trials",
+                "3",
                 "-o",
             ])
             .arg(&out)
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+        assert!(summary.contains("3 trials (run in parallel)"), "{summary}");
         (
             std::fs::read(out.join("trace.csv")).unwrap(),
             std::fs::read(out.join("elbow.svg")).unwrap(),
+            summary,
+            std::fs::read(out.join("results.json")).unwrap(),
         )
     };
     assert_eq!(run("a"), run("b"));
