@@ -279,3 +279,21 @@ fn sim_command_writes_a_deterministic_report() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--object \"7\""));
 }
+
+#[test]
+fn the_38_joint_preset_builds_and_holds_still() {
+    let config = ArmConfig::load(&repo_path("robots/pneumatic_humanoid_38.toml")).unwrap();
+    let mut arm = PneumaticArm::new(config, 0).unwrap();
+    assert_eq!(arm.joint_names().len(), 38, "the seed's 38 potentiometers");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("hold.toml");
+    std::fs::write(
+        &path,
+        "name = \"hold\"\nduration_secs = 2.0\n[motion]\nkind = \"keyframes\"\n[[motion.keyframe]]\ntime_secs = 0.0\n",
+    )
+    .unwrap();
+    let trace = run_scenario(&mut arm, &Scenario::load(&path).unwrap(), None, 0, |_| {}).unwrap();
+    assert_eq!(trace.q_volts[0].len(), 38);
+    let rms = trace.rms_error(1.0);
+    assert!(rms.iter().all(|e| *e < 0.5), "holding errors {rms:?}");
+}
