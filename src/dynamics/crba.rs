@@ -52,14 +52,14 @@ fn composite_rigid_body(model: &Model, data: &mut Data) {
     for i in (0..model.dof()).rev() {
         let joint = &model.joints[i];
         let axis = &joint.axis;
-        let ic = data.composite[i];
+        let ic = &data.composite[i];
         // F = I_c S with S = (u, 0): moment I_o u, force u × h.
         let mut moment = axis.mul_by(&ic.rotational);
         let mut force = axis.cross(&ic.first_moment);
         data.mass_matrix[(i, i)] = axis.dot(&moment);
         let mut j = i;
         while let Some(p) = model.joints[j].parent {
-            let (n, f) = data.local[j].force_to_parent(&moment, &force);
+            let (n, f) = force_up(model, data, j, &moment, &force);
             moment = n;
             force = f;
             let value = model.joints[p].axis.dot(&moment);
@@ -68,12 +68,47 @@ fn composite_rigid_body(model: &Model, data: &mut Data) {
             j = p;
         }
         if let Some(p) = joint.parent {
-            let up = ic.to_parent(&data.local[i]);
-            data.composite[p] = data.composite[p].add(&up);
+            let up = if aligned(joint) {
+                let (s, c) = data.sin_cos[i];
+                ic.to_parent_about_axis(&joint.axis, s, c, &joint.parent_from_joint.translation)
+            } else {
+                ic.to_parent(&data.local[i])
+            };
+            let parent = &mut data.composite[p];
+            parent.mass += up.mass;
+            parent.first_moment += up.first_moment;
+            parent.rotational += up.rotational;
         }
     }
     // Entries between joints on different branches are zero.
     zero_unrelated(model, &mut data.mass_matrix);
+}
+
+/// Whether joint `j`'s placement is `translation ∘ rotation about a coordinate axis`, for which
+/// the sparse rotation helpers apply.
+#[inline]
+fn aligned(joint: &super::model::Joint) -> bool {
+    joint.placement_is_translation && !matches!(joint.axis, super::spatial::JointAxis::General(_))
+}
+
+/// A force of body `j` in its parent's frame.
+#[inline]
+fn force_up(
+    model: &Model,
+    data: &Data,
+    j: usize,
+    moment: &nalgebra::Vector3<f64>,
+    force: &nalgebra::Vector3<f64>,
+) -> (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>) {
+    let joint = &model.joints[j];
+    if aligned(joint) {
+        let (s, c) = data.sin_cos[j];
+        let f = joint.axis.rotate(s, c, force);
+        let n = joint.axis.rotate(s, c, moment) + joint.parent_from_joint.translation.cross(&f);
+        (n, f)
+    } else {
+        data.local[j].force_to_parent(moment, force)
+    }
 }
 
 fn zero_unrelated(model: &Model, m: &mut DMatrix<f64>) {

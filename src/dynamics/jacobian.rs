@@ -21,7 +21,7 @@ pub fn frame_jacobian<'d>(
     }
     forward_kinematics(model, data, q)?;
     let point = frame_placement(model, data, frame).translation;
-    data.jacobian.fill(0.0);
+    data.jacobian.as_mut_slice().fill(0.0);
     if let Some(body) = model.frames[frame].body {
         for k in model.ancestors(body) {
             let (axis, origin) = joint_axis_in_world(model, data, k);

@@ -233,6 +233,8 @@ pub struct Data {
     pub(crate) u_scalar: Vec<f64>,
     pub(crate) c_ang: Vec<Vector3<f64>>,
     pub(crate) c_lin: Vec<Vector3<f64>>,
+    /// `(sin θ, cos θ)` of each joint at the last placement pass.
+    pub(crate) sin_cos: Vec<(f64, f64)>,
     /// Joint axes in world coordinates (regressor scratch).
     pub(crate) axis_world: Vec<Vector3<f64>>,
     /// Joint torques of the last inverse-dynamics call (N·m).
@@ -270,6 +272,7 @@ impl Data {
             c_ang: v.clone(),
             c_lin: v.clone(),
             axis_world: v,
+            sin_cos: vec![(0.0, 1.0); n],
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
             mass_matrix: DMatrix::zeros(n, n),
@@ -289,8 +292,10 @@ impl Data {
 pub(crate) fn joint_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for (i, joint) in model.joints.iter().enumerate() {
         let placement = &joint.parent_from_joint;
+        let (s, c) = q[i].sin_cos();
+        data.sin_cos[i] = (s, c);
         let rotation = if joint.placement_is_translation {
-            joint.axis.rotation(q[i])
+            joint.axis.rotation_from(s, c)
         } else {
             joint.axis.post_rotate(&placement.rotation, q[i])
         };

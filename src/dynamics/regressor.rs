@@ -31,7 +31,7 @@ pub fn joint_torque_regressor<'d>(
     joint_placements(model, data, q);
     forward_pass(model, data, qd, qdd, true);
     update_world_placements(model, data);
-    data.regressor.fill(0.0);
+    data.regressor.as_mut_slice().fill(0.0);
     let n = model.dof();
     let rows = n;
     // Joint axes in world coordinates, once per joint.

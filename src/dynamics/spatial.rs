@@ -77,6 +77,12 @@ impl JointAxis {
     #[inline]
     pub fn rotation(&self, angle: f64) -> Matrix3<f64> {
         let (s, c) = angle.sin_cos();
+        self.rotation_from(s, c)
+    }
+
+    /// [`JointAxis::rotation`] from `(sin θ, cos θ)`.
+    #[inline]
+    pub fn rotation_from(&self, s: f64, c: f64) -> Matrix3<f64> {
         match self {
             JointAxis::X => Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
             JointAxis::Y => Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
@@ -142,6 +148,36 @@ impl JointAxis {
             JointAxis::Z => Vector3::new(-v.y, v.x, 0.0),
             JointAxis::General(a) => a.cross(v),
         }
+    }
+
+    /// `exp([u θ]×) v` from `(sin θ, cos θ)`: 4 multiplications for a coordinate axis.
+    #[inline]
+    pub fn rotate(&self, s: f64, c: f64, v: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            JointAxis::X => Vector3::new(v.x, c * v.y - s * v.z, s * v.y + c * v.z),
+            JointAxis::Y => Vector3::new(c * v.x + s * v.z, v.y, c * v.z - s * v.x),
+            JointAxis::Z => Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z),
+            JointAxis::General(_) => self.rotation(s.atan2(c)) * v,
+        }
+    }
+
+    /// `R m Rᵀ` with `R = exp([u θ]×)`, column by column (24 multiplications for a coordinate
+    /// axis instead of 54).
+    #[inline]
+    pub fn sandwich(&self, s: f64, c: f64, m: &Matrix3<f64>) -> Matrix3<f64> {
+        let rm = Matrix3::from_columns(&[
+            self.rotate(s, c, &m.column(0).into_owned()),
+            self.rotate(s, c, &m.column(1).into_owned()),
+            self.rotate(s, c, &m.column(2).into_owned()),
+        ]);
+        // (R m) Rᵀ = (R (R m)ᵀ)ᵀ
+        let t = rm.transpose();
+        Matrix3::from_columns(&[
+            self.rotate(s, c, &t.column(0).into_owned()),
+            self.rotate(s, c, &t.column(1).into_owned()),
+            self.rotate(s, c, &t.column(2).into_owned()),
+        ])
+        .transpose()
     }
 
     /// `m · exp([u θ]×)`: a fixed rotation followed by the joint rotation, computed column-wise
@@ -304,12 +340,33 @@ impl RigidInertia {
     #[inline]
     pub fn to_parent(&self, parent_from_child: &Transform) -> RigidInertia {
         let r = &parent_from_child.rotation;
-        let p = &parent_from_child.translation;
         let rh = r * self.first_moment;
+        let rot = r * self.rotational * r.transpose();
+        self.shifted(rot, rh, &parent_from_child.translation)
+    }
+
+    /// [`RigidInertia::to_parent`] for a pure joint rotation `exp([u θ]×)` followed by the
+    /// translation `p` (joint placements without rotation), from `(sin θ, cos θ)`.
+    #[inline]
+    pub fn to_parent_about_axis(
+        &self,
+        axis: &JointAxis,
+        s: f64,
+        c: f64,
+        p: &Vector3<f64>,
+    ) -> RigidInertia {
+        let rh = axis.rotate(s, c, &self.first_moment);
+        let rot = axis.sandwich(s, c, &self.rotational);
+        self.shifted(rot, rh, p)
+    }
+
+    /// The parallel-axis shift by `p` of an inertia already rotated into the parent's axes
+    /// (`rot = R I Rᵀ`, `rh = R h`).
+    #[inline]
+    fn shifted(&self, mut rot: Matrix3<f64>, rh: Vector3<f64>, p: &Vector3<f64>) -> RigidInertia {
         let m = self.mass;
         // Σ m (|r|² E − r rᵀ) with r = p + R x, expanded (parallel axes, seed 4.7):
         let p_dot = p.dot(&rh);
-        let mut rot = r * self.rotational * r.transpose();
         let pp = p.dot(p);
         rot += Matrix3::identity() * (m * pp + 2.0 * p_dot);
         rot -= p * p.transpose() * m + p * rh.transpose() + rh * p.transpose();
@@ -488,6 +545,37 @@ mod tests {
             assert_eq!(axis.mul_by(&m), m * a);
             assert_eq!(axis.cross(&v), a.cross(&v));
         }
+    }
+
+    #[test]
+    fn axis_rotations_and_sandwiches_equal_the_products() {
+        let m = rotation_from_rpy(0.3, -0.7, 1.9)
+            * Matrix3::new(1.0, 2.0, 3.0, 0.5, -1.0, 2.0, 0.1, 0.2, 0.3);
+        let v = Vector3::new(0.3, -1.2, 0.7);
+        let (s, c) = 0.45f64.sin_cos();
+        for axis in [JointAxis::X, JointAxis::Y, JointAxis::Z] {
+            let r = axis.rotation(0.45);
+            assert_relative_eq!(axis.rotate(s, c, &v), r * v, epsilon = 1e-14);
+            assert_relative_eq!(
+                axis.sandwich(s, c, &m),
+                r * m * r.transpose(),
+                epsilon = 1e-13
+            );
+        }
+        let body = RigidInertia::from_com(
+            1.3,
+            Vector3::new(0.1, -0.2, 0.05),
+            Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.01),
+        );
+        let p = Vector3::new(0.1, 0.0, -0.3);
+        let x = Transform {
+            rotation: JointAxis::Y.rotation(0.45),
+            translation: p,
+        };
+        let a = body.to_parent(&x);
+        let b = body.to_parent_about_axis(&JointAxis::Y, s, c, &p);
+        assert_relative_eq!(a.rotational, b.rotational, epsilon = 1e-14);
+        assert_relative_eq!(a.first_moment, b.first_moment, epsilon = 1e-14);
     }
 
     #[test]

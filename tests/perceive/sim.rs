@@ -297,3 +297,78 @@ fn the_38_joint_preset_builds_and_holds_still() {
     let rms = trace.rms_error(1.0);
     assert!(rms.iter().all(|e| *e < 0.5), "holding errors {rms:?}");
 }
+
+#[test]
+fn opening_the_hand_releases_the_rod() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("release.toml");
+    std::fs::write(
+        &path,
+        r#"
+name = "grasp-and-release"
+duration_secs = 5.0
+present_object_at_secs = 0.5
+[motion]
+kind = "keyframes"
+[[motion.keyframe]]
+time_secs = 1.0
+angles_rad = { hand_close = 0.1 }
+[[motion.keyframe]]
+time_secs = 1.6
+angles_rad = { hand_close = 1.35 }
+[[motion.keyframe]]
+time_secs = 3.0
+angles_rad = { hand_close = 1.35 }
+[[motion.keyframe]]
+time_secs = 3.6
+angles_rad = { hand_close = 0.1 }
+"#,
+    )
+    .unwrap();
+    let mut arm = PneumaticArm::new(arm_config(), 5).unwrap();
+    let trace = run_scenario(
+        &mut arm,
+        &Scenario::load(&path).unwrap(),
+        rod("4"),
+        5,
+        |_| {},
+    )
+    .unwrap();
+    let held_at = |t: f64| {
+        let i = trace.time_secs.iter().position(|&x| x >= t).unwrap();
+        trace.holding[i]
+    };
+    assert!(!held_at(1.0), "not held before the hand closes");
+    assert!(held_at(2.8), "held while closed");
+    assert!(!held_at(4.9), "released once the hand opens");
+    assert!(arm.held().is_none());
+}
+
+#[test]
+fn unmodelled_effects_are_switchable_and_matter() {
+    let run = |switch: &dyn Fn(&mut ArmConfig)| {
+        let mut config = arm_config();
+        switch(&mut config);
+        let mut arm = PneumaticArm::new(config, 9).unwrap();
+        run_scenario(&mut arm, &scenario("elbow_step"), None, 9, |_| {}).unwrap()
+    };
+    let all = run(&|_| {});
+    let angles = |t: &perceive::sim::Trace| t.angles_rad.clone();
+    for (name, switch) in [
+        (
+            "seal friction",
+            &(|c: &mut ArmConfig| c.effects.seal_friction = false) as &dyn Fn(&mut ArmConfig),
+        ),
+        ("hoses", &|c: &mut ArmConfig| c.effects.hoses = false),
+        ("calibration offsets", &|c: &mut ArmConfig| {
+            c.effects.calibration_offsets = false
+        }),
+    ] {
+        let off = run(switch);
+        assert_ne!(
+            angles(&all),
+            angles(&off),
+            "switching off {name} changed nothing"
+        );
+    }
+}
