@@ -372,3 +372,58 @@ fn unmodelled_effects_are_switchable_and_matter() {
         );
     }
 }
+
+#[test]
+fn malformed_scenarios_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("not_toml", "this is = = not toml", "not_toml.toml"),
+        (
+            "times",
+            "name = \"x\"\nduration_secs = 3.0\n[motion]\nkind = \"keyframes\"\n[[motion.keyframe]]\ntime_secs = 2.0\n[[motion.keyframe]]\ntime_secs = 1.0\n",
+            "keyframe times must increase",
+        ),
+        (
+            "nan",
+            "name = \"x\"\nduration_secs = 3.0\n[motion]\nkind = \"keyframes\"\n[[motion.keyframe]]\ntime_secs = 1.0\nangles_rad = { elbow_flexion = nan }\n",
+            "not finite",
+        ),
+        (
+            "duration",
+            "name = \"x\"\nduration_secs = -1.0\n[motion]\nkind = \"free\"\n",
+            "duration_secs -1",
+        ),
+        (
+            "kind",
+            "name = \"x\"\nduration_secs = 1.0\n[motion]\nkind = \"teleport\"\n",
+            "teleport",
+        ),
+        (
+            "fraction",
+            "name = \"x\"\nduration_secs = 1.0\n[motion]\nkind = \"free\"\nrange_fraction = 3.0\n",
+            "range_fraction 3",
+        ),
+    ];
+    for (name, text, fragment) in cases {
+        let path = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let e = Scenario::load(&path).unwrap_err().to_string();
+        assert!(e.contains(fragment), "{name}: {e}");
+        assert!(
+            e.contains(&format!("{name}.toml")),
+            "{name}: the error names the file: {e}"
+        );
+    }
+    // A joint the arm does not have is refused when the run starts.
+    let path = dir.path().join("unknown_joint.toml");
+    std::fs::write(
+        &path,
+        "name = \"x\"\nduration_secs = 1.0\n[motion]\nkind = \"keyframes\"\n[[motion.keyframe]]\ntime_secs = 0.5\nangles_rad = { tail_wag = 0.3 }\n",
+    )
+    .unwrap();
+    let mut arm = PneumaticArm::new(arm_config(), 0).unwrap();
+    let e = run_scenario(&mut arm, &Scenario::load(&path).unwrap(), None, 0, |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("tail_wag"), "{e}");
+}
