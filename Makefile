@@ -7,6 +7,7 @@ CARGO ?= cargo
 TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
 VENV := $(TARGET_DIR)/venv
 PY_PIN := $(VENV)/pin/bin/python
+PY_CLIENTS := $(VENV)/clients/bin/python
 # Debian packages the build needs (none beyond the toolchain yet); installed when missing.
 APT_PACKAGES := pkg-config
 # Extra packages for the benchmark peers (Eigen headers for native Pinocchio).
@@ -36,8 +37,14 @@ fmt:
 clippy: deps
 	$(CARGO) clippy --release --all-targets -- -D warnings
 
-test: deps fmt clippy
-	$(CARGO) test --release
+test: deps fmt clippy $(PY_CLIENTS)
+	PERCEIVE_PYTHON=$(abspath $(PY_CLIENTS)) PERCEIVE_REQUIRE_PYTHON=1 $(CARGO) test --release
+
+# Python test clients (the official mcap readers) in a venv under the build directory.
+$(PY_CLIENTS): tests/clients/requirements.txt
+	python3 -m venv $(VENV)/clients
+	$(VENV)/clients/bin/pip install -q -r tests/clients/requirements.txt
+	touch $(PY_CLIENTS)
 
 demo: deps
 	$(CARGO) build --release
@@ -49,6 +56,11 @@ demo: deps
 	done
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/elbow_step.toml -o reports/sim/elbow_step
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/free_120s.toml -o reports/sim/free_120s
+	for rod in 1 2 3; do \
+	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_120s.toml --object $$rod --seed $$rod -o datasets/free_obj$$rod.mcap || exit 1; \
+	done
+	$(TARGET_DIR)/release/perceive record --scenario scenarios/mounoud_bower.toml --object 3 --seed 1 -o datasets/mounoud_bower_obj3.mcap
+	$(TARGET_DIR)/release/perceive inspect datasets/mounoud_bower_obj3.mcap
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):

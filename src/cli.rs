@@ -19,10 +19,13 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Describe a file: a robot (URDF).
+    /// Describe a file: a recording (`perceive inspect FILE.mcap`) or a robot
+    /// (`perceive inspect robot FILE.urdf`).
     Inspect(crate::commands::inspect::InspectArgs),
     /// Estimate material densities of a held object from simulated joint torques (seed 4.19).
     Identify(crate::commands::identify::IdentifyArgs),
     /// Run a scenario on the simulated pneumatic arm under the baseline PID (seed 5.2.1).
     Sim(crate::commands::sim::SimArgs),
+    /// Record a dataset (MCAP) of the simulated arm running a scenario under the baseline PID.
+    Record(crate::commands::record::RecordArgs),
 }

@@ -2,6 +2,7 @@
 //! Perceive*. See the README for the map of modules to chapters of the dissertation.
 
 pub mod control;
+pub mod dataset;
 pub mod dynamics;
 pub mod io;
 pub mod pneumatics;

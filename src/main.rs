@@ -24,6 +24,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::Inspect(args) => commands::inspect::run(args),
         cli::Command::Identify(args) => commands::identify::run(args),
         cli::Command::Sim(args) => commands::sim::run(args),
+        cli::Command::Record(args) => commands::record::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

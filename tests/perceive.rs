@@ -3,6 +3,7 @@
 mod perceive {
     mod cli;
     pub mod common;
+    mod dataset;
     mod density;
     mod dynamics_properties;
     mod pinocchio_golden;

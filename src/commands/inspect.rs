@@ -11,10 +11,13 @@ use perceive::dynamics::{base_parameters, load_urdf_file, Model, PARAMETERS_PER_
 
 /// Arguments of `perceive inspect`.
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct InspectArgs {
+    /// A recording (.mcap) to describe.
+    pub file: Option<PathBuf>,
     /// What kind of file.
     #[command(subcommand)]
-    pub what: InspectWhat,
+    pub what: Option<InspectWhat>,
 }
 
 /// The kinds of file `inspect` describes.
@@ -32,7 +35,14 @@ pub enum InspectWhat {
 
 /// Runs the subcommand.
 pub fn run(args: InspectArgs) -> Result<()> {
-    match args.what {
+    let what = match (args.what, args.file) {
+        (Some(w), _) => w,
+        (None, Some(file)) => return inspect_recording(&file),
+        (None, None) => {
+            anyhow::bail!("give a recording (perceive inspect FILE.mcap) or `robot FILE.urdf`")
+        }
+    };
+    match what {
         InspectWhat::Robot { file, json } => {
             let model = load_urdf_file(&file)
                 .with_context(|| format!("loading robot {}", file.display()))?;
@@ -46,6 +56,65 @@ pub fn run(args: InspectArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Topics, schemas, counts, rates, duration, metadata and per-joint ranges of a recording.
+fn inspect_recording(path: &std::path::Path) -> Result<()> {
+    let rec = perceive::dataset::Recording::read(path)
+        .with_context(|| format!("reading recording {}", path.display()))?;
+    let mut out = String::new();
+    let duration = rec.duration_secs();
+    let _ = writeln!(out, "recording {}", path.display());
+    let _ = writeln!(out, "duration: {duration:.2} s");
+    let _ = writeln!(out, "topics:");
+    for (topic, count) in &rec.counts {
+        let rate = if duration > 0.0 {
+            (*count as f64 - 1.0) / duration
+        } else {
+            0.0
+        };
+        let schema = rec.schemas.get(topic).map(String::as_str).unwrap_or("?");
+        let _ = writeln!(
+            out,
+            "  {topic:<22} {count:>8} msgs {rate:>8.2} Hz  {schema}"
+        );
+    }
+    let _ = writeln!(out, "metadata:");
+    for (k, v) in &rec.metadata {
+        let _ = writeln!(out, "  {k} = {v}");
+    }
+    for (t, o) in &rec.objects {
+        let _ = writeln!(
+            out,
+            "object at {:.2} s: rod {} ({:.3} m × r {:.3} m, {:.3} kg)",
+            *t as f64 * 1e-9,
+            o.label,
+            o.length_m,
+            o.radius_m,
+            o.mass_kg
+        );
+    }
+    let _ = writeln!(
+        out,
+        "joints (potentiometer V min / max, pressure difference V min / max):"
+    );
+    for (j, name) in rec.joint_names.iter().enumerate() {
+        let range = |rows: &Vec<Vec<f64>>| {
+            rows.iter()
+                .filter_map(|r| r.get(j))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                })
+        };
+        let (qa, qb) = range(&rec.position);
+        let (ea, eb) = range(&rec.effort);
+        let _ = writeln!(
+            out,
+            "  {name:<20} {qa:>7.3} {qb:>7.3}   {ea:>7.3} {eb:>7.3}"
+        );
+    }
+    print!("{out}");
+    Ok(())
 }
 
 fn robot_json(model: &Model, base_count: usize) -> serde_json::Value {

@@ -2,4 +2,5 @@
 
 pub mod identify;
 pub mod inspect;
+pub mod record;
 pub mod sim;

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use super::arm::PneumaticArm;
 use super::objects::Rod;
-use super::robot::Robot;
+use super::robot::{Robot, SensorFrame};
 use super::SimError;
 use crate::control::{CascadedPid, KeyframeTrajectory, SmoothRandomTrajectory};
 use crate::pneumatics::valve_voltages;
@@ -222,6 +222,23 @@ pub fn desired_trajectory(
     }
 }
 
+/// What one control period saw and did, for observers of a run (recorders).
+#[derive(Debug)]
+pub struct Step<'a> {
+    /// Time of the sensor reading (s).
+    pub time_secs: f64,
+    /// The readings.
+    pub frame: &'a SensorFrame,
+    /// Desired potentiometer readings (V).
+    pub q_desired_volts: &'a [f64],
+    /// Extension and flexion valve commands sent (V).
+    pub ext_volts: &'a [f64],
+    /// Flexion valve commands sent (V).
+    pub flex_volts: &'a [f64],
+    /// A rod presented in this period.
+    pub presented: Option<&'a Rod>,
+}
+
 /// Runs `scenario` on `arm` with the arm's configured PID gains, presenting `object` when the
 /// scenario says; `progress` is called with the fraction done after each control period.
 pub fn run_scenario(
@@ -229,8 +246,23 @@ pub fn run_scenario(
     scenario: &Scenario,
     object: Option<Rod>,
     seed: u64,
-    mut progress: impl FnMut(f64),
+    progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
+    run_scenario_observed(arm, scenario, object, seed, progress, |_| {
+        Ok::<(), SimError>(())
+    })
+}
+
+/// [`run_scenario`] calling `on_step` after each control period's commands are decided; an
+/// error from it stops the run.
+pub fn run_scenario_observed<E: From<SimError>>(
+    arm: &mut PneumaticArm,
+    scenario: &Scenario,
+    object: Option<Rod>,
+    seed: u64,
+    mut progress: impl FnMut(f64),
+    mut on_step: impl FnMut(&Step) -> Result<(), E>,
+) -> Result<Trace, E> {
     let desired = desired_trajectory(scenario, arm, seed)?;
     let gains = arm.config().joint.iter().map(|j| j.pid).collect::<Vec<_>>();
     // Gains in URDF joint order.
@@ -257,9 +289,11 @@ pub fn run_scenario(
     let mut object = object;
     for step in 0..steps {
         let t = arm.time();
+        let mut presented = None;
         if let (Some(at), Some(_)) = (scenario.present_object_at_secs, &object) {
             if t + 1e-9 >= at {
                 if let Some(rod) = object.take() {
+                    presented = Some(rod.clone());
                     arm.present(rod);
                 }
             }
@@ -274,6 +308,14 @@ pub fn run_scenario(
         let u = pid.step(&q_desired, &frame.q_volts, &d, None);
         let (ext, flex): (Vec<f64>, Vec<f64>) = u.iter().map(|&u| valve_voltages(u)).unzip();
         arm.write_valves(&ext, &flex)?;
+        on_step(&Step {
+            time_secs: t,
+            frame: &frame,
+            q_desired_volts: &q_desired,
+            ext_volts: &ext,
+            flex_volts: &flex,
+            presented: presented.as_ref(),
+        })?;
         trace.time_secs.push(t);
         trace.q_desired_volts.push(q_desired);
         trace.q_volts.push(frame.q_volts);

@@ -1,0 +1,147 @@
+//! `perceive record --scenario FILE --object N --seconds S --seed K -o datasets/NAME.mcap`:
+//! runs the simulated arm under the baseline controller and records the dataset topics at the
+//! control rate (100 Hz) into an MCAP file (ROS 2 schemas, CDR, zstd chunks).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use perceive::dataset::messages::{JointState, ObjectInfo, PneumaticState};
+use perceive::dataset::{topics, DatasetWriter};
+use perceive::sim::scenario::run_scenario_observed;
+use perceive::sim::{rod, seed_rods, ArmConfig, PneumaticArm, Robot, Scenario};
+
+/// Arguments of `perceive record`.
+#[derive(Debug, Args)]
+pub struct RecordArgs {
+    /// Scenario file (TOML).
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Rod presented: 1, 2, 3, decoy, 4, or none.
+    #[arg(long, default_value = "none")]
+    pub object: String,
+    /// Length (s); the scenario's own duration if absent.
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Seed of sensor noise, calibration offsets and free motions.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Arm configuration (TOML).
+    #[arg(long, default_value = "robots/pneumatic_arm.toml")]
+    pub arm: PathBuf,
+    /// Output file (.mcap).
+    #[arg(short, long)]
+    pub out: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(args: RecordArgs) -> Result<()> {
+    let object = match args.object.as_str() {
+        "none" => None,
+        label => Some(rod(label).with_context(|| {
+            let labels: Vec<String> = seed_rods().into_iter().map(|r| r.label).collect();
+            format!("--object {label:?}: not one of {labels:?} or \"none\"")
+        })?),
+    };
+    let mut scenario = Scenario::load(&args.scenario).context("loading the scenario")?;
+    if let Some(s) = args.seconds {
+        anyhow::ensure!(s.is_finite() && s > 0.0, "--seconds {s} must be positive");
+        scenario.duration_secs = s;
+    }
+    let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
+    let urdf = std::fs::read_to_string(&config.urdf)
+        .with_context(|| format!("reading {}", config.urdf.display()))?;
+    let mut arm = PneumaticArm::new(config, args.seed)
+        .with_context(|| format!("building the arm of {}", args.arm.display()))?;
+    let names = arm.joint_names().to_vec();
+    let metadata = BTreeMap::from([
+        ("object".to_string(), args.object.clone()),
+        ("scenario".to_string(), scenario.name.clone()),
+        (
+            "scenario_file".to_string(),
+            args.scenario.display().to_string(),
+        ),
+        ("arm".to_string(), args.arm.display().to_string()),
+        ("seed".to_string(), args.seed.to_string()),
+        (
+            "software".to_string(),
+            format!("perceive {}", env!("CARGO_PKG_VERSION")),
+        ),
+        (
+            "rate_hz".to_string(),
+            format!("{}", 1.0 / arm.control_period_secs()),
+        ),
+    ]);
+    let mut writer = DatasetWriter::create(&args.out, metadata)?;
+    writer.robot_description(0, &urdf)?;
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("record {}", scenario.name));
+    let to_ns = |t: f64| (t * 1e9).round() as u64;
+    let trace = run_scenario_observed(
+        &mut arm,
+        &scenario,
+        object,
+        args.seed,
+        |f| bar.set_position((f * 1000.0) as u64),
+        |step| -> anyhow::Result<()> {
+            let stamp_ns = to_ns(step.time_secs);
+            writer.joint_states(
+                topics::JOINT_STATES,
+                &JointState {
+                    stamp_ns,
+                    name: names.clone(),
+                    position: step.frame.q_volts.clone(),
+                    velocity: Vec::new(),
+                    effort: step.frame.pressure_difference_volts(),
+                },
+            )?;
+            writer.joint_states(
+                topics::DESIRED,
+                &JointState {
+                    stamp_ns,
+                    name: names.clone(),
+                    position: step.q_desired_volts.to_vec(),
+                    velocity: Vec::new(),
+                    effort: Vec::new(),
+                },
+            )?;
+            writer.pneumatics(&PneumaticState {
+                stamp_ns,
+                name: names.clone(),
+                p_ext_volts: step.frame.p_ext_volts.clone(),
+                p_flex_volts: step.frame.p_flex_volts.clone(),
+                u_ext_volts: step.ext_volts.to_vec(),
+                u_flex_volts: step.flex_volts.to_vec(),
+            })?;
+            if let Some(r) = step.presented {
+                writer.object(
+                    stamp_ns,
+                    &ObjectInfo {
+                        label: r.label.clone(),
+                        length_m: r.length_m,
+                        radius_m: r.radius_m,
+                        mass_kg: r.mass_kg,
+                    },
+                )?;
+            }
+            Ok(())
+        },
+    )
+    .with_context(|| format!("recording scenario {:?}", scenario.name))?;
+    bar.finish_and_clear();
+    let path = writer.finish()?;
+    println!(
+        "recorded {} samples ({:.1} s at 100 Hz) to {}",
+        trace.time_secs.len(),
+        scenario.duration_secs,
+        path.display()
+    );
+    Ok(())
+}

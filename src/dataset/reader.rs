@@ -1,0 +1,213 @@
+//! Reads a recording: checks chunk CRCs, schemas, timestamps, joint names and values, and
+//! collects `/joint_states` (and `/desired`, `/object`, session metadata when present).
+//!
+//! Every problem is an error naming the file, the topic and the time or message number; nothing
+//! is skipped silently. A truncated (unfinished) recording is reported as such, with how many
+//! messages were read before the cut.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use enumset::enum_set;
+use mcap::read::Options;
+
+use super::messages::{JointState, ObjectInfo};
+use super::{topics, DatasetError};
+
+/// The joint data of a recording.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Recording {
+    /// Joint names, in the order of every row.
+    pub joint_names: Vec<String>,
+    /// Message times of `/joint_states` (ns), strictly increasing.
+    pub time_ns: Vec<u64>,
+    /// Potentiometer readings per message (V).
+    pub position: Vec<Vec<f64>>,
+    /// Measured pressure differences per message (V); empty rows if the bag has no efforts.
+    pub effort: Vec<Vec<f64>>,
+    /// `/desired` readings, if recorded, with their times.
+    pub desired: Vec<(u64, Vec<f64>)>,
+    /// `/object` messages with their times.
+    pub objects: Vec<(u64, ObjectInfo)>,
+    /// Session metadata (MCAP Metadata records, `name/key` → value).
+    pub metadata: BTreeMap<String, String>,
+    /// Messages per topic.
+    pub counts: BTreeMap<String, u64>,
+    /// Schema name per topic.
+    pub schemas: BTreeMap<String, String>,
+}
+
+fn check_joint_state(
+    path: &Path,
+    topic: &str,
+    index: usize,
+    msg: &JointState,
+    names: &[String],
+) -> Result<(), DatasetError> {
+    let here = || {
+        format!(
+            "{} {topic} message {index} (t = {} ns)",
+            path.display(),
+            msg.stamp_ns
+        )
+    };
+    if msg.name != names {
+        return Err(DatasetError::Invalid {
+            at: here(),
+            what: format!(
+                "joint names {:?} differ from the first message's {:?}",
+                msg.name, names
+            ),
+        });
+    }
+    if msg.position.len() != names.len()
+        || !(msg.effort.is_empty() || msg.effort.len() == names.len())
+    {
+        return Err(DatasetError::Invalid {
+            at: here(),
+            what: format!(
+                "{} names but {} positions and {} efforts",
+                names.len(),
+                msg.position.len(),
+                msg.effort.len()
+            ),
+        });
+    }
+    if let Some((i, v)) = msg
+        .position
+        .iter()
+        .chain(&msg.effort)
+        .enumerate()
+        .find(|(_, v)| !v.is_finite())
+    {
+        return Err(DatasetError::Invalid {
+            at: here(),
+            what: format!("value {i} is {v}"),
+        });
+    }
+    Ok(())
+}
+
+impl Recording {
+    /// Reads and checks `path`.
+    pub fn read(path: &Path) -> Result<Self, DatasetError> {
+        let buf = std::fs::read(path).map_err(|e| DatasetError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_bytes(path, &buf)
+    }
+
+    /// Reads a recording held in memory (`path` names it in errors).
+    pub fn from_bytes(path: &Path, buf: &[u8]) -> Result<Self, DatasetError> {
+        let mcap_err = |read: usize, e: mcap::McapError| {
+            let message = match e {
+                mcap::McapError::UnexpectedEof => format!(
+                    "the recording is unfinished or truncated: it ends in the middle of a record after {read} messages"
+                ),
+                other => format!("{other} (after {read} messages)"),
+            };
+            DatasetError::Mcap {
+                path: path.display().to_string(),
+                message,
+            }
+        };
+        let mut rec = Recording::default();
+        let stream =
+            mcap::MessageStream::new_with_options(buf, enum_set!(Options::ValidateChunkCrcs))
+                .map_err(|e| mcap_err(0, e))?;
+        let mut last_time: BTreeMap<String, u64> = BTreeMap::new();
+        let mut read = 0usize;
+        for message in stream {
+            let message = message.map_err(|e| mcap_err(read, e))?;
+            read += 1;
+            let topic = message.channel.topic.clone();
+            let schema = message
+                .channel
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default();
+            *rec.counts.entry(topic.clone()).or_default() += 1;
+            rec.schemas
+                .entry(topic.clone())
+                .or_insert_with(|| schema.clone());
+            if let Some(&prev) = last_time.get(&topic) {
+                if message.log_time <= prev {
+                    return Err(DatasetError::Invalid {
+                        at: format!("{} {topic} message {read}", path.display()),
+                        what: format!(
+                            "timestamp {} ns does not follow {prev} ns (timestamps must increase)",
+                            message.log_time
+                        ),
+                    });
+                }
+            }
+            last_time.insert(topic.clone(), message.log_time);
+            let expect = |want: &str| -> Result<(), DatasetError> {
+                let encoding = &message.channel.message_encoding;
+                if schema != want || encoding != "cdr" {
+                    return Err(DatasetError::Schema {
+                        path: path.display().to_string(),
+                        topic: topic.clone(),
+                        expected: format!("{want} in cdr"),
+                        found: format!("{schema} in {encoding}"),
+                    });
+                }
+                Ok(())
+            };
+            match topic.as_str() {
+                topics::JOINT_STATES => {
+                    expect("sensor_msgs/msg/JointState")?;
+                    let msg =
+                        JointState::decode(&message.data).map_err(|e| e.at(path, &topic, read))?;
+                    if rec.joint_names.is_empty() {
+                        rec.joint_names = msg.name.clone();
+                    }
+                    check_joint_state(path, &topic, read, &msg, &rec.joint_names)?;
+                    rec.time_ns.push(message.log_time);
+                    rec.position.push(msg.position);
+                    rec.effort.push(msg.effort);
+                }
+                topics::DESIRED => {
+                    expect("sensor_msgs/msg/JointState")?;
+                    let msg =
+                        JointState::decode(&message.data).map_err(|e| e.at(path, &topic, read))?;
+                    rec.desired.push((message.log_time, msg.position));
+                }
+                topics::OBJECT => {
+                    expect("perceive_msgs/msg/ObjectInfo")?;
+                    let msg =
+                        ObjectInfo::decode(&message.data).map_err(|e| e.at(path, &topic, read))?;
+                    rec.objects.push((message.log_time, msg));
+                }
+                _ => {}
+            }
+        }
+        if rec.time_ns.is_empty() {
+            return Err(DatasetError::MissingTopic {
+                path: path.display().to_string(),
+                topic: topics::JOINT_STATES.to_string(),
+            });
+        }
+        // Session metadata lives in top-level Metadata records.
+        if let Ok(records) = mcap::read::LinearReader::new(buf) {
+            for record in records.flatten() {
+                if let mcap::records::Record::Metadata(m) = record {
+                    for (k, v) in m.metadata {
+                        rec.metadata.insert(format!("{}/{k}", m.name), v);
+                    }
+                }
+            }
+        }
+        Ok(rec)
+    }
+
+    /// Duration from the first to the last `/joint_states` message (s).
+    pub fn duration_secs(&self) -> f64 {
+        match (self.time_ns.first(), self.time_ns.last()) {
+            (Some(a), Some(b)) => (b - a) as f64 * 1e-9,
+            _ => 0.0,
+        }
+    }
+}

@@ -1,0 +1,179 @@
+//! Recorded datasets: `perceive record` writes an MCAP that our reader and the official Python
+//! `mcap` + `mcap-ros2-support` decode; same seed, same bytes; broken files are clear errors;
+//! training windows and the block split do not leak.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use perceive::dataset::messages::JointState;
+use perceive::dataset::{topics, DatasetError, DatasetWriter, Recording, Windows};
+
+fn record(dir: &Path, name: &str, seed: &str) -> PathBuf {
+    let out = dir.join(name);
+    let o = Command::new(env!("CARGO_BIN_EXE_perceive"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "record",
+            "--scenario",
+            "scenarios/mounoud_bower.toml",
+            "--object",
+            "3",
+            "--seconds",
+            "10",
+            "--seed",
+            seed,
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+#[test]
+fn record_then_read_and_window() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = record(dir.path(), "obj3.mcap", "1");
+    let rec = Recording::read(&path).unwrap();
+    assert_eq!(rec.time_ns.len(), 1000);
+    assert_eq!(rec.joint_names.len(), 9);
+    assert_eq!(rec.joint_names[4], "elbow_flexion");
+    assert_eq!(rec.counts[topics::DESIRED], 1000);
+    assert_eq!(rec.counts[topics::PNEUMATICS], 1000);
+    assert_eq!(rec.counts[topics::ROBOT_DESCRIPTION], 1);
+    assert_eq!(rec.objects.len(), 1);
+    assert_eq!(rec.objects[0].1.label, "3");
+    assert_eq!(rec.metadata["session/seed"], "1");
+    assert!((rec.duration_secs() - 9.99).abs() < 1e-9);
+    let w = Windows::from_recording(&rec, 2, 2).unwrap();
+    assert_eq!(w.len(), 996);
+    assert_eq!(w.inputs.len(), 996 * 9 * 5);
+    // Window 0 is centred on sample 2: joint 0's readings 0..=4, then joint 1's.
+    assert_eq!(
+        &w.inputs[..5],
+        &(0..5).map(|s| rec.position[s][0]).collect::<Vec<_>>()[..]
+    );
+    assert_eq!(&w.targets[..9], &rec.effort[2][..]);
+    let (train, val) = w.block_split(200, 0.2, 7);
+    assert!(!train.is_empty() && !val.is_empty());
+    // No validation window shares a sample with a training window.
+    let samples = |idx: &[usize]| -> std::collections::BTreeSet<usize> {
+        idx.iter()
+            .flat_map(|&i| w.centers[i] - 2..=w.centers[i] + 2)
+            .collect()
+    };
+    assert!(samples(&train).is_disjoint(&samples(&val)));
+}
+
+#[test]
+fn same_seed_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = std::fs::read(record(dir.path(), "a.mcap", "4")).unwrap();
+    let b = std::fs::read(record(dir.path(), "b.mcap", "4")).unwrap();
+    assert_eq!(a, b);
+    let c = std::fs::read(record(dir.path(), "c.mcap", "5")).unwrap();
+    assert_ne!(a, c);
+}
+
+#[test]
+fn broken_files_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = record(dir.path(), "good.mcap", "2");
+    let bytes = std::fs::read(&path).unwrap();
+    let read = |name: &str, data: &[u8]| -> String {
+        let p = dir.path().join(name);
+        std::fs::write(&p, data).unwrap();
+        Recording::read(&p).unwrap_err().to_string()
+    };
+    let e = read("truncated.mcap", &bytes[..bytes.len() / 2]);
+    assert!(
+        e.contains("truncated.mcap") && e.contains("unfinished or truncated"),
+        "{e}"
+    );
+    let mut flipped = bytes.clone();
+    let mid = flipped.len() / 2;
+    for b in &mut flipped[mid..mid + 64] {
+        *b ^= 0x5a;
+    }
+    let e = read("flipped.mcap", &flipped);
+    assert!(e.contains("flipped.mcap"), "{e}");
+    let e = read("garbage.mcap", b"not an mcap file at all");
+    assert!(e.contains("garbage.mcap"), "{e}");
+    let e = Recording::read(&dir.path().join("absent.mcap"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("absent.mcap"), "{e}");
+}
+
+#[test]
+fn missing_topic_and_nan_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("empty.mcap");
+    let mut w = DatasetWriter::create(&path, BTreeMap::new()).unwrap();
+    w.robot_description(0, "<robot name=\"x\"/>").unwrap();
+    let nan = JointState {
+        stamp_ns: 1,
+        name: vec!["a".into()],
+        position: vec![f64::NAN],
+        velocity: vec![],
+        effort: vec![0.0],
+    };
+    assert!(matches!(
+        w.joint_states(topics::JOINT_STATES, &nan),
+        Err(DatasetError::NonFinite { .. })
+    ));
+    w.finish().unwrap();
+    let e = Recording::read(&path).unwrap_err().to_string();
+    assert!(e.contains("no messages on /joint_states"), "{e}");
+}
+
+/// The official Python packages decode every message we write, with our values.
+#[test]
+fn python_mcap_ros2_decodes_our_recording() {
+    let python = match std::env::var("PERCEIVE_PYTHON") {
+        Ok(p) => p,
+        Err(_) => {
+            assert!(
+                std::env::var("PERCEIVE_REQUIRE_PYTHON").is_err(),
+                "PERCEIVE_PYTHON must name a Python with mcap and mcap-ros2-support"
+            );
+            eprintln!("PERCEIVE_PYTHON not set: `make test` provides the Python clients");
+            return;
+        }
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = record(dir.path(), "py.mcap", "3");
+    let rec = Recording::read(&path).unwrap();
+    let script = r#"
+import sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+counts = {}
+last = None
+with open(sys.argv[1], "rb") as f:
+    for schema, channel, message, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+        counts[channel.topic] = counts.get(channel.topic, 0) + 1
+        if channel.topic == "/joint_states":
+            last = msg
+print(counts["/joint_states"], counts["/pneumatics"], counts["/desired"], counts["/object"])
+print(" ".join(last.name))
+print(" ".join(repr(v) for v in last.position))
+print(" ".join(repr(v) for v in last.effort))
+"#;
+    let o = Command::new(&python)
+        .arg("-c")
+        .arg(script)
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "1000 1000 1000 1");
+    assert_eq!(lines[1], rec.joint_names.join(" "));
+    let parse = |l: &str| -> Vec<f64> { l.split(' ').map(|v| v.parse().unwrap()).collect() };
+    assert_eq!(parse(lines[2]), *rec.position.last().unwrap());
+    assert_eq!(parse(lines[3]), *rec.effort.last().unwrap());
+}
