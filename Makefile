@@ -57,7 +57,7 @@ demo: deps
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/elbow_step.toml -o reports/sim/elbow_step
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/free_120s.toml -o reports/sim/free_120s
 	for rod in 1 2 3; do \
-	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_120s.toml --object $$rod --seed $$rod -o datasets/free_obj$$rod.mcap || exit 1; \
+	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed $$rod -o datasets/free_holding_obj$$rod.mcap || exit 1; \
 	done
 	$(TARGET_DIR)/release/perceive record --scenario scenarios/mounoud_bower.toml --object 3 --seed 1 -o datasets/mounoud_bower_obj3.mcap
 	$(TARGET_DIR)/release/perceive inspect datasets/mounoud_bower_obj3.mcap

@@ -52,6 +52,10 @@ pub enum Motion {
         /// Joints that hold their start angle.
         #[serde(default)]
         hold: Vec<String>,
+        /// Joints that move to a fixed angle (rad) over the first 2 s and stay there, e.g.
+        /// the hand closed on a held rod.
+        #[serde(default)]
+        fixed_rad: BTreeMap<String, f64>,
     },
 }
 
@@ -132,9 +136,17 @@ impl Scenario {
                 }
             }
         }
-        if let Motion::Free { range_fraction, .. } = &self.motion {
+        if let Motion::Free {
+            range_fraction,
+            fixed_rad,
+            ..
+        } = &self.motion
+        {
             if !(*range_fraction > 0.0 && *range_fraction <= 1.0) {
                 return Err(format!("range_fraction {range_fraction} must be in (0, 1]"));
+            }
+            if let Some((j, v)) = fixed_rad.iter().find(|(_, v)| !v.is_finite()) {
+                return Err(format!("fixed_rad: {j} = {v} is not finite"));
             }
         }
         Ok(())
@@ -206,8 +218,13 @@ pub fn desired_trajectory(
         Motion::Free {
             range_fraction,
             hold,
+            fixed_rad,
         } => {
             let held: Vec<usize> = hold.iter().map(|h| index(h)).collect::<Result<_, _>>()?;
+            let fixed: Vec<(usize, f64)> = fixed_rad
+                .iter()
+                .map(|(name, angle)| Ok((index(name)?, *angle)))
+                .collect::<Result<_, SimError>>()?;
             let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f7a_1ec7);
             let trajectory =
                 SmoothRandomTrajectory::new(arm.limits(), &start, *range_fraction, &mut rng);
@@ -215,6 +232,10 @@ pub fn desired_trajectory(
                 let mut q = trajectory.at(t);
                 for &j in &held {
                     q[j] = start[j];
+                }
+                let blend = crate::control::minimum_jerk(t / 2.0);
+                for &(j, angle) in &fixed {
+                    q[j] = start[j] + (angle - start[j]) * blend;
                 }
                 q
             }))
