@@ -75,7 +75,7 @@ peers: deps-bench $(PY_PIN)
 	bash benches/peers/run_peers.sh $(PY_PIN) $(TARGET_DIR)/peers
 
 bench: deps peers
-	PERCEIVE_PEER_DIR=$(TARGET_DIR)/peers $(CARGO) bench --bench dynamics --bench sim
+	PERCEIVE_PEER_DIR=$(TARGET_DIR)/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset
 
 clean:
 	$(CARGO) clean

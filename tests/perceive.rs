@@ -6,6 +6,7 @@ mod perceive {
     mod dataset;
     mod density;
     mod dynamics_properties;
+    mod mcap_conformance;
     mod pinocchio_golden;
     mod pneumatics;
     mod rapier_mirror;

@@ -211,3 +211,52 @@ impl Recording {
         }
     }
 }
+
+/// One message of any MCAP file, as stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawMessage {
+    /// Channel topic.
+    pub topic: String,
+    /// Sequence number.
+    pub sequence: u32,
+    /// Log time (ns).
+    pub log_time: u64,
+    /// Publish time (ns).
+    pub publish_time: u64,
+    /// Payload.
+    pub data: Vec<u8>,
+}
+
+/// Every message of an MCAP file in file order, with chunk CRCs checked (the generic reader
+/// under [`Recording::read`]).
+pub fn read_messages(path: &Path) -> Result<Vec<RawMessage>, DatasetError> {
+    let buf = std::fs::read(path).map_err(|e| DatasetError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let err = |read: usize, e: mcap::McapError| {
+        DatasetError::Mcap {
+        path: path.display().to_string(),
+        message: match e {
+            mcap::McapError::UnexpectedEof => format!(
+                "the recording is unfinished or truncated: it ends in the middle of a record after {read} messages"
+            ),
+            other => format!("{other} (after {read} messages)"),
+        },
+    }
+    };
+    let stream = mcap::MessageStream::new_with_options(&buf, enum_set!(Options::ValidateChunkCrcs))
+        .map_err(|e| err(0, e))?;
+    let mut out = Vec::new();
+    for m in stream {
+        let m = m.map_err(|e| err(out.len(), e))?;
+        out.push(RawMessage {
+            topic: m.channel.topic.clone(),
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+            data: m.data.to_vec(),
+        });
+    }
+    Ok(out)
+}

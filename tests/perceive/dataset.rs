@@ -177,3 +177,64 @@ print(" ".join(repr(v) for v in last.effort))
     assert_eq!(parse(lines[2]), *rec.position.last().unwrap());
     assert_eq!(parse(lines[3]), *rec.effort.last().unwrap());
 }
+
+/// A ROS 2 bag written by the official Python packages is read and windowed by our reader.
+#[test]
+fn python_written_ros2_bag_reads_and_windows() {
+    let Ok(python) = std::env::var("PERCEIVE_PYTHON") else {
+        assert!(
+            std::env::var("PERCEIVE_REQUIRE_PYTHON").is_err(),
+            "PERCEIVE_PYTHON must name a Python with mcap and mcap-ros2-support"
+        );
+        eprintln!("PERCEIVE_PYTHON not set: `make test` provides the Python clients");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("python_bag.mcap");
+    let script = r#"
+import math, sys
+from mcap_ros2.writer import Writer
+MSGDEF = """std_msgs/Header header
+string[] name
+float64[] position
+float64[] velocity
+float64[] effort
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+with open(sys.argv[1], "wb") as f:
+    w = Writer(f)
+    schema = w.register_msgdef("sensor_msgs/msg/JointState", MSGDEF)
+    for i in range(300):
+        t = i * 10_000_000
+        w.write_message(topic="/joint_states", schema=schema, log_time=t, publish_time=t, message={
+            "header": {"stamp": {"sec": t // 1_000_000_000, "nanosec": t % 1_000_000_000}, "frame_id": "base"},
+            "name": ["shoulder", "elbow"],
+            "position": [math.sin(i * 0.01), math.cos(i * 0.01)],
+            "velocity": [0.1 * i, -0.1 * i],
+            "effort": [float(i), float(-i)],
+        })
+    w.finish()
+"#;
+    let o = Command::new(&python)
+        .arg("-c")
+        .arg(script)
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = Recording::read(&path).unwrap();
+    assert_eq!(rec.joint_names, vec!["shoulder", "elbow"]);
+    assert_eq!(rec.time_ns.len(), 300);
+    assert_eq!(rec.position[100], vec![1.0f64.sin(), 1.0f64.cos()]);
+    assert_eq!(rec.effort[7], vec![7.0, -7.0]);
+    let w = Windows::from_recording(&rec, 2, 2).unwrap();
+    assert_eq!(w.len(), 296);
+    assert_eq!(w.targets[..2], [2.0, -2.0]);
+}

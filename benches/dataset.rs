@@ -1,0 +1,137 @@
+//! Reading plus windowing a recording (target: at least 1 million joint samples per second),
+//! and what recording costs the simulation (target: at most 20 % slower).
+
+use std::collections::BTreeMap;
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use criterion::{Criterion, Throughput};
+use perceive::dataset::messages::{JointState, PneumaticState};
+use perceive::dataset::{topics, DatasetWriter, Recording, Windows};
+use perceive::sim::scenario::run_scenario_observed;
+use perceive::sim::{ArmConfig, PneumaticArm, Scenario, SimError};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+const MESSAGES: usize = 30_000;
+const JOINTS: usize = 9;
+
+fn synthetic(path: &std::path::Path) {
+    let mut w = DatasetWriter::create(path, BTreeMap::new()).expect("writer");
+    let names: Vec<String> = (0..JOINTS).map(|j| format!("joint_{j}")).collect();
+    for i in 0..MESSAGES {
+        let t = i as f64 * 0.01;
+        w.joint_states(
+            topics::JOINT_STATES,
+            &JointState {
+                stamp_ns: (i as u64) * 10_000_000,
+                name: names.clone(),
+                position: (0..JOINTS).map(|j| 2.5 + (t + j as f64).sin()).collect(),
+                velocity: Vec::new(),
+                effort: (0..JOINTS).map(|j| (2.0 * t - j as f64).cos()).collect(),
+            },
+        )
+        .expect("write");
+    }
+    w.finish().expect("finish");
+}
+
+fn bench(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("bench.mcap");
+    synthetic(&path);
+    let mut group = c.benchmark_group("dataset");
+    group.throughput(Throughput::Elements((MESSAGES * JOINTS) as u64));
+    group.sample_size(20);
+    group.bench_function("read_and_window_joint_samples", |b| {
+        b.iter(|| {
+            let rec = Recording::read(&path).expect("read");
+            black_box(Windows::from_recording(&rec, 2, 2).expect("windows").len())
+        })
+    });
+    group.finish();
+
+    // Recording overhead: the same 20 s scenario with and without writing every period.
+    let config = ArmConfig::load(&root().join("robots/pneumatic_arm.toml")).expect("arm");
+    let mut scenario =
+        Scenario::load(&root().join("scenarios/free_holding_120s.toml")).expect("scenario");
+    scenario.duration_secs = 20.0;
+    let run = |write: bool| {
+        let mut arm = PneumaticArm::new(config.clone(), 1).expect("arm");
+        let out = dir.path().join("overhead.mcap");
+        let mut writer = DatasetWriter::create(&out, BTreeMap::new()).expect("writer");
+        let names: Vec<String> = perceive::sim::Robot::joint_names(&arm).to_vec();
+        let started = Instant::now();
+        run_scenario_observed(
+            &mut arm,
+            &scenario,
+            perceive::sim::rod("3"),
+            1,
+            |_| {},
+            |s| {
+                if write {
+                    let stamp_ns = (s.time_secs * 1e9).round() as u64;
+                    let js = JointState {
+                        stamp_ns,
+                        name: names.clone(),
+                        position: s.frame.q_volts.clone(),
+                        velocity: Vec::new(),
+                        effort: s.frame.pressure_difference_volts(),
+                    };
+                    writer
+                        .joint_states(topics::JOINT_STATES, &js)
+                        .map_err(|e| SimError::Command {
+                            reason: e.to_string(),
+                        })?;
+                    writer
+                        .joint_states(topics::DESIRED, &js)
+                        .map_err(|e| SimError::Command {
+                            reason: e.to_string(),
+                        })?;
+                    writer
+                        .pneumatics(&PneumaticState {
+                            stamp_ns,
+                            name: names.clone(),
+                            p_ext_volts: s.frame.p_ext_volts.clone(),
+                            p_flex_volts: s.frame.p_flex_volts.clone(),
+                            u_ext_volts: s.ext_volts.to_vec(),
+                            u_flex_volts: s.flex_volts.to_vec(),
+                        })
+                        .map_err(|e| SimError::Command {
+                            reason: e.to_string(),
+                        })?;
+                }
+                Ok::<(), SimError>(())
+            },
+        )
+        .expect("run");
+        writer.finish().expect("finish");
+        started.elapsed().as_secs_f64()
+    };
+    let median = |write: bool| {
+        let mut v: Vec<f64> = (0..5).map(|_| run(write)).collect();
+        v.sort_by(f64::total_cmp);
+        v[2]
+    };
+    let (plain, recording) = (median(false), median(true));
+    println!(
+        "\nrecording overhead: {:.3} s without, {:.3} s with writing for 20 s simulated: {:+.1} % (target ≤ 20 %)",
+        plain,
+        recording,
+        100.0 * (recording / plain - 1.0)
+    );
+}
+
+fn main() {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target"));
+    let mut c = Criterion::default()
+        .output_directory(&target.join("criterion"))
+        .configure_from_args();
+    bench(&mut c);
+    c.final_summary();
+}
