@@ -54,11 +54,11 @@ fn bench(c: &mut Criterion) {
     });
     group.finish();
 
-    // Recording overhead: the same 20 s scenario with and without writing every period.
+    // Recording overhead: the same 120 s recording with and without writing every period
+    // (both runs create and finish a file, so the fixed cost of its fsync is in both).
     let config = ArmConfig::load(&root().join("robots/pneumatic_arm.toml")).expect("arm");
     let mut scenario =
         Scenario::load(&root().join("scenarios/free_holding_120s.toml")).expect("scenario");
-    scenario.duration_secs = 20.0;
     let run = |write: bool| {
         let mut arm = PneumaticArm::new(config.clone(), 1).expect("arm");
         let out = dir.path().join("overhead.mcap");
@@ -112,13 +112,13 @@ fn bench(c: &mut Criterion) {
         started.elapsed().as_secs_f64()
     };
     let median = |write: bool| {
-        let mut v: Vec<f64> = (0..5).map(|_| run(write)).collect();
+        let mut v: Vec<f64> = (0..3).map(|_| run(write)).collect();
         v.sort_by(f64::total_cmp);
-        v[2]
+        v[1]
     };
     let (plain, recording) = (median(false), median(true));
     println!(
-        "\nrecording overhead: {:.3} s without, {:.3} s with writing for 20 s simulated: {:+.1} % (target ≤ 20 %)",
+        "\nrecording overhead: {:.3} s without, {:.3} s with writing for 120 s simulated: {:+.1} % (target ≤ 20 %)",
         plain,
         recording,
         100.0 * (recording / plain - 1.0)
