@@ -57,7 +57,7 @@ fn bench(c: &mut Criterion) {
     // Recording overhead: the same 120 s recording with and without writing every period
     // (both runs create and finish a file, so the fixed cost of its fsync is in both).
     let config = ArmConfig::load(&root().join("robots/pneumatic_arm.toml")).expect("arm");
-    let mut scenario =
+    let scenario =
         Scenario::load(&root().join("scenarios/free_holding_120s.toml")).expect("scenario");
     let run = |write: bool| {
         let mut arm = PneumaticArm::new(config.clone(), 1).expect("arm");
