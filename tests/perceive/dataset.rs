@@ -238,3 +238,66 @@ with open(sys.argv[1], "wb") as f:
     assert_eq!(w.len(), 296);
     assert_eq!(w.targets[..2], [2.0, -2.0]);
 }
+
+#[test]
+fn time_order_joint_names_and_schemas_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let js = |t: u64, names: &[&str]| JointState {
+        stamp_ns: t,
+        name: names.iter().map(|s| s.to_string()).collect(),
+        position: vec![1.0; names.len()],
+        velocity: vec![],
+        effort: vec![0.0; names.len()],
+    };
+    let write = |name: &str, msgs: &[JointState]| {
+        let path = dir.path().join(name);
+        let mut w = DatasetWriter::create(&path, BTreeMap::new()).unwrap();
+        for m in msgs {
+            w.joint_states(topics::JOINT_STATES, m).unwrap();
+        }
+        w.finish().unwrap();
+        Recording::read(&path).unwrap_err().to_string()
+    };
+    let e = write(
+        "backwards.mcap",
+        &[js(20, &["a", "b"]), js(10, &["a", "b"])],
+    );
+    assert!(
+        e.contains("backwards.mcap") && e.contains("timestamps must increase"),
+        "{e}"
+    );
+    let e = write("renamed.mcap", &[js(10, &["a", "b"]), js(20, &["a", "c"])]);
+    assert!(
+        e.contains("renamed.mcap") && e.contains("joint names"),
+        "{e}"
+    );
+
+    // /joint_states carrying another schema.
+    let path = dir.path().join("schema.mcap");
+    {
+        let f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+        let mut w = mcap::Writer::new(f).unwrap();
+        let s = w
+            .add_schema("std_msgs/msg/String", "ros2msg", b"string data\n")
+            .unwrap();
+        let ch = w
+            .add_channel(s, "/joint_states", "cdr", &BTreeMap::new())
+            .unwrap();
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: ch,
+                sequence: 1,
+                log_time: 1,
+                publish_time: 1,
+            },
+            &perceive::dataset::messages::encode_string("hello"),
+        )
+        .unwrap();
+        w.finish().unwrap();
+    }
+    let e = Recording::read(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("schema.mcap") && e.contains("std_msgs/msg/String") && e.contains("JointState"),
+        "{e}"
+    );
+}
