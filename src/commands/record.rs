@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use perceive::dataset::messages::{JointState, ObjectInfo, PneumaticState};
 use perceive::dataset::{topics, DatasetWriter};
 use perceive::sim::scenario::run_scenario_observed;
-use perceive::sim::{rod, seed_rods, ArmConfig, PneumaticArm, Robot, Scenario};
+use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
 
 /// Arguments of `perceive record`.
 #[derive(Debug, Args)]
@@ -39,13 +39,7 @@ pub struct RecordArgs {
 
 /// Runs the subcommand.
 pub fn run(args: RecordArgs) -> Result<()> {
-    let object = match args.object.as_str() {
-        "none" => None,
-        label => Some(rod(label).with_context(|| {
-            let labels: Vec<String> = seed_rods().into_iter().map(|r| r.label).collect();
-            format!("--object {label:?}: not one of {labels:?} or \"none\"")
-        })?),
-    };
+    let object = parse_object(&args.object).map_err(anyhow::Error::msg)?;
     let mut scenario = Scenario::load(&args.scenario).context("loading the scenario")?;
     if let Some(s) = args.seconds {
         anyhow::ensure!(s.is_finite() && s > 0.0, "--seconds {s} must be positive");

@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 
 use perceive::io::write_atomic;
-use perceive::sim::{rod, run_scenario, seed_rods, ArmConfig, PneumaticArm, Scenario, Trace};
+use perceive::sim::{parse_object, run_scenario, ArmConfig, PneumaticArm, Scenario, Trace};
 
 /// Arguments of `perceive sim`.
 #[derive(Debug, Args)]
@@ -39,13 +39,7 @@ pub struct SimArgs {
 
 /// Runs the subcommand.
 pub fn run(args: SimArgs) -> Result<()> {
-    let object = match args.object.as_str() {
-        "none" => None,
-        label => Some(rod(label).with_context(|| {
-            let labels: Vec<String> = seed_rods().into_iter().map(|r| r.label).collect();
-            format!("--object {label:?}: not one of {labels:?} or \"none\"")
-        })?),
-    };
+    let object = parse_object(&args.object).map_err(anyhow::Error::msg)?;
     let scenario = Scenario::load(&args.scenario).context("loading the scenario")?;
     let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
     let mut arm = PneumaticArm::new(config, args.seed)
@@ -67,11 +61,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     let extra = run_more_trials(&args, &scenario, object.as_ref())?;
-    let elbow = trace
-        .joints
-        .iter()
-        .position(|j| j == "elbow_flexion")
-        .unwrap_or(0);
+    let elbow = trace.elbow();
     let rms = trace.rms_error(0.0);
     let drop = trace.drop_after_grasp(elbow, 0.5);
     let mut md = String::new();
@@ -106,7 +96,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     }
     if !extra.is_empty() {
         let all: Vec<(u64, Option<f64>, f64)> =
-            std::iter::once((args.seed, drop, rms.iter().sum::<f64>() / rms.len() as f64))
+            std::iter::once((args.seed, drop, trace.mean_rms_error()))
                 .chain(extra.iter().copied())
                 .collect();
         let _ = writeln!(
@@ -203,16 +193,10 @@ fn run_more_trials(
             let mut arm = PneumaticArm::new(config.clone(), seed)?;
             let trace = run_scenario(&mut arm, scenario, object.cloned(), seed, |_| {})
                 .with_context(|| format!("trial with seed {seed}"))?;
-            let elbow = trace
-                .joints
-                .iter()
-                .position(|j| j == "elbow_flexion")
-                .unwrap_or(0);
-            let rms = trace.rms_error(0.0);
             Ok((
                 seed,
-                trace.drop_after_grasp(elbow, 0.5),
-                rms.iter().sum::<f64>() / rms.len().max(1) as f64,
+                trace.drop_after_grasp(trace.elbow(), 0.5),
+                trace.mean_rms_error(),
             ))
         })
         .collect()

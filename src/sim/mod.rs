@@ -26,7 +26,7 @@ pub mod sensors;
 
 pub use arm::PneumaticArm;
 pub use config::ArmConfig;
-pub use objects::{rod, seed_rods, Rod};
+pub use objects::{parse_object, rod, seed_rods, Rod};
 pub use robot::{Robot, SensorFrame};
 pub use scenario::{run_scenario, Scenario, Trace};
 

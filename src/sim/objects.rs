@@ -43,6 +43,17 @@ pub fn rod(label: &str) -> Option<Rod> {
     seed_rods().into_iter().find(|r| r.label == label)
 }
 
+/// A command-line object choice: a rod label, or `none` for no object.
+pub fn parse_object(choice: &str) -> Result<Option<Rod>, String> {
+    if choice == "none" {
+        return Ok(None);
+    }
+    rod(choice).map(Some).ok_or_else(|| {
+        let labels: Vec<String> = seed_rods().into_iter().map(|r| r.label).collect();
+        format!("--object {choice:?}: not one of {labels:?} or \"none\"")
+    })
+}
+
 impl Rod {
     /// The rod as a one-part object in its own frame (axis along z, centred).
     pub fn object(&self) -> CompositeObject {

@@ -377,6 +377,21 @@ impl Trace {
             .collect()
     }
 
+    /// The elbow's index (`elbow_flexion`), where the seed measures the arm drop; joint 0 if
+    /// the robot has no such joint.
+    pub fn elbow(&self) -> usize {
+        self.joints
+            .iter()
+            .position(|j| j == "elbow_flexion")
+            .unwrap_or(0)
+    }
+
+    /// Mean over joints of the RMS tracking error (V).
+    pub fn mean_rms_error(&self) -> f64 {
+        let rms = self.rms_error(0.0);
+        rms.iter().sum::<f64>() / rms.len().max(1) as f64
+    }
+
     /// Largest fall of joint `j`'s reading below its target in the `window_secs` after the
     /// grasp (V); `None` without a grasp.
     pub fn drop_after_grasp(&self, j: usize, window_secs: f64) -> Option<f64> {
