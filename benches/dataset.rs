@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use criterion::{Criterion, Throughput};
-use perceive::dataset::messages::{JointState, PneumaticState};
+use perceive::dataset::messages::JointState;
 use perceive::dataset::{topics, DatasetWriter, Recording, Windows};
 use perceive::sim::scenario::run_scenario_observed;
 use perceive::sim::{ArmConfig, PneumaticArm, Scenario, SimError};
@@ -73,33 +73,8 @@ fn bench(c: &mut Criterion) {
             |_| {},
             |s| {
                 if write {
-                    let stamp_ns = (s.time_secs * 1e9).round() as u64;
-                    let js = JointState {
-                        stamp_ns,
-                        name: names.clone(),
-                        position: s.frame.q_volts.clone(),
-                        velocity: Vec::new(),
-                        effort: s.frame.pressure_difference_volts(),
-                    };
                     writer
-                        .joint_states(topics::JOINT_STATES, &js)
-                        .map_err(|e| SimError::Command {
-                            reason: e.to_string(),
-                        })?;
-                    writer
-                        .joint_states(topics::DESIRED, &js)
-                        .map_err(|e| SimError::Command {
-                            reason: e.to_string(),
-                        })?;
-                    writer
-                        .pneumatics(&PneumaticState {
-                            stamp_ns,
-                            name: names.clone(),
-                            p_ext_volts: s.frame.p_ext_volts.clone(),
-                            p_flex_volts: s.frame.p_flex_volts.clone(),
-                            u_ext_volts: s.ext_volts.to_vec(),
-                            u_flex_volts: s.flex_volts.to_vec(),
-                        })
+                        .record_step(&names, s)
                         .map_err(|e| SimError::Command {
                             reason: e.to_string(),
                         })?;

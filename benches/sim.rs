@@ -29,8 +29,7 @@ fn target_dir() -> PathBuf {
 fn bench_sim(c: &mut Criterion) {
     let config = ArmConfig::load(&root().join("robots/pneumatic_arm.toml")).expect("arm config");
     let mut arm = PneumaticArm::new(config, 0).expect("arm");
-    let gains = arm.config().joint.iter().map(|j| j.pid).collect();
-    let mut pid = CascadedPid::new(gains, arm.control_period_secs());
+    let mut pid = CascadedPid::new(arm.pid_gains().to_vec(), arm.control_period_secs());
     let hold: Vec<f64> = arm.read_sensors().q_volts;
     let mut group = c.benchmark_group("sim");
     group.bench_function("control_period_pid_10_physics_steps", |b| {

@@ -9,8 +9,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use perceive::dataset::messages::{JointState, ObjectInfo, PneumaticState};
-use perceive::dataset::{topics, DatasetWriter};
+use perceive::dataset::DatasetWriter;
 use perceive::sim::scenario::run_scenario_observed;
 use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
 
@@ -77,55 +76,16 @@ pub fn run(args: RecordArgs) -> Result<()> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message(format!("record {}", scenario.name));
-    let to_ns = |t: f64| (t * 1e9).round() as u64;
     let trace = run_scenario_observed(
         &mut arm,
         &scenario,
         object,
         args.seed,
         |f| bar.set_position((f * 1000.0) as u64),
-        |step| -> anyhow::Result<()> {
-            let stamp_ns = to_ns(step.time_secs);
-            writer.joint_states(
-                topics::JOINT_STATES,
-                &JointState {
-                    stamp_ns,
-                    name: names.clone(),
-                    position: step.frame.q_volts.clone(),
-                    velocity: Vec::new(),
-                    effort: step.frame.pressure_difference_volts(),
-                },
-            )?;
-            writer.joint_states(
-                topics::DESIRED,
-                &JointState {
-                    stamp_ns,
-                    name: names.clone(),
-                    position: step.q_desired_volts.to_vec(),
-                    velocity: Vec::new(),
-                    effort: Vec::new(),
-                },
-            )?;
-            writer.pneumatics(&PneumaticState {
-                stamp_ns,
-                name: names.clone(),
-                p_ext_volts: step.frame.p_ext_volts.clone(),
-                p_flex_volts: step.frame.p_flex_volts.clone(),
-                u_ext_volts: step.ext_volts.to_vec(),
-                u_flex_volts: step.flex_volts.to_vec(),
-            })?;
-            if let Some(r) = step.presented {
-                writer.object(
-                    stamp_ns,
-                    &ObjectInfo {
-                        label: r.label.clone(),
-                        length_m: r.length_m,
-                        radius_m: r.radius_m,
-                        mass_kg: r.mass_kg,
-                    },
-                )?;
-            }
-            Ok(())
+        |step| {
+            writer
+                .record_step(&names, step)
+                .map_err(anyhow::Error::from)
         },
     )
     .with_context(|| format!("recording scenario {:?}", scenario.name))?;

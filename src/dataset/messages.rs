@@ -69,16 +69,33 @@ pub struct JointState {
     pub effort: Vec<f64>,
 }
 
+/// CDR bytes of a `sensor_msgs/msg/JointState` from borrowed fields.
+pub fn encode_joint_state(
+    stamp_ns: u64,
+    name: &[String],
+    position: &[f64],
+    velocity: &[f64],
+    effort: &[f64],
+) -> Vec<u8> {
+    let mut w = CdrWriter::new();
+    write_header(&mut w, stamp_ns, "");
+    w.strings(name);
+    w.f64s(position);
+    w.f64s(velocity);
+    w.f64s(effort);
+    w.finish()
+}
+
 impl JointState {
     /// CDR bytes.
     pub fn encode(&self) -> Vec<u8> {
-        let mut w = CdrWriter::new();
-        write_header(&mut w, self.stamp_ns, "");
-        w.strings(&self.name);
-        w.f64s(&self.position);
-        w.f64s(&self.velocity);
-        w.f64s(&self.effort);
-        w.finish()
+        encode_joint_state(
+            self.stamp_ns,
+            &self.name,
+            &self.position,
+            &self.velocity,
+            &self.effort,
+        )
     }
 
     /// From CDR bytes.

@@ -88,39 +88,55 @@ fn check_joint_state(
     Ok(())
 }
 
+/// Reads a whole file, naming it in the error.
+fn read_file(path: &Path) -> Result<Vec<u8>, DatasetError> {
+    std::fs::read(path).map_err(|e| DatasetError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Calls `visit` with each message of an MCAP file held in `buf`, in file order, with chunk
+/// CRCs checked; `visit` gets the 1-based message number. A cut file is reported as
+/// unfinished, with how many messages came before the cut.
+fn for_each_message(
+    path: &Path,
+    buf: &[u8],
+    mut visit: impl FnMut(usize, &mcap::Message) -> Result<(), DatasetError>,
+) -> Result<(), DatasetError> {
+    let mcap_err = |read: usize, e: mcap::McapError| {
+        DatasetError::Mcap {
+        path: path.display().to_string(),
+        message: match e {
+            mcap::McapError::UnexpectedEof => format!(
+                "the recording is unfinished or truncated: it ends in the middle of a record after {read} messages"
+            ),
+            other => format!("{other} (after {read} messages)"),
+        },
+    }
+    };
+    let stream = mcap::MessageStream::new_with_options(buf, enum_set!(Options::ValidateChunkCrcs))
+        .map_err(|e| mcap_err(0, e))?;
+    let mut read = 0usize;
+    for message in stream {
+        let message = message.map_err(|e| mcap_err(read, e))?;
+        read += 1;
+        visit(read, &message)?;
+    }
+    Ok(())
+}
+
 impl Recording {
     /// Reads and checks `path`.
     pub fn read(path: &Path) -> Result<Self, DatasetError> {
-        let buf = std::fs::read(path).map_err(|e| DatasetError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_bytes(path, &buf)
+        Self::from_bytes(path, &read_file(path)?)
     }
 
     /// Reads a recording held in memory (`path` names it in errors).
     pub fn from_bytes(path: &Path, buf: &[u8]) -> Result<Self, DatasetError> {
-        let mcap_err = |read: usize, e: mcap::McapError| {
-            let message = match e {
-                mcap::McapError::UnexpectedEof => format!(
-                    "the recording is unfinished or truncated: it ends in the middle of a record after {read} messages"
-                ),
-                other => format!("{other} (after {read} messages)"),
-            };
-            DatasetError::Mcap {
-                path: path.display().to_string(),
-                message,
-            }
-        };
         let mut rec = Recording::default();
-        let stream =
-            mcap::MessageStream::new_with_options(buf, enum_set!(Options::ValidateChunkCrcs))
-                .map_err(|e| mcap_err(0, e))?;
         let mut last_time: BTreeMap<String, u64> = BTreeMap::new();
-        let mut read = 0usize;
-        for message in stream {
-            let message = message.map_err(|e| mcap_err(read, e))?;
-            read += 1;
+        for_each_message(path, buf, |read, message| {
             let topic = message.channel.topic.clone();
             let schema = message
                 .channel
@@ -183,7 +199,8 @@ impl Recording {
                 }
                 _ => {}
             }
-        }
+            Ok(())
+        })?;
         if rec.time_ns.is_empty() {
             return Err(DatasetError::MissingTopic {
                 path: path.display().to_string(),
@@ -230,26 +247,9 @@ pub struct RawMessage {
 /// Every message of an MCAP file in file order, with chunk CRCs checked (the generic reader
 /// under [`Recording::read`]).
 pub fn read_messages(path: &Path) -> Result<Vec<RawMessage>, DatasetError> {
-    let buf = std::fs::read(path).map_err(|e| DatasetError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    let err = |read: usize, e: mcap::McapError| {
-        DatasetError::Mcap {
-        path: path.display().to_string(),
-        message: match e {
-            mcap::McapError::UnexpectedEof => format!(
-                "the recording is unfinished or truncated: it ends in the middle of a record after {read} messages"
-            ),
-            other => format!("{other} (after {read} messages)"),
-        },
-    }
-    };
-    let stream = mcap::MessageStream::new_with_options(&buf, enum_set!(Options::ValidateChunkCrcs))
-        .map_err(|e| err(0, e))?;
+    let buf = read_file(path)?;
     let mut out = Vec::new();
-    for m in stream {
-        let m = m.map_err(|e| err(out.len(), e))?;
+    for_each_message(path, &buf, |_, m| {
         out.push(RawMessage {
             topic: m.channel.topic.clone(),
             sequence: m.sequence,
@@ -257,6 +257,7 @@ pub fn read_messages(path: &Path) -> Result<Vec<RawMessage>, DatasetError> {
             publish_time: m.publish_time,
             data: m.data.to_vec(),
         });
-    }
+        Ok(())
+    })?;
     Ok(out)
 }

@@ -8,10 +8,11 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use super::messages::{
-    joint_state_schema, object_info_schema, pneumatic_state_schema, string_schema, JointState,
-    ObjectInfo, PneumaticState,
+    encode_joint_state, joint_state_schema, object_info_schema, pneumatic_state_schema,
+    string_schema, JointState, ObjectInfo, PneumaticState,
 };
 use super::{topics, DatasetError};
+use crate::sim::scenario::Step;
 
 /// An open recording.
 pub struct DatasetWriter {
@@ -151,6 +152,40 @@ impl DatasetWriter {
     ) -> Result<(), DatasetError> {
         self.check_finite(topic, &[&msg.position, &msg.velocity, &msg.effort])?;
         self.write(topic, msg.stamp_ns, &msg.encode())
+    }
+
+    /// Records one control period of a simulated run: `/joint_states` (readings and measured
+    /// pressure differences), `/desired`, `/pneumatics`, and `/object` when a rod is presented.
+    pub fn record_step(&mut self, names: &[String], step: &Step) -> Result<(), DatasetError> {
+        let stamp_ns = (step.time_secs * 1e9).round() as u64;
+        let frame = step.frame;
+        let difference = frame.pressure_difference_volts();
+        self.check_finite(topics::JOINT_STATES, &[&frame.q_volts, &difference])?;
+        self.check_finite(topics::DESIRED, &[step.q_desired_volts])?;
+        let joint_states = encode_joint_state(stamp_ns, names, &frame.q_volts, &[], &difference);
+        self.write(topics::JOINT_STATES, stamp_ns, &joint_states)?;
+        let desired = encode_joint_state(stamp_ns, names, step.q_desired_volts, &[], &[]);
+        self.write(topics::DESIRED, stamp_ns, &desired)?;
+        self.pneumatics(&PneumaticState {
+            stamp_ns,
+            name: names.to_vec(),
+            p_ext_volts: frame.p_ext_volts.clone(),
+            p_flex_volts: frame.p_flex_volts.clone(),
+            u_ext_volts: step.ext_volts.to_vec(),
+            u_flex_volts: step.flex_volts.to_vec(),
+        })?;
+        if let Some(rod) = step.presented {
+            self.object(
+                stamp_ns,
+                &ObjectInfo {
+                    label: rod.label.clone(),
+                    length_m: rod.length_m,
+                    radius_m: rod.radius_m,
+                    mass_kg: rod.mass_kg,
+                },
+            )?;
+        }
+        Ok(())
     }
 
     /// `/pneumatics`.

@@ -211,7 +211,7 @@ impl Actuator {
     pub fn equilibrium_pressure(&self, volts: f64) -> f64 {
         let ports = self.config.valve.port_areas(volts);
         let (ps, pa) = (self.supply.supply_pa, self.supply.atmosphere_pa);
-        let net = |p: f64| net_inflow(&self.gas, &ports, p, ps, pa);
+        let net = |p: f64| net_inflow(&self.law, &ports, p, ps, pa).0;
         let (mut lo, mut hi) = (pa, ps);
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);

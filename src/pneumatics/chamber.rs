@@ -11,22 +11,15 @@
 //! small volume behind a large port), so it is advanced by a linearised implicit Euler step,
 //! stable for any step length.
 
-use super::gas::Gas;
 use super::orifice::OrificeLaw;
 use super::valve::PortAreas;
 
 /// Polytropic exponent `n` (Richer & Hurmuzlu's α = 1.2 for the piston term).
 pub const POLYTROPIC_EXPONENT: f64 = 1.2;
 
-/// Net mass inflow `ṁ_in − ṁ_out` (kg/s) through both ports.
-#[inline]
-pub fn net_inflow(gas: &Gas, ports: &PortAreas, p: f64, p_supply: f64, p_atm: f64) -> f64 {
-    net_inflow_with(&OrificeLaw::new(gas), ports, p, p_supply, p_atm).0
-}
-
 /// `(ṁ_in − ṁ_out, its derivative with respect to the chamber pressure)`.
 #[inline]
-pub fn net_inflow_with(
+pub fn net_inflow(
     law: &OrificeLaw,
     ports: &PortAreas,
     p: f64,
@@ -36,22 +29,6 @@ pub fn net_inflow_with(
     let (from_supply, _, d_in) = law.mass_flow(ports.supply_m2, p_supply, p);
     let (to_atm, d_out, _) = law.mass_flow(ports.exhaust_m2, p, p_atm);
     (from_supply - to_atm, d_in - d_out)
-}
-
-/// `Ṗ` (Pa/s) at pressure `p`, volume `volume` and volume rate `volume_rate`.
-#[inline]
-pub fn pressure_rate(
-    gas: &Gas,
-    ports: &PortAreas,
-    p: f64,
-    volume: f64,
-    volume_rate: f64,
-    p_supply: f64,
-    p_atm: f64,
-) -> f64 {
-    let rt = gas.gas_constant * gas.temperature_k;
-    POLYTROPIC_EXPONENT / volume
-        * (rt * net_inflow(gas, ports, p, p_supply, p_atm) - p * volume_rate)
 }
 
 /// One linearised implicit Euler step of length `dt`: `p' = p + dt f(p) / (1 − dt ∂f/∂p)`,
@@ -69,7 +46,7 @@ pub fn advance_pressure(
     p_atm: f64,
     dt: f64,
 ) -> f64 {
-    let (net, dnet) = net_inflow_with(law, ports, p, p_supply, p_atm);
+    let (net, dnet) = net_inflow(law, ports, p, p_supply, p_atm);
     let scale = POLYTROPIC_EXPONENT / volume;
     let f0 = scale * (rt * net - p * volume_rate);
     let dfdp = scale * (rt * dnet - volume_rate);

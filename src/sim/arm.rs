@@ -20,6 +20,7 @@ use super::objects::Rod;
 use super::robot::{Robot, SensorFrame};
 use super::sensors::LinearSensor;
 use super::SimError;
+use crate::control::PidGains;
 use crate::dynamics::{load_urdf_file, mass_matrix_and_bias, Data, Model, Transform};
 use crate::pneumatics::{Actuator, ActuatorState, Gas};
 
@@ -36,6 +37,7 @@ pub struct PneumaticArm {
     pub pneumatic: Vec<ActuatorState>,
     pots: Vec<LinearSensor>,
     nominal_pots: Vec<LinearSensor>,
+    pid_gains: Vec<PidGains>,
     pressure: LinearSensor,
     hoses: Vec<HoseSpring>,
     limits: Vec<(f64, f64)>,
@@ -71,6 +73,7 @@ impl PneumaticArm {
         let mut actuators = Vec::new();
         let mut pots = Vec::new();
         let mut nominal_pots = Vec::new();
+        let mut pid_gains = Vec::new();
         let mut limits = Vec::new();
         let mut q = Vec::new();
         for joint in &model.joints {
@@ -132,6 +135,7 @@ impl PneumaticArm {
             actuators.push(actuator);
             pots.push(actual);
             nominal_pots.push(nominal);
+            pid_gains.push(jc.pid);
             limits.push(range);
         }
         let hoses = if config.effects.hoses {
@@ -179,6 +183,7 @@ impl PneumaticArm {
             pneumatic,
             pots,
             nominal_pots,
+            pid_gains,
             pressure,
             hoses,
             limits,
@@ -205,6 +210,11 @@ impl PneumaticArm {
     /// The rigid-body model (without any held object).
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// The configured gains of the cascaded PID (5.6)-(5.8), per joint in joint order.
+    pub fn pid_gains(&self) -> &[PidGains] {
+        &self.pid_gains
     }
 
     /// The nominal potentiometer calibrations (what a controller is told), per joint.

@@ -285,22 +285,8 @@ pub fn run_scenario_observed<E: From<SimError>>(
     mut on_step: impl FnMut(&Step) -> Result<(), E>,
 ) -> Result<Trace, E> {
     let desired = desired_trajectory(scenario, arm, seed)?;
-    let gains = arm.config().joint.iter().map(|j| j.pid).collect::<Vec<_>>();
-    // Gains in URDF joint order.
-    let gains: Vec<_> = arm
-        .joint_names()
-        .iter()
-        .map(|n| {
-            arm.config()
-                .joint
-                .iter()
-                .position(|j| &j.name == n)
-                .map(|i| gains[i])
-                .unwrap_or_default()
-        })
-        .collect();
     let period = arm.control_period_secs();
-    let mut pid = CascadedPid::new(gains, period);
+    let mut pid = CascadedPid::new(arm.pid_gains().to_vec(), period);
     let pots = arm.nominal_potentiometers().to_vec();
     let steps = (scenario.duration_secs / period).round() as usize;
     let mut trace = Trace {

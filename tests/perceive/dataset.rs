@@ -129,19 +129,27 @@ fn missing_topic_and_nan_are_refused() {
     assert!(e.contains("no messages on /joint_states"), "{e}");
 }
 
-/// The official Python packages decode every message we write, with our values.
-#[test]
-fn python_mcap_ros2_decodes_our_recording() {
-    let python = match std::env::var("PERCEIVE_PYTHON") {
-        Ok(p) => p,
+/// The Python with the official `mcap` clients (`make test` sets `PERCEIVE_PYTHON` and
+/// requires it); `None` when a plain `cargo test` runs without them.
+fn python_clients() -> Option<String> {
+    match std::env::var("PERCEIVE_PYTHON") {
+        Ok(p) => Some(p),
         Err(_) => {
             assert!(
                 std::env::var("PERCEIVE_REQUIRE_PYTHON").is_err(),
                 "PERCEIVE_PYTHON must name a Python with mcap and mcap-ros2-support"
             );
             eprintln!("PERCEIVE_PYTHON not set: `make test` provides the Python clients");
-            return;
+            None
         }
+    }
+}
+
+/// The official Python packages decode every message we write, with our values.
+#[test]
+fn python_mcap_ros2_decodes_our_recording() {
+    let Some(python) = python_clients() else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let path = record(dir.path(), "py.mcap", "3");
@@ -181,12 +189,7 @@ print(" ".join(repr(v) for v in last.effort))
 /// A ROS 2 bag written by the official Python packages is read and windowed by our reader.
 #[test]
 fn python_written_ros2_bag_reads_and_windows() {
-    let Ok(python) = std::env::var("PERCEIVE_PYTHON") else {
-        assert!(
-            std::env::var("PERCEIVE_REQUIRE_PYTHON").is_err(),
-            "PERCEIVE_PYTHON must name a Python with mcap and mcap-ros2-support"
-        );
-        eprintln!("PERCEIVE_PYTHON not set: `make test` provides the Python clients");
+    let Some(python) = python_clients() else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();

@@ -125,10 +125,11 @@ fn same_seed_same_trajectory_other_seed_differs() {
     assert_ne!(a.q_volts, run(8).q_volts);
 }
 
-fn config_error(edit: impl Fn(&str) -> String) -> String {
+/// Writes `robots/pneumatic_arm.toml`, changed by `edit`, to `dir/arm.toml` with its URDF
+/// path made absolute; returns the path.
+fn edited_arm_config(dir: &Path, edit: impl Fn(&str) -> String) -> std::path::PathBuf {
     let text = std::fs::read_to_string(repo_path("robots/pneumatic_arm.toml")).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("arm.toml");
+    let path = dir.join("arm.toml");
     let edited = edit(&text).replace(
         "urdf = \"pneumatic_arm.urdf\"",
         &format!(
@@ -137,6 +138,12 @@ fn config_error(edit: impl Fn(&str) -> String) -> String {
         ),
     );
     std::fs::write(&path, edited).unwrap();
+    path
+}
+
+fn config_error(edit: impl Fn(&str) -> String) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = edited_arm_config(dir.path(), edit);
     match ArmConfig::load(&path).and_then(|c| PneumaticArm::new(c, 0)) {
         Ok(_) => panic!("accepted"),
         Err(e) => e.to_string(),
@@ -190,23 +197,12 @@ fn bad_valve_commands_are_refused() {
 #[test]
 fn a_blow_up_stops_the_run_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(repo_path("robots/pneumatic_arm.toml")).unwrap();
-    let arm = dir.path().join("arm.toml");
-    std::fs::write(
-        &arm,
-        text.replace(
+    let arm = edited_arm_config(dir.path(), |t| {
+        t.replace(
             "max_joint_speed_rad_s = 40.0",
             "max_joint_speed_rad_s = 0.05",
         )
-        .replace(
-            "urdf = \"pneumatic_arm.urdf\"",
-            &format!(
-                "urdf = {:?}",
-                repo_path("robots/pneumatic_arm.urdf").display().to_string()
-            ),
-        ),
-    )
-    .unwrap();
+    });
     let out = dir.path().join("report");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_perceive"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
