@@ -86,12 +86,12 @@ fn bench(c: &mut Criterion) {
         writer.finish().expect("finish");
         started.elapsed().as_secs_f64()
     };
-    let median = |write: bool| {
-        let mut v: Vec<f64> = (0..3).map(|_| run(write)).collect();
-        v.sort_by(f64::total_cmp);
-        v[1]
-    };
-    let (plain, recording) = (median(false), median(true));
+    // Interleaved pairs, so drift of a shared machine falls on both sides alike.
+    let (mut plain, mut recording): (Vec<f64>, Vec<f64>) =
+        (0..5).map(|_| (run(false), run(true))).unzip();
+    plain.sort_by(f64::total_cmp);
+    recording.sort_by(f64::total_cmp);
+    let (plain, recording) = (plain[2], recording[2]);
     println!(
         "\nrecording overhead: {:.3} s without, {:.3} s with writing for 120 s simulated: {:+.1} % (target ≤ 20 %)",
         plain,

@@ -1,6 +1,6 @@
 //! `perceive record --scenario FILE --object N --seconds S --seed K -o datasets/NAME.mcap`:
 //! runs the simulated arm under the baseline controller and records the dataset topics at the
-//! control rate (100 Hz) into an MCAP file (ROS 2 schemas, CDR, zstd chunks).
+//! control rate (100 Hz) into an MCAP file (ROS 2 schemas, CDR, lz4 chunks).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

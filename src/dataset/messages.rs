@@ -128,17 +128,36 @@ pub struct PneumaticState {
     pub u_flex_volts: Vec<f64>,
 }
 
+/// CDR bytes of a `perceive_msgs/msg/PneumaticState` from borrowed fields.
+pub fn encode_pneumatic_state(
+    stamp_ns: u64,
+    name: &[String],
+    p_ext_volts: &[f64],
+    p_flex_volts: &[f64],
+    u_ext_volts: &[f64],
+    u_flex_volts: &[f64],
+) -> Vec<u8> {
+    let mut w = CdrWriter::new();
+    write_header(&mut w, stamp_ns, "");
+    w.strings(name);
+    w.f64s(p_ext_volts);
+    w.f64s(p_flex_volts);
+    w.f64s(u_ext_volts);
+    w.f64s(u_flex_volts);
+    w.finish()
+}
+
 impl PneumaticState {
     /// CDR bytes.
     pub fn encode(&self) -> Vec<u8> {
-        let mut w = CdrWriter::new();
-        write_header(&mut w, self.stamp_ns, "");
-        w.strings(&self.name);
-        w.f64s(&self.p_ext_volts);
-        w.f64s(&self.p_flex_volts);
-        w.f64s(&self.u_ext_volts);
-        w.f64s(&self.u_flex_volts);
-        w.finish()
+        encode_pneumatic_state(
+            self.stamp_ns,
+            &self.name,
+            &self.p_ext_volts,
+            &self.p_flex_volts,
+            &self.u_ext_volts,
+            &self.u_flex_volts,
+        )
     }
 
     /// From CDR bytes.

@@ -1,5 +1,5 @@
 //! Recorded datasets (seed 5.2.2: D = {θ, θ', θ'', τ} at 100 Hz, moved for 120 s, recorded while
-//! holding each object) as ROS 2 bags in MCAP: ros2msg schemas, CDR messages, zstd chunks,
+//! holding each object) as ROS 2 bags in MCAP: ros2msg schemas, CDR messages, lz4 chunks,
 //! session metadata. They open in Foxglove and `ros2 bag`.
 //!
 //! | part | file |

@@ -8,9 +8,6 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use enumset::enum_set;
-use mcap::read::Options;
-
 use super::messages::{JointState, ObjectInfo};
 use super::{topics, DatasetError};
 
@@ -96,6 +93,11 @@ fn read_file(path: &Path) -> Result<Vec<u8>, DatasetError> {
     })
 }
 
+/// Longest record (and decompressed chunk) the reader accepts (bytes). The MCAP reader
+/// allocates a record's declared length up front, so without a bound a corrupt length (easy in
+/// an lz4 chunk, which has no checksum of its own) would abort the process for lack of memory.
+const MAX_RECORD_BYTES: usize = 1 << 30;
+
 /// Calls `visit` with each message of an MCAP file held in `buf`, in file order, with chunk
 /// CRCs checked; `visit` gets the 1-based message number. A cut file is reported as
 /// unfinished, with how many messages came before the cut.
@@ -115,8 +117,10 @@ fn for_each_message(
         },
     }
     };
-    let stream = mcap::MessageStream::new_with_options(buf, enum_set!(Options::ValidateChunkCrcs))
-        .map_err(|e| mcap_err(0, e))?;
+    let options = mcap::sans_io::LinearReaderOptions::default()
+        .with_prevalidate_chunk_crcs(true)
+        .with_record_length_limit(MAX_RECORD_BYTES);
+    let stream = mcap::io::MessageReader::new_with_options(buf, options);
     let mut read = 0usize;
     for message in stream {
         let message = message.map_err(|e| mcap_err(read, e))?;

@@ -1,4 +1,4 @@
-//! Writes a recording: an MCAP file with ROS 2 schemas (ros2msg) and CDR messages, zstd
+//! Writes a recording: an MCAP file with ROS 2 schemas (ros2msg) and CDR messages, lz4
 //! chunks, session metadata. The file is written under a temporary name beside the target and
 //! renamed when finished, so an interrupted recording never leaves a half-written file under
 //! its final name.
@@ -8,8 +8,8 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use super::messages::{
-    encode_joint_state, joint_state_schema, object_info_schema, pneumatic_state_schema,
-    string_schema, JointState, ObjectInfo, PneumaticState,
+    encode_joint_state, encode_pneumatic_state, joint_state_schema, object_info_schema,
+    pneumatic_state_schema, string_schema, JointState, ObjectInfo, PneumaticState,
 };
 use super::{topics, DatasetError};
 use crate::sim::scenario::Step;
@@ -47,7 +47,9 @@ impl DatasetWriter {
             .tempfile_in(dir)
             .map_err(io)?;
         let mut writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
+            // lz4 rather than zstd: 15 % larger files, half the recording overhead
+            // (benches/dataset.rs).
+            .compression(Some(mcap::Compression::Lz4))
             .profile("ros2")
             .library(format!("perceive {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(tmp))
@@ -166,14 +168,20 @@ impl DatasetWriter {
         self.write(topics::JOINT_STATES, stamp_ns, &joint_states)?;
         let desired = encode_joint_state(stamp_ns, names, step.q_desired_volts, &[], &[]);
         self.write(topics::DESIRED, stamp_ns, &desired)?;
-        self.pneumatics(&PneumaticState {
+        let (p_ext, p_flex) = (&frame.p_ext_volts, &frame.p_flex_volts);
+        self.check_finite(
+            topics::PNEUMATICS,
+            &[p_ext, p_flex, step.ext_volts, step.flex_volts],
+        )?;
+        let pneumatics = encode_pneumatic_state(
             stamp_ns,
-            name: names.to_vec(),
-            p_ext_volts: frame.p_ext_volts.clone(),
-            p_flex_volts: frame.p_flex_volts.clone(),
-            u_ext_volts: step.ext_volts.to_vec(),
-            u_flex_volts: step.flex_volts.to_vec(),
-        })?;
+            names,
+            p_ext,
+            p_flex,
+            step.ext_volts,
+            step.flex_volts,
+        );
+        self.write(topics::PNEUMATICS, stamp_ns, &pneumatics)?;
         if let Some(rod) = step.presented {
             self.object(
                 stamp_ns,

@@ -77,6 +77,8 @@ fn same_seed_same_bytes() {
     assert_ne!(a, c);
 }
 
+/// A byte-flipped lz4 chunk used to abort the process: a corrupt record length inside the
+/// chunk made the MCAP reader allocate exabytes. The reader now bounds record lengths.
 #[test]
 fn broken_files_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
