@@ -35,10 +35,10 @@ fmt:
 	$(CARGO) fmt --all -- --check
 
 clippy: deps
-	$(CARGO) clippy --release --all-targets -- -D warnings
+	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
 test: deps fmt clippy $(PY_CLIENTS)
-	PERCEIVE_PYTHON=$(abspath $(PY_CLIENTS)) PERCEIVE_REQUIRE_PYTHON=1 $(CARGO) test --release
+	PERCEIVE_PYTHON=$(abspath $(PY_CLIENTS)) PERCEIVE_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace
 
 # Python test clients (the official mcap readers) in a venv under the build directory.
 $(PY_CLIENTS): tests/clients/requirements.txt
@@ -47,7 +47,7 @@ $(PY_CLIENTS): tests/clients/requirements.txt
 	touch $(PY_CLIENTS)
 
 demo: deps
-	$(CARGO) build --release
+	$(CARGO) build --release --workspace
 	$(TARGET_DIR)/release/perceive inspect robot robots/human_arm_7dof.urdf
 	$(TARGET_DIR)/release/perceive identify --urdf robots/human_arm_7dof.urdf --trials 6 --seed 1 -o reports/identify
 	$(TARGET_DIR)/release/perceive inspect robot robots/pneumatic_arm.urdf
@@ -57,10 +57,19 @@ demo: deps
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/elbow_step.toml -o reports/sim/elbow_step
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/free_120s.toml -o reports/sim/free_120s
 	for rod in 1 2 3; do \
-	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed $$rod -o datasets/free_holding_obj$$rod.mcap || exit 1; \
+	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed $$rod --seconds 600 -o datasets/free_holding_obj$$rod.mcap || exit 1; \
+	done
+	for rod in 4 decoy; do \
+	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed 7 -o datasets/free_holding_obj$$rod.mcap || exit 1; \
 	done
 	$(TARGET_DIR)/release/perceive record --scenario scenarios/mounoud_bower.toml --object 3 --seed 1 -o datasets/mounoud_bower_obj3.mcap
 	$(TARGET_DIR)/release/perceive inspect datasets/mounoud_bower_obj3.mcap
+	for rod in 1 2 3; do \
+	  $(TARGET_DIR)/release/perceive-train expert --config train/configs/expert.toml --dataset datasets/free_holding_obj$$rod.mcap --out checkpoints/expert_obj$$rod || exit 1; \
+	done
+	$(TARGET_DIR)/release/perceive-train gating --config train/configs/gating.toml --expert checkpoints/expert_obj1 checkpoints/expert_obj2 checkpoints/expert_obj3 --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/gating
+	$(TARGET_DIR)/release/perceive-train expert --with-features --config train/configs/expert.toml --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/expert_with_features
+	$(TARGET_DIR)/release/perceive-train evaluate --checkpoint checkpoints/expert_obj3 checkpoints/gating checkpoints/expert_with_features --dataset datasets/free_holding_obj4.mcap datasets/free_holding_objdecoy.mcap --json reports/training/held_out.json
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):
@@ -76,6 +85,8 @@ peers: deps-bench $(PY_PIN)
 
 bench: deps peers
 	PERCEIVE_PEER_DIR=$(TARGET_DIR)/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset
+	RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training
+	RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 
 clean:
 	$(CARGO) clean

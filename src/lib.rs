@@ -1,10 +1,12 @@
 //! perceive: robots that learn to perceive and act, after Talbott (2015), *Learning to
 //! Perceive*. See the README for the map of modules to chapters of the dissertation.
 
+pub mod checkpoint;
 pub mod control;
 pub mod dataset;
 pub mod dynamics;
 pub mod io;
+pub mod metrics;
 pub mod pneumatics;
 pub mod sim;
 

@@ -22,6 +22,8 @@ pub struct Recording {
     pub position: Vec<Vec<f64>>,
     /// Measured pressure differences per message (V); empty rows if the bag has no efforts.
     pub effort: Vec<Vec<f64>>,
+    /// Velocities per message; empty rows when the robot has no velocity sensors (ours).
+    pub velocity: Vec<Vec<f64>>,
     /// `/desired` readings, if recorded, with their times.
     pub desired: Vec<(u64, Vec<f64>)>,
     /// `/object` messages with their times.
@@ -59,13 +61,15 @@ fn check_joint_state(
     }
     if msg.position.len() != names.len()
         || !(msg.effort.is_empty() || msg.effort.len() == names.len())
+        || !(msg.velocity.is_empty() || msg.velocity.len() == names.len())
     {
         return Err(DatasetError::Invalid {
             at: here(),
             what: format!(
-                "{} names but {} positions and {} efforts",
+                "{} names but {} positions, {} velocities and {} efforts",
                 names.len(),
                 msg.position.len(),
+                msg.velocity.len(),
                 msg.effort.len()
             ),
         });
@@ -73,6 +77,7 @@ fn check_joint_state(
     if let Some((i, v)) = msg
         .position
         .iter()
+        .chain(&msg.velocity)
         .chain(&msg.effort)
         .enumerate()
         .find(|(_, v)| !v.is_finite())
@@ -187,6 +192,7 @@ impl Recording {
                     check_joint_state(path, &topic, read, &msg, &rec.joint_names)?;
                     rec.time_ns.push(message.log_time);
                     rec.position.push(msg.position);
+                    rec.velocity.push(msg.velocity);
                     rec.effort.push(msg.effort);
                 }
                 topics::DESIRED => {

@@ -10,6 +10,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::reader::Recording;
 use super::DatasetError;
+use crate::checkpoint::InputForm;
+
+/// Names of the visual features of a window, in order ([`Windows::object_features`]).
+pub const OBJECT_FEATURES: [&str; 2] = ["rod_length_m", "rod_radius_m"];
 
 /// Input-output pairs of a recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,6 +79,99 @@ impl Windows {
         })
     }
 
+    /// Windows of `rec` in the given input form: potentiometer windows of `before`/`after`, or
+    /// per joint `[q, q̇, q̈]` at t, with q̇ from the recorded velocities when every message has
+    /// them and central differences of positions otherwise, q̈ by central differences (of the
+    /// velocities, or second differences of the positions). The second form uses one sample on
+    /// each side whatever `before`/`after` say.
+    pub fn from_recording_as(
+        rec: &Recording,
+        form: InputForm,
+        before: usize,
+        after: usize,
+    ) -> Result<Self, DatasetError> {
+        match form {
+            InputForm::Potentiometer => Self::from_recording(rec, before, after),
+            InputForm::PositionVelocityAcceleration => Self::position_velocity_acceleration(rec),
+        }
+    }
+
+    fn position_velocity_acceleration(rec: &Recording) -> Result<Self, DatasetError> {
+        let mut w = Self::from_recording(rec, 1, 1)?;
+        let n = rec.position.len();
+        let j = w.joints;
+        let dt = sample_period(rec)?;
+        let has_velocity = rec.velocity.len() == n && rec.velocity.iter().all(|v| v.len() == j);
+        w.inputs.clear();
+        for &t in &w.centers {
+            for joint in 0..j {
+                let q = |s: usize| rec.position[s][joint];
+                let (qd, qdd) = if has_velocity {
+                    let v = |s: usize| rec.velocity[s][joint];
+                    (v(t), (v(t + 1) - v(t - 1)) / (2.0 * dt))
+                } else {
+                    (
+                        (q(t + 1) - q(t - 1)) / (2.0 * dt),
+                        (q(t + 1) - 2.0 * q(t) + q(t - 1)) / (dt * dt),
+                    )
+                };
+                w.inputs.extend_from_slice(&[q(t), qd, qdd]);
+            }
+        }
+        Ok(w)
+    }
+
+    /// Per window the visual features of [`OBJECT_FEATURES`] (rod length and radius, m) of the
+    /// object presented at its time: the latest `/object` message at or before the centre
+    /// sample, or the first one for windows before any. Row-major, 2 per window.
+    pub fn object_features(&self, rec: &Recording) -> Result<Vec<f64>, DatasetError> {
+        if rec.objects.is_empty() {
+            return Err(DatasetError::Invalid {
+                at: "/object".into(),
+                what: "the recording has no /object messages, so its windows have no visual \
+                       features"
+                    .into(),
+            });
+        }
+        let mut out = Vec::with_capacity(self.len() * OBJECT_FEATURES.len());
+        let mut k = 0;
+        for &c in &self.centers {
+            let t = rec.time_ns[c];
+            while k + 1 < rec.objects.len() && rec.objects[k + 1].0 <= t {
+                k += 1;
+            }
+            let o = &rec.objects[k].1;
+            out.extend_from_slice(&[o.length_m, o.radius_m]);
+        }
+        Ok(out)
+    }
+
+    /// The rows of `indices` as a new set (same b, f).
+    pub fn select(&self, indices: &[usize]) -> Self {
+        let w = self.inputs.len() / self.len().max(1);
+        let mut out = Self {
+            before: self.before,
+            after: self.after,
+            joints: self.joints,
+            inputs: Vec::with_capacity(indices.len() * w),
+            targets: Vec::with_capacity(indices.len() * self.joints),
+            centers: Vec::with_capacity(indices.len()),
+        };
+        for &i in indices {
+            out.inputs
+                .extend_from_slice(&self.inputs[i * w..(i + 1) * w]);
+            out.targets
+                .extend_from_slice(&self.targets[i * self.joints..(i + 1) * self.joints]);
+            out.centers.push(self.centers[i]);
+        }
+        out
+    }
+
+    /// Inputs per window (J × width).
+    pub fn input_len(&self) -> usize {
+        self.inputs.len() / self.len().max(1)
+    }
+
     /// Number of windows.
     pub fn len(&self) -> usize {
         self.centers.len()
@@ -85,9 +182,9 @@ impl Windows {
         self.centers.is_empty()
     }
 
-    /// Window width b + f + 1.
+    /// Inputs per joint: b + f + 1 readings, or 3 for position/velocity/acceleration windows.
     pub fn width(&self) -> usize {
-        self.before + self.after + 1
+        self.input_len() / self.joints.max(1)
     }
 
     /// Splits window indices into (train, validation) by contiguous blocks of `block_len`
@@ -127,4 +224,17 @@ impl Windows {
         }
         (train, val)
     }
+}
+
+/// The median sample period of `/joint_states` (s).
+pub fn sample_period(rec: &Recording) -> Result<f64, DatasetError> {
+    let mut steps: Vec<u64> = rec.time_ns.windows(2).map(|p| p[1] - p[0]).collect();
+    if steps.is_empty() {
+        return Err(DatasetError::Invalid {
+            at: "/joint_states".into(),
+            what: "fewer than two messages: no sample period".into(),
+        });
+    }
+    steps.sort_unstable();
+    Ok(steps[steps.len() / 2] as f64 * 1e-9)
 }

@@ -40,15 +40,24 @@ fn check_mass_matrix(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) {
 fn check_forward_inverse(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) {
     let mut data = model.data();
     let tau = rnea(model, &mut data, q, qd, qdd).unwrap().clone();
+    // Forward dynamics loses digits in proportion to the mass matrix's condition number (large
+    // near singular poses, e.g. the shoulder at −90°), so the tolerance scales with it.
+    let m = crba(model, &mut data, q).unwrap().clone();
+    let eig = m.symmetric_eigenvalues();
+    let cond = eig.amax() / eig.iter().fold(f64::INFINITY, |a, &b| a.min(b.abs()));
+    let tol = 1e-8f64.max(1e-14 * cond) * (1.0 + tau.amax());
     let back = aba(model, &mut data, q, qd, tau.as_slice())
         .unwrap()
         .clone();
     assert!(
-        max_abs_diff(back.as_slice(), qdd) < 1e-8 * (1.0 + back.amax()),
-        "ABA(RNEA(qdd)) = {back} != {qdd:?}"
+        max_abs_diff(back.as_slice(), qdd) < tol,
+        "ABA(RNEA(qdd)) = {back} != {qdd:?} (cond {cond:.3e})"
     );
     let by_crba = forward_dynamics_crba(model, &mut data, q, qd, tau.as_slice()).unwrap();
-    assert!(max_abs_diff(by_crba.as_slice(), back.as_slice()) < 1e-8 * (1.0 + back.amax()));
+    assert!(
+        max_abs_diff(by_crba.as_slice(), back.as_slice()) < tol,
+        "CRBA {by_crba} vs ABA {back} (cond {cond:.3e})"
+    );
 }
 
 /// Rotation vector of a small rotation `r` (the skew part; exact to O(θ³), better

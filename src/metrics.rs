@@ -1,0 +1,84 @@
+//! Fit metrics of predicted against measured signals, per output column: Pearson's r (the
+//! seed's figure for the inverse models, 5.2.2) and the normalised mean squared error
+//! `nMSE = MSE / Var(target)` (1 for predicting the mean).
+
+/// Per-column and overall metrics of row-major `predicted` against `target` (rows × columns).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FitMetrics {
+    /// Pearson r per column.
+    pub pearson_r: Vec<f64>,
+    /// nMSE per column.
+    pub nmse: Vec<f64>,
+    /// Mean of the per-column r over columns that vary (the seed's one figure).
+    pub overall_r: f64,
+    /// Mean of the per-column nMSE.
+    pub overall_nmse: f64,
+}
+
+/// Computes [`FitMetrics`]; columns with zero variance get r = 0 and nMSE from a unit variance.
+pub fn fit_metrics(predicted: &[f64], target: &[f64], columns: usize) -> FitMetrics {
+    let rows = target.len().checked_div(columns).unwrap_or(0);
+    let mut pearson_r = Vec::with_capacity(columns);
+    let mut nmse = Vec::with_capacity(columns);
+    let (mut r_sum, mut varying) = (0.0f64, 0usize);
+    for c in 0..columns {
+        let col = |v: &[f64]| {
+            (0..rows)
+                .map(move |r| v[r * columns + c])
+                .collect::<Vec<_>>()
+        };
+        let (p, t) = (col(predicted), col(target));
+        let n = rows.max(1) as f64;
+        let (mp, mt) = (p.iter().sum::<f64>() / n, t.iter().sum::<f64>() / n);
+        let (mut cxy, mut cxx, mut cyy, mut se) = (0.0, 0.0, 0.0, 0.0);
+        for (a, b) in p.iter().zip(&t) {
+            cxy += (a - mp) * (b - mt);
+            cxx += (a - mp) * (a - mp);
+            cyy += (b - mt) * (b - mt);
+            se += (a - b) * (a - b);
+        }
+        let r = if cxx > 0.0 && cyy > 0.0 {
+            cxy / (cxx * cyy).sqrt()
+        } else {
+            0.0
+        };
+        pearson_r.push(r);
+        let var = if cyy > 0.0 { cyy / n } else { 1.0 };
+        nmse.push(se / n / var);
+        if cxx > 0.0 && cyy > 0.0 {
+            r_sum += r;
+            varying += 1;
+        }
+    }
+    let overall_r = if varying > 0 {
+        r_sum / varying as f64
+    } else {
+        0.0
+    };
+    let overall_nmse = nmse.iter().sum::<f64>() / columns.max(1) as f64;
+    FitMetrics {
+        pearson_r,
+        nmse,
+        overall_r,
+        overall_nmse,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn perfect_and_mean_predictions() {
+        let target = [1.0, 10.0, 2.0, 20.0, 3.0, 35.0];
+        let m = fit_metrics(&target, &target, 2);
+        assert!((m.overall_r - 1.0).abs() < 1e-12);
+        assert!(m.overall_nmse < 1e-12);
+        let mean = [2.0, 65.0 / 3.0, 2.0, 65.0 / 3.0, 2.0, 65.0 / 3.0];
+        let m = fit_metrics(&mean, &target, 2);
+        assert!((m.nmse[0] - 1.0).abs() < 1e-12 && (m.nmse[1] - 1.0).abs() < 1e-12);
+        assert_eq!(m.pearson_r, vec![0.0, 0.0]);
+        let neg = [3.0, 0.0, 2.0, -10.0, 1.0, -25.0];
+        assert!((fit_metrics(&neg, &target, 2).pearson_r[0] + 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,342 @@
+//! Training an inverse-dynamics expert (seed 5.2.2, Figure 5.6, Table 5.2) on one or more
+//! recordings, with the parametric physics model fitted on the same windows as the baseline,
+//! and the run directory: `model.safetensors` (best epoch), `config.toml`, `train.log`,
+//! `metrics.json`, `report.md` and `loss.svg`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use burn::tensor::{Device, Tensor, TensorData};
+use perceive::checkpoint::{
+    Architecture, CheckpointFile, ExpertArchitecture, Manifest, ModelKind, Normalisation, FORMAT,
+};
+use perceive::control::PhysicsInverseModel;
+use perceive::dataset::windows::OBJECT_FEATURES;
+use perceive::dataset::Windows;
+use perceive::metrics::{fit_metrics, FitMetrics};
+use perceive::sim::ArmConfig;
+use serde::Serialize;
+
+use crate::checkpoint::{git_revision, load_expert, save, save_best};
+use crate::config::RunConfig;
+use crate::data::{gather_joint_major, normalise, TrainingData};
+use crate::fit::{fit, mse, FitOutcome, Session, Stop};
+use crate::network::{initial_values, named_values, ExpertNet};
+use crate::report::RunLog;
+
+/// Rows evaluated per forward pass outside training.
+const EVAL_CHUNK: usize = 4096;
+
+/// Predictions of `net` for `rows` of `data`, in physical units (rows × J).
+pub fn predict(net: &ExpertNet, data: &TrainingData, rows: &[usize], device: &Device) -> Vec<f64> {
+    predict_windows(
+        net,
+        &data.normalisation,
+        &data.windows,
+        &data.features,
+        rows,
+        device,
+    )
+}
+
+/// Predictions of `net` (trained with normalisation `norm`) for `rows` of raw `windows` and
+/// their `features` (rows × F, or empty), in physical units.
+pub fn predict_windows(
+    net: &ExpertNet,
+    norm: &Normalisation,
+    windows: &Windows,
+    features: &[f64],
+    rows: &[usize],
+    device: &Device,
+) -> Vec<f64> {
+    let j = windows.joints;
+    let w = windows.width();
+    let f = norm.feature_mean.len();
+    let mut out = Vec::with_capacity(rows.len() * j);
+    for chunk in rows.chunks(EVAL_CHUNK) {
+        let mut x = Vec::with_capacity(chunk.len() * j * w);
+        let mut fv = Vec::with_capacity(chunk.len() * f);
+        for &r in chunk {
+            x.extend(normalise(
+                &windows.inputs[r * j * w..(r + 1) * j * w],
+                &norm.input_mean,
+                &norm.input_std,
+            ));
+            if f > 0 {
+                fv.extend(normalise(
+                    &features[r * f..(r + 1) * f],
+                    &norm.feature_mean,
+                    &norm.feature_std,
+                ));
+            }
+        }
+        let all: Vec<usize> = (0..chunk.len()).collect();
+        let x = Tensor::from_data(
+            TensorData::new(gather_joint_major(&x, &all, j, w), [j, chunk.len(), w]),
+            device,
+        );
+        let ft = (f > 0).then(|| Tensor::from_data(TensorData::new(fv, [chunk.len(), f]), device));
+        let y = net.forward(x, ft).into_data();
+        let values = y.as_slice::<f32>().map(|s| s.to_vec()).unwrap_or_default();
+        for (i, v) in values.iter().enumerate() {
+            let c = i % j;
+            out.push(*v as f64 * norm.target_std[c] + norm.target_mean[c]);
+        }
+    }
+    out
+}
+
+/// Normalised validation loss of `net`.
+pub fn validation_loss(
+    net: &ExpertNet,
+    data: &TrainingData,
+    rows: &[usize],
+    device: &Device,
+) -> f64 {
+    let mut total = 0.0;
+    for chunk in rows.chunks(EVAL_CHUNK) {
+        let x = data.input_batch(chunk, device);
+        let f = (data.feature_count() > 0).then(|| data.feature_batch(chunk, device));
+        let l = mse(net.forward(x, f), data.target_batch(chunk, device));
+        total += l.into_scalar::<f32>() as f64 * chunk.len() as f64;
+    }
+    total / rows.len().max(1) as f64
+}
+
+/// Targets of `rows` in physical units.
+pub fn targets(data: &TrainingData, rows: &[usize]) -> Vec<f64> {
+    let j = data.joints();
+    rows.iter()
+        .flat_map(|&r| data.windows.targets[r * j..(r + 1) * j].iter().copied())
+        .collect()
+}
+
+/// The result of an expert run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExpertResult {
+    /// Network metrics on the validation rows.
+    pub network: FitMetrics,
+    /// Physics model metrics on the same rows (when configured).
+    pub physics: Option<FitMetrics>,
+    /// Best epoch (0-based).
+    pub best_epoch: usize,
+    /// Epochs run.
+    pub epochs: usize,
+    /// Validation rows.
+    pub validation_rows: usize,
+    /// Training rows.
+    pub training_rows: usize,
+    /// Why training stopped.
+    pub stop: Stop,
+}
+
+/// Trains an expert on `datasets` into `out` (see the module docs). `with_features` trains the
+/// baseline that takes the rod's length and radius as extra inputs.
+pub fn train_expert(
+    config: &RunConfig,
+    datasets: &[PathBuf],
+    out: &Path,
+    session: Session,
+    with_features: bool,
+) -> anyhow::Result<ExpertResult> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut log = RunLog::open(out, session.resume)?;
+    perceive::io::write_atomic(
+        &out.join("config.toml"),
+        toml::to_string(config)?.as_bytes(),
+    )?;
+    let seed = config.training.seed;
+    let data = TrainingData::load(datasets, &config.data, seed, with_features)?;
+    log.line(&format!(
+        "{} windows from {} dataset(s): {} training, {} validation; J = {}, w = {}",
+        data.windows.len(),
+        datasets.len(),
+        data.train.len(),
+        data.validation.len(),
+        data.joints(),
+        data.width()
+    ))?;
+    let arch = ExpertArchitecture {
+        joints: data.joints(),
+        width: data.width(),
+        branch: config.network.branch.clone(),
+        trunk: config.network.trunk.clone(),
+        features: data.feature_count(),
+    };
+    let mut manifest = Manifest {
+        format: FORMAT.into(),
+        kind: if with_features {
+            ModelKind::ExpertWithFeatures
+        } else {
+            ModelKind::Expert
+        },
+        architecture: Architecture::Expert(arch.clone()),
+        input_form: config.data.input_form,
+        window_before: data.windows.before,
+        window_after: data.windows.after,
+        joint_names: data.joint_names.clone(),
+        feature_names: if with_features {
+            OBJECT_FEATURES.iter().map(|s| s.to_string()).collect()
+        } else {
+            Vec::new()
+        },
+        normalisation: data.normalisation.clone(),
+        datasets: data.digests.clone(),
+        experts: Vec::new(),
+        git_revision: git_revision(),
+        software_version: env!("CARGO_PKG_VERSION").into(),
+        seed,
+        epochs: 0,
+        metrics: BTreeMap::new(),
+    };
+    let train_device = Device::flex().autodiff();
+    let eval_device = Device::flex();
+    let model =
+        ExpertNet::from_values(&arch, &initial_values(&arch.tensors(), seed), &train_device);
+    let outcome: FitOutcome = fit(
+        model,
+        &config.training,
+        &data.train,
+        out,
+        session,
+        |m: &ExpertNet, rows: &[usize]| {
+            let x = data.input_batch(rows, &train_device);
+            let f = (data.feature_count() > 0).then(|| data.feature_batch(rows, &train_device));
+            mse(m.forward(x, f), data.target_batch(rows, &train_device))
+        },
+        |m: &ExpertNet| validation_loss(m, &data, &data.validation, &eval_device),
+        |m: &ExpertNet, record| save_best(out, &manifest, record, &named_values(m)),
+        |values| ExpertNet::from_values(&arch, values, &train_device),
+        |line| log.line(line),
+    )?;
+    finish(out, &mut log, &outcome)?;
+    let best_epoch = outcome.best_epoch.context("no epoch finished")?;
+    let (net, file) = load_expert(out, &eval_device)?;
+    let predicted = predict(&net, &data, &data.validation, &eval_device);
+    let measured = targets(&data, &data.validation);
+    let network = fit_metrics(&predicted, &measured, data.joints());
+    let physics = match (&config.physics, config.data.input_form) {
+        (Some(p), perceive::checkpoint::InputForm::Potentiometer) => {
+            let arm = ArmConfig::load(&p.robot)
+                .with_context(|| format!("physics baseline robot {}", p.robot.display()))?;
+            let mut model = PhysicsInverseModel::fit(
+                &arm,
+                &data.joint_names,
+                &data.windows,
+                &data.train,
+                data.dt,
+            )?;
+            let predicted = model.predict_rows(&data.windows, &data.validation)?;
+            Some(fit_metrics(&predicted, &measured, data.joints()))
+        }
+        (Some(_), form) => {
+            log.line(&format!(
+                "physics baseline skipped: it needs potentiometer windows, not {form:?}"
+            ))?;
+            None
+        }
+        (None, _) => None,
+    };
+    manifest = file.manifest.clone();
+    manifest
+        .metrics
+        .insert("pearson_r".into(), network.overall_r);
+    manifest.metrics.insert("nmse".into(), network.overall_nmse);
+    if let Some(p) = &physics {
+        manifest
+            .metrics
+            .insert("physics_pearson_r".into(), p.overall_r);
+        manifest
+            .metrics
+            .insert("physics_nmse".into(), p.overall_nmse);
+    }
+    save(out, &manifest, &file.tensors.clone())?;
+    let result = ExpertResult {
+        network,
+        physics,
+        best_epoch,
+        epochs: outcome.history.len(),
+        validation_rows: data.validation.len(),
+        training_rows: data.train.len(),
+        stop: outcome.stop.clone(),
+    };
+    crate::report::write_expert_report(out, &data, &result, &outcome)?;
+    log.line(&format!(
+        "validation Pearson r {:.4} (nMSE {:.4}){}",
+        result.network.overall_r,
+        result.network.overall_nmse,
+        result
+            .physics
+            .as_ref()
+            .map(|p| format!(
+                "; physics model r {:.4} (nMSE {:.4})",
+                p.overall_r, p.overall_nmse
+            ))
+            .unwrap_or_default()
+    ))?;
+    Ok(result)
+}
+
+/// Logs why training stopped; a diverged run is an error after the last good checkpoint is
+/// kept.
+pub fn finish(out: &Path, log: &mut RunLog, outcome: &FitOutcome) -> anyhow::Result<()> {
+    let weights = out.join(perceive::checkpoint::WEIGHTS_FILE);
+    match &outcome.stop {
+        Stop::Diverged { epoch, step } => {
+            let kept = match outcome.best_epoch {
+                Some(b) if weights.is_file() => format!(
+                    "kept the checkpoint of epoch {} (validation {:.6}) at {}",
+                    b + 1,
+                    outcome.best_validation_loss,
+                    weights.display()
+                ),
+                _ => "no epoch finished, so there is no checkpoint".into(),
+            };
+            let msg = format!(
+                "training diverged: the loss became non-finite at epoch {} minibatch {step}; {kept}. Lower training.learning_rate or enable training.clip_norm.",
+                epoch + 1
+            );
+            log.line(&msg)?;
+            anyhow::bail!(msg);
+        }
+        Stop::Paused => {
+            log.line(&format!(
+                "paused after epoch {}; continue with --resume",
+                outcome.history.len()
+            ))?;
+            return Ok(());
+        }
+        Stop::EarlyStopped => log.line(&format!(
+            "early stop after epoch {}: no validation improvement for the patience; best epoch {}",
+            outcome.history.len(),
+            outcome.best_epoch.map_or(0, |b| b + 1)
+        ))?,
+        Stop::Completed => log.line(&format!(
+            "completed {} epochs; best epoch {}",
+            outcome.history.len(),
+            outcome.best_epoch.map_or(0, |b| b + 1)
+        ))?,
+    }
+    crate::fit::ResumeFiles::new(out).remove()
+}
+
+/// Checks a checkpoint fits a dataset (joints, window form).
+pub fn check_against(
+    file: &CheckpointFile,
+    path: &Path,
+    data: &TrainingData,
+) -> anyhow::Result<()> {
+    file.check_joints(path, &data.joint_names)?;
+    let m = &file.manifest;
+    anyhow::ensure!(
+        m.window_before == data.windows.before && m.window_after == data.windows.after,
+        "checkpoint {} uses windows b = {}, f = {}; the data b = {}, f = {}",
+        path.display(),
+        m.window_before,
+        m.window_after,
+        data.windows.before,
+        data.windows.after
+    );
+    Ok(())
+}

@@ -1,0 +1,324 @@
+//! The training loop shared by experts and gating networks: Adam over shuffled minibatches, a
+//! learning-rate schedule, gradient clipping, validation after every epoch, early stopping,
+//! a progress bar with loss and ETA, a log, resumable state, and a stop with the last good
+//! checkpoint kept when the loss stops being finite.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use burn::module::Module;
+use burn::optim::grad_clipping::GradientClippingConfig;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::tensor::Tensor;
+use indicatif::{ProgressBar, ProgressStyle};
+use perceive::checkpoint::StoredTensor;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::config::TrainingConfig;
+use crate::network::named_values;
+
+/// How this call of [`fit`] runs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Session {
+    /// Continue from the run directory's resume state, if any.
+    pub resume: bool,
+    /// Stop after this many epochs of this call, keeping the resume state.
+    pub pause_after: Option<usize>,
+}
+
+/// One epoch's figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochRecord {
+    /// Epoch (0-based).
+    pub epoch: usize,
+    /// Learning rate used.
+    pub learning_rate: f64,
+    /// Mean training loss over the epoch's minibatches (normalised MSE).
+    pub train_loss: f64,
+    /// Validation loss after the epoch.
+    pub validation_loss: f64,
+}
+
+/// Why training stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stop {
+    /// All epochs ran.
+    Completed,
+    /// Validation stopped improving.
+    EarlyStopped,
+    /// Paused on request after some epochs, with the resume state kept.
+    Paused,
+    /// The loss became NaN or infinite.
+    Diverged {
+        /// Epoch of the bad loss.
+        epoch: usize,
+        /// Minibatch within the epoch.
+        step: usize,
+    },
+}
+
+/// The state saved after every epoch for resuming.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResumeState {
+    /// Epochs done.
+    pub epochs_done: usize,
+    /// Best validation loss so far.
+    pub best_validation_loss: f64,
+    /// Its epoch.
+    pub best_epoch: Option<usize>,
+    /// Epochs since the best.
+    pub wait: usize,
+    /// Figures so far.
+    pub history: Vec<EpochRecord>,
+}
+
+/// What [`fit`] returns.
+#[derive(Debug, Clone)]
+pub struct FitOutcome {
+    /// Best epoch, if any epoch validated.
+    pub best_epoch: Option<usize>,
+    /// Best validation loss.
+    pub best_validation_loss: f64,
+    /// Per epoch.
+    pub history: Vec<EpochRecord>,
+    /// Why it stopped.
+    pub stop: Stop,
+    /// Whether it continued an earlier, interrupted run.
+    pub resumed_from: Option<usize>,
+}
+
+/// Paths of the resume state inside a run directory.
+pub struct ResumeFiles {
+    dir: PathBuf,
+}
+
+impl ResumeFiles {
+    /// The resume files of `run_dir`.
+    pub fn new(run_dir: &Path) -> Self {
+        Self {
+            dir: run_dir.join("resume"),
+        }
+    }
+    fn state(&self) -> PathBuf {
+        self.dir.join("state.json")
+    }
+    fn model(&self) -> PathBuf {
+        self.dir.join("model.safetensors")
+    }
+    fn optimizer(&self) -> PathBuf {
+        self.dir.join("optimizer.bpk")
+    }
+    /// Whether an interrupted run left state.
+    pub fn exists(&self) -> bool {
+        self.state().is_file()
+    }
+    /// Removes the state (after a finished run).
+    pub fn remove(&self) -> anyhow::Result<()> {
+        if self.dir.exists() {
+            std::fs::remove_dir_all(&self.dir)
+                .with_context(|| format!("removing {}", self.dir.display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes named tensors as a plain safetensors file, atomically.
+pub fn write_tensors(path: &Path, tensors: &BTreeMap<String, StoredTensor>) -> anyhow::Result<()> {
+    let bytes = perceive::checkpoint::tensors_to_bytes(tensors, None)?;
+    perceive::io::write_atomic(path, &bytes)?;
+    Ok(())
+}
+
+/// Reads a plain safetensors file of F32 tensors.
+pub fn read_tensors(path: &Path) -> anyhow::Result<BTreeMap<String, StoredTensor>> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let st = safetensors::SafeTensors::deserialize(&bytes)
+        .with_context(|| format!("{} is not a safetensors file", path.display()))?;
+    let mut out = BTreeMap::new();
+    for (name, view) in st.tensors() {
+        anyhow::ensure!(
+            view.dtype() == safetensors::Dtype::F32,
+            "{}: tensor {name:?} is not F32",
+            path.display()
+        );
+        let values = view
+            .data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        out.insert(
+            name,
+            StoredTensor {
+                shape: view.shape().to_vec(),
+                values,
+            },
+        );
+    }
+    Ok(out)
+}
+
+/// Trains `model`.
+///
+/// - `loss(model, rows)`: the minibatch loss (on the autodiff device);
+/// - `validate(model)`: the validation loss of an inference copy;
+/// - `on_best(model, record)`: called with an inference copy whenever validation improves
+///   (writes the checkpoint);
+/// - `rebuild(values)`: the model from saved values (resuming).
+///
+/// With `session.resume` set and state present in `run_dir/resume`, training continues after
+/// the last finished epoch with the saved weights and optimiser state; `session.pause_after`
+/// stops after that many epochs of this call (a preemptible job's slice), keeping the state.
+#[allow(clippy::too_many_arguments)]
+pub fn fit<M: Module>(
+    mut model: M,
+    config: &TrainingConfig,
+    train_rows: &[usize],
+    run_dir: &Path,
+    session: Session,
+    loss: impl Fn(&M, &[usize]) -> Tensor<1>,
+    validate: impl Fn(&M) -> f64,
+    mut on_best: impl FnMut(&M, &EpochRecord) -> anyhow::Result<()>,
+    rebuild: impl Fn(&BTreeMap<String, StoredTensor>) -> M,
+    mut log: impl FnMut(&str) -> anyhow::Result<()>,
+) -> anyhow::Result<FitOutcome> {
+    let mut adam = AdamConfig::new();
+    if config.clip_norm > 0.0 {
+        adam = adam.with_grad_clipping(Some(GradientClippingConfig::Norm(config.clip_norm as f32)));
+    }
+    let mut optim = adam.init();
+    let files = ResumeFiles::new(run_dir);
+    let mut state = ResumeState {
+        epochs_done: 0,
+        best_validation_loss: f64::INFINITY,
+        best_epoch: None,
+        wait: 0,
+        history: Vec::new(),
+    };
+    let mut resumed_from = None;
+    if session.resume && files.exists() {
+        let text = std::fs::read_to_string(files.state())
+            .with_context(|| format!("reading {}", files.state().display()))?;
+        state = serde_json::from_str(&text)
+            .with_context(|| format!("parsing {}", files.state().display()))?;
+        model = rebuild(&read_tensors(&files.model())?);
+        optim = optim
+            .load(files.optimizer())
+            .map_err(|e| anyhow::anyhow!("loading {}: {e:?}", files.optimizer().display()))?;
+        resumed_from = Some(state.epochs_done);
+        log(&format!("resumed after epoch {}", state.epochs_done))?;
+    }
+    let steps_per_epoch = train_rows.len().div_ceil(config.batch);
+    let remaining = config.epochs.saturating_sub(state.epochs_done);
+    let bar = ProgressBar::new((remaining * steps_per_epoch) as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps  ETA {eta}  {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut stop = Stop::Completed;
+    for epoch in state.epochs_done..config.epochs {
+        let lr = config.learning_rate_at(epoch);
+        let mut order = train_rows.to_vec();
+        order.shuffle(&mut ChaCha8Rng::seed_from_u64(
+            config
+                .seed
+                .wrapping_mul(0x9E37_79B9)
+                .wrapping_add(epoch as u64),
+        ));
+        let mut sum = 0.0;
+        for (step, rows) in order.chunks(config.batch).enumerate() {
+            let l = loss(&model, rows);
+            let value = l.clone().into_scalar::<f32>() as f64;
+            if !value.is_finite() {
+                stop = Stop::Diverged { epoch, step };
+                break;
+            }
+            sum += value * rows.len() as f64;
+            let grads = GradientsParams::from_grads(l.backward(), &model);
+            model = optim.step(lr, model, grads);
+            bar.inc(1);
+        }
+        if stop != Stop::Completed {
+            break;
+        }
+        let train_loss = sum / train_rows.len().max(1) as f64;
+        let inference = model.valid();
+        let validation_loss = validate(&inference);
+        if !validation_loss.is_finite() {
+            stop = Stop::Diverged {
+                epoch,
+                step: steps_per_epoch,
+            };
+            break;
+        }
+        let record = EpochRecord {
+            epoch,
+            learning_rate: lr,
+            train_loss,
+            validation_loss,
+        };
+        bar.set_message(format!(
+            "epoch {} loss {train_loss:.4} val {validation_loss:.4}",
+            epoch + 1
+        ));
+        let improved = validation_loss < state.best_validation_loss;
+        if improved {
+            state.best_validation_loss = validation_loss;
+            state.best_epoch = Some(epoch);
+            state.wait = 0;
+            on_best(&inference, &record)?;
+        } else {
+            state.wait += 1;
+        }
+        log(&format!(
+            "epoch {:4}  lr {:.2e}  train {:.6}  validation {:.6}{}",
+            epoch + 1,
+            lr,
+            train_loss,
+            validation_loss,
+            if improved { "  best" } else { "" }
+        ))?;
+        state.history.push(record);
+        state.epochs_done = epoch + 1;
+        // Resume state: weights, optimiser, then the state file last (it marks completeness).
+        write_tensors(&files.model(), &named_values(&model))?;
+        let tmp = files.dir.join(".partial-optimizer.bpk");
+        optim
+            .save(&tmp)
+            .map_err(|e| anyhow::anyhow!("saving {}: {e:?}", tmp.display()))?;
+        std::fs::rename(&tmp, files.optimizer())
+            .with_context(|| format!("writing {}", files.optimizer().display()))?;
+        perceive::io::write_atomic(&files.state(), serde_json::to_string(&state)?.as_bytes())?;
+        if config.patience > 0 && state.wait >= config.patience {
+            stop = Stop::EarlyStopped;
+            break;
+        }
+        if session
+            .pause_after
+            .is_some_and(|n| epoch + 1 - resumed_from.unwrap_or(0) >= n)
+            && epoch + 1 < config.epochs
+        {
+            stop = Stop::Paused;
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    Ok(FitOutcome {
+        best_epoch: state.best_epoch,
+        best_validation_loss: state.best_validation_loss,
+        history: state.history,
+        stop,
+        resumed_from,
+    })
+}
+
+/// Mean squared error of `[B, J]` predictions.
+pub fn mse(predicted: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
+    (predicted - target).powi_scalar(2).mean()
+}

@@ -1,0 +1,199 @@
+//! `perceive-train`: trains the inverse-dynamics experts and the vision gating network.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use perceive_train::config::RunConfig;
+use perceive_train::fit::Session;
+
+#[derive(Parser)]
+#[command(
+    name = "perceive-train",
+    version,
+    about = "Train inverse-dynamics experts and the vision gating network (burn)"
+)]
+struct Cli {
+    /// More log output (-v info, -vv debug).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train one expert on recordings (seed Figure 5.6).
+    Expert {
+        /// Run configuration (TOML).
+        #[arg(long)]
+        config: PathBuf,
+        /// Recording(s) (MCAP).
+        #[arg(long, required = true, num_args = 1..)]
+        dataset: Vec<PathBuf>,
+        /// Run directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Continue an interrupted run in `out`.
+        #[arg(long)]
+        resume: bool,
+        /// Stop after this many epochs, keeping the state for --resume (preemptible jobs).
+        #[arg(long)]
+        pause_after: Option<usize>,
+        /// Give the network the rod's length and radius as extra inputs (the baseline to gating).
+        #[arg(long)]
+        with_features: bool,
+    },
+    /// Train the vision gating network over frozen experts (seed Figure 5.7).
+    Gating {
+        /// Run configuration (TOML).
+        #[arg(long)]
+        config: PathBuf,
+        /// Expert run directories, in mixture order.
+        #[arg(long, required = true, num_args = 1..)]
+        expert: Vec<PathBuf>,
+        /// Recordings (the union of the experts' datasets).
+        #[arg(long, required = true, num_args = 1..)]
+        dataset: Vec<PathBuf>,
+        /// Run directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Continue an interrupted run in `out`.
+        #[arg(long)]
+        resume: bool,
+        /// Stop after this many epochs, keeping the state for --resume (preemptible jobs).
+        #[arg(long)]
+        pause_after: Option<usize>,
+    },
+    /// Evaluate checkpoints on recordings (Pearson r, nMSE, gate weights) and print a table.
+    Evaluate {
+        /// Checkpoint run directories.
+        #[arg(long, required = true, num_args = 1..)]
+        checkpoint: Vec<PathBuf>,
+        /// Recordings.
+        #[arg(long, required = true, num_args = 1..)]
+        dataset: Vec<PathBuf>,
+        /// Write the results as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Expert {
+            config,
+            dataset,
+            out,
+            resume,
+            pause_after,
+            with_features,
+        } => {
+            let session = Session {
+                resume,
+                pause_after,
+            };
+            let cfg = RunConfig::load(&config)?;
+            perceive_train::set_threads(cfg.training.threads);
+            let r =
+                perceive_train::expert::train_expert(&cfg, &dataset, &out, session, with_features)?;
+            println!(
+                "{}: validation Pearson r {:.4}, nMSE {:.4}{} (best epoch {} of {})",
+                out.display(),
+                r.network.overall_r,
+                r.network.overall_nmse,
+                r.physics
+                    .as_ref()
+                    .map(|p| format!(
+                        "; physics model r {:.4}, nMSE {:.4}",
+                        p.overall_r, p.overall_nmse
+                    ))
+                    .unwrap_or_default(),
+                r.best_epoch + 1,
+                r.epochs
+            );
+        }
+        Command::Gating {
+            config,
+            expert,
+            dataset,
+            out,
+            resume,
+            pause_after,
+        } => {
+            let session = Session {
+                resume,
+                pause_after,
+            };
+            let cfg = RunConfig::load(&config)?;
+            perceive_train::set_threads(cfg.training.threads);
+            let r = perceive_train::gating::train_gating(&cfg, &expert, &dataset, &out, session)?;
+            println!(
+                "{}: validation Pearson r {:.4}, nMSE {:.4} (best epoch {} of {})",
+                out.display(),
+                r.mixture.overall_r,
+                r.mixture.overall_nmse,
+                r.best_epoch + 1,
+                r.epochs
+            );
+            for d in &r.per_dataset {
+                println!(
+                    "  {}: weights {:.3?}, r {:.4}",
+                    d.dataset, d.mean_weights, d.metrics.overall_r
+                );
+            }
+        }
+        Command::Evaluate {
+            checkpoint,
+            dataset,
+            json,
+        } => {
+            perceive_train::set_threads(1);
+            let mut rows = Vec::new();
+            println!("| checkpoint | dataset | r | nMSE | gate weights |\n|---|---|---|---|---|");
+            for c in &checkpoint {
+                for d in &dataset {
+                    let e = perceive_train::gating::evaluate(c, d)?;
+                    println!(
+                        "| {} | {} | {:.4} | {:.4} | {:.3?} |",
+                        c.display(),
+                        d.display(),
+                        e.metrics.overall_r,
+                        e.metrics.overall_nmse,
+                        e.mean_weights
+                    );
+                    rows.push(
+                        serde_json::json!({"checkpoint": c.display().to_string(), "evaluation": e}),
+                    );
+                }
+            }
+            if let Some(path) = json {
+                perceive::io::write_atomic(&path, serde_json::to_string_pretty(&rows)?.as_bytes())?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level)),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,160 @@
+//! What a run leaves to look at: `train.log`, `metrics.json`, `report.md` with per-joint
+//! tables, and `loss.svg` (training and validation loss per epoch).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use plotters::prelude::*;
+
+use crate::data::TrainingData;
+use crate::expert::ExpertResult;
+use crate::fit::{EpochRecord, FitOutcome};
+
+/// The run's `train.log` (appended; a resumed run continues it).
+pub struct RunLog {
+    path: PathBuf,
+    file: std::fs::File,
+}
+
+impl RunLog {
+    /// Opens `dir/train.log`, truncating it unless resuming.
+    pub fn open(dir: &Path, resume: bool) -> anyhow::Result<Self> {
+        let path = dir.join("train.log");
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(resume)
+            .write(true)
+            .truncate(!resume)
+            .open(&path)
+            .with_context(|| format!("opening {}", path.display()))?;
+        Ok(Self { path, file })
+    }
+
+    /// Writes one line (and traces it).
+    pub fn line(&mut self, text: &str) -> anyhow::Result<()> {
+        tracing::info!("{text}");
+        writeln!(self.file, "{text}").with_context(|| format!("writing {}", self.path.display()))
+    }
+}
+
+/// `loss.svg`: training and validation loss per epoch, log scale.
+pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<()> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let values: Vec<f64> = history
+            .iter()
+            .flat_map(|r| [r.train_loss, r.validation_loss])
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        let lo = values
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+            .max(1e-8);
+        let hi = values.iter().copied().fold(0.0, f64::max).max(lo * 10.0);
+        let epochs = history.len().max(2) as f64;
+        let mut chart = ChartBuilder::on(&root)
+            .caption("Loss per epoch (normalised MSE)", ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(60)
+            .build_cartesian_2d(1.0..epochs, (lo * 0.8..hi * 1.2).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc("epoch")
+            .y_desc("loss")
+            .draw()?;
+        chart
+            .draw_series(LineSeries::new(
+                history.iter().map(|r| (r.epoch as f64 + 1.0, r.train_loss)),
+                &BLUE,
+            ))?
+            .label("training")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE));
+        chart
+            .draw_series(LineSeries::new(
+                history
+                    .iter()
+                    .map(|r| (r.epoch as f64 + 1.0, r.validation_loss)),
+                &RED,
+            ))?
+            .label("validation")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED));
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.8))
+            .draw()?;
+        root.present()?;
+    }
+    perceive::io::write_atomic(path, svg.as_bytes())?;
+    Ok(())
+}
+
+/// `report.md`, `metrics.json` and `loss.svg` of an expert run.
+pub fn write_expert_report(
+    dir: &Path,
+    data: &TrainingData,
+    result: &ExpertResult,
+    outcome: &FitOutcome,
+) -> anyhow::Result<()> {
+    write_loss_plot(&dir.join("loss.svg"), &outcome.history)?;
+    perceive::io::write_atomic(
+        &dir.join("metrics.json"),
+        serde_json::to_string_pretty(result)?.as_bytes(),
+    )?;
+    let mut md = String::new();
+    md.push_str("# Inverse-dynamics expert\n\n");
+    md.push_str(&format!(
+        "Datasets: {}. Windows: {} training, {} validation (time blocks). Best epoch {} of {} ({:?}).\n\n",
+        data.digests
+            .iter()
+            .map(|d| format!("`{}`", d.path))
+            .collect::<Vec<_>>()
+            .join(", "),
+        result.training_rows,
+        result.validation_rows,
+        result.best_epoch + 1,
+        result.epochs,
+        result.stop
+    ));
+    md.push_str(
+        "Validation fit of the pressure differences (seed 5.2.2: physics 0.91, network 0.97).\n\n",
+    );
+    md.push_str(
+        "| joint | network r | network nMSE | physics r | physics nMSE |\n|---|---|---|---|---|\n",
+    );
+    for (k, name) in data.joint_names.iter().enumerate() {
+        let (pr, pn) = result
+            .physics
+            .as_ref()
+            .map_or(("–".into(), "–".into()), |p| {
+                (
+                    format!("{:.4}", p.pearson_r[k]),
+                    format!("{:.4}", p.nmse[k]),
+                )
+            });
+        md.push_str(&format!(
+            "| {name} | {:.4} | {:.4} | {pr} | {pn} |\n",
+            result.network.pearson_r[k], result.network.nmse[k]
+        ));
+    }
+    let (pr, pn) = result
+        .physics
+        .as_ref()
+        .map_or(("–".into(), "–".into()), |p| {
+            (
+                format!("{:.4}", p.overall_r),
+                format!("{:.4}", p.overall_nmse),
+            )
+        });
+    md.push_str(&format!(
+        "| **mean** | **{:.4}** | **{:.4}** | **{pr}** | **{pn}** |\n\n![loss](loss.svg)\n",
+        result.network.overall_r, result.network.overall_nmse
+    ));
+    perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    Ok(())
+}

@@ -1,0 +1,251 @@
+//! Training runs end to end on short simulated recordings: reproducible bytes, resuming after a
+//! pause gives the uninterrupted run's checkpoint, a diverging run keeps its last good
+//! checkpoint, and the gate learns to pick the expert of the held rod.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use perceive::checkpoint::{CheckpointFile, WEIGHTS_FILE};
+use perceive::dataset::DatasetWriter;
+use perceive::sim::scenario::run_scenario_observed;
+use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
+use perceive_train::config::RunConfig;
+use perceive_train::fit::Session;
+
+fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
+}
+
+/// Records `seconds` of the free-holding scenario with `object` into `path`.
+fn record(path: &Path, object: &str, seconds: f64, seed: u64) {
+    let mut scenario = Scenario::load(&repo("scenarios/free_holding_120s.toml")).unwrap();
+    scenario.duration_secs = seconds;
+    let config = ArmConfig::load(&repo("robots/pneumatic_arm.toml")).unwrap();
+    let mut arm = PneumaticArm::new(config, seed).unwrap();
+    let names = arm.joint_names().to_vec();
+    let mut writer = DatasetWriter::create(path, BTreeMap::new()).unwrap();
+    run_scenario_observed::<anyhow::Error>(
+        &mut arm,
+        &scenario,
+        parse_object(object).unwrap(),
+        seed,
+        |_| {},
+        |step| Ok(writer.record_step(&names, step)?),
+    )
+    .unwrap();
+    writer.finish().unwrap();
+}
+
+fn small_config() -> RunConfig {
+    let mut c: RunConfig = toml::from_str(
+        r#"
+[data]
+block_seconds = 3.0
+[network]
+branch = [6, 3]
+trunk = [32]
+[training]
+epochs = 4
+batch = 128
+patience = 0
+[physics]
+robot = "ROBOT"
+"#
+        .replace(
+            "ROBOT",
+            &repo("robots/pneumatic_arm.toml").display().to_string(),
+        )
+        .as_str(),
+    )
+    .unwrap();
+    c.training.seed = 5;
+    c
+}
+
+#[test]
+fn expert_runs_are_reproducible_and_resumable() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("obj1.mcap");
+    record(&data, "1", 40.0, 1);
+    let config = small_config();
+    let a = dir.path().join("a");
+    let r = perceive_train::expert::train_expert(
+        &config,
+        std::slice::from_ref(&data),
+        &a,
+        Session::default(),
+        false,
+    )
+    .unwrap();
+    assert_eq!(r.epochs, 4);
+    // It learns: better than predicting the mean on held-out time blocks, and the physics
+    // baseline was fitted on the same windows.
+    assert!(r.network.overall_r > 0.3, "r = {}", r.network.overall_r);
+    let physics = r.physics.as_ref().unwrap();
+    assert!(physics.overall_r > 0.3, "physics r = {}", physics.overall_r);
+    for f in [
+        "model.safetensors",
+        "config.toml",
+        "train.log",
+        "report.md",
+        "loss.svg",
+        "metrics.json",
+    ] {
+        assert!(a.join(f).is_file(), "{f}");
+    }
+    assert!(
+        !a.join("resume").exists(),
+        "a finished run leaves no resume state"
+    );
+    let file = CheckpointFile::open(&a).unwrap();
+    assert_eq!(file.manifest.epochs, r.best_epoch + 1);
+    assert!(file.manifest.metrics["pearson_r"] > 0.3);
+
+    // Same command, same bytes.
+    let b = dir.path().join("b");
+    perceive_train::expert::train_expert(
+        &config,
+        std::slice::from_ref(&data),
+        &b,
+        Session::default(),
+        false,
+    )
+    .unwrap();
+    let weights = |d: &Path| std::fs::read(d.join(WEIGHTS_FILE)).unwrap();
+    assert!(weights(&a) == weights(&b), "two identical runs differ");
+
+    // Paused after 2 epochs, then resumed: the uninterrupted run's checkpoint.
+    let c = dir.path().join("c");
+    let pause = Session {
+        resume: false,
+        pause_after: Some(2),
+    };
+    perceive_train::expert::train_expert(&config, std::slice::from_ref(&data), &c, pause, false)
+        .unwrap();
+    assert!(c.join("resume/state.json").is_file());
+    let resume = Session {
+        resume: true,
+        pause_after: None,
+    };
+    perceive_train::expert::train_expert(&config, std::slice::from_ref(&data), &c, resume, false)
+        .unwrap();
+    assert!(
+        weights(&a) == weights(&c),
+        "resumed run differs from the uninterrupted one"
+    );
+    let log = std::fs::read_to_string(c.join("train.log")).unwrap();
+    assert!(
+        log.contains("paused after epoch 2") && log.contains("resumed after epoch 2"),
+        "{log}"
+    );
+
+    // A diverging continuation stops, says so, and keeps the last good checkpoint.
+    let d = dir.path().join("d");
+    perceive_train::expert::train_expert(&config, std::slice::from_ref(&data), &d, pause, false)
+        .unwrap();
+    let good = weights(&d);
+    let mut wild = config.clone();
+    wild.training.learning_rate = 1e30;
+    wild.training.schedule = perceive_train::config::Schedule::Constant;
+    wild.training.clip_norm = 0.0;
+    let e = perceive_train::expert::train_expert(&wild, &[data], &d, resume, false)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("diverged") && e.contains("kept the checkpoint of epoch"),
+        "{e}"
+    );
+    assert!(weights(&d) == good, "the good checkpoint was overwritten");
+    CheckpointFile::open(&d).unwrap();
+}
+
+#[test]
+fn gate_picks_the_expert_of_the_held_rod() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = small_config();
+    let mut experts = Vec::new();
+    let mut datasets = Vec::new();
+    for (k, rod) in ["1", "3"].iter().enumerate() {
+        let data = dir.path().join(format!("obj{rod}.mcap"));
+        record(&data, rod, 40.0, k as u64 + 1);
+        let out = dir.path().join(format!("expert{rod}"));
+        perceive_train::expert::train_expert(
+            &config,
+            std::slice::from_ref(&data),
+            &out,
+            Session::default(),
+            false,
+        )
+        .unwrap();
+        experts.push(out);
+        datasets.push(data);
+    }
+    let mut gate_config = config.clone();
+    gate_config.training.epochs = 6;
+    gate_config.training.learning_rate = 1e-2;
+    let out = dir.path().join("gate");
+    let r = perceive_train::gating::train_gating(
+        &gate_config,
+        &experts,
+        &datasets,
+        &out,
+        Session::default(),
+    )
+    .unwrap();
+    // Each rod's windows weight its own expert most.
+    assert!(
+        r.per_dataset[0].mean_weights[0] > r.per_dataset[0].mean_weights[1],
+        "{:?}",
+        r.per_dataset
+    );
+    assert!(
+        r.per_dataset[1].mean_weights[1] > r.per_dataset[1].mean_weights[0],
+        "{:?}",
+        r.per_dataset
+    );
+    let file = CheckpointFile::open(&out).unwrap();
+    assert_eq!(file.manifest.experts.len(), 2);
+    // The gate checkpoint runs in candle-free evaluation too, on a recording it never saw.
+    let held_out = dir.path().join("obj2.mcap");
+    record(&held_out, "2", 15.0, 9);
+    let e = perceive_train::gating::evaluate(&out, &held_out).unwrap();
+    assert_eq!(e.mean_weights.len(), 2);
+    assert!(e.metrics.overall_r > 0.2, "{:?}", e.metrics);
+}
+
+#[test]
+fn bad_configs_and_datasets_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, "[training]\nepochs = 0\n").unwrap();
+    let e = format!("{:#}", RunConfig::load(&cfg).err().unwrap());
+    assert!(e.contains("epochs") && e.contains("bad.toml"), "{e}");
+    std::fs::write(&cfg, "[training]\nlearning_rat = 1.0\n").unwrap();
+    let e = format!("{:#}", RunConfig::load(&cfg).err().unwrap());
+    assert!(e.contains("learning_rat"), "{e}");
+    let missing = dir.path().join("missing.mcap");
+    let e = perceive_train::expert::train_expert(
+        &small_config(),
+        &[missing],
+        &dir.path().join("o"),
+        Session::default(),
+        false,
+    )
+    .err()
+    .unwrap();
+    assert!(format!("{e:#}").contains("missing.mcap"), "{e:#}");
+    let garbage = dir.path().join("garbage.mcap");
+    std::fs::write(&garbage, b"not an mcap file at all").unwrap();
+    let e = perceive_train::expert::train_expert(
+        &small_config(),
+        &[garbage],
+        &dir.path().join("o"),
+        Session::default(),
+        false,
+    )
+    .err()
+    .unwrap();
+    assert!(format!("{e:#}").contains("garbage.mcap"), "{e:#}");
+    assert!(!dir.path().join("o").join(WEIGHTS_FILE).exists());
+}
