@@ -65,10 +65,110 @@ fn forward_stack(mut z: Tensor, layers: &[Layer]) -> Result<Tensor, EvalError> {
     for (k, l) in layers.iter().enumerate() {
         z = z.matmul(&l.weight)?.broadcast_add(&l.bias)?;
         if k < last {
-            z = z.tanh()?;
+            z = z.apply_op1_no_bwd(&TanhExp)?;
         }
     }
     Ok(z)
+}
+
+/// Elementwise [`tanh_exp`] as a candle CPU op (candle's `tanh` calls libm's `tanhf`).
+struct TanhExp;
+
+impl candle_core::CustomOp1 for TanhExp {
+    fn name(&self) -> &'static str {
+        "perceive-tanh-exp"
+    }
+
+    fn cpu_fwd(
+        &self,
+        storage: &candle_core::CpuStorage,
+        layout: &candle_core::Layout,
+    ) -> candle_core::Result<(candle_core::CpuStorage, candle_core::Shape)> {
+        let candle_core::CpuStorage::F32(data) = storage else {
+            candle_core::bail!("tanh-exp takes F32 inputs");
+        };
+        let Some((start, end)) = layout.contiguous_offsets() else {
+            candle_core::bail!("tanh-exp takes a contiguous input");
+        };
+        let out = data[start..end].iter().map(|v| tanh_exp(*v)).collect();
+        Ok((candle_core::CpuStorage::F32(out), layout.shape().clone()))
+    }
+}
+
+/// `tanh(x) = 1 − 2 / (e^{2x} + 1)`: one `expf` (libm's `tanhf` goes through `expm1f` and
+/// took a quarter of an inference call in a profile); exact to rounding, ±1 in the limits.
+#[inline]
+fn tanh_exp(x: f32) -> f32 {
+    1.0 - 2.0 / ((2.0 * x).exp() + 1.0)
+}
+
+/// The J branches of Figure 5.6 as one fused candle CPU op: a `[B, J·w]` row of normalised
+/// windows (joint-major) → `[B, J·h_last]`, each joint's window through its own
+/// `w → h1 → h2` tanh layers, written where the trunk reads its concatenation. The J products
+/// are tiny (w·h1 + h1·h2 = 100 multiply-adds for the seed's sizes), so a loop beats J
+/// matrix-product calls (32 µs → the figure in `make bench` for one J = 38 window).
+#[derive(Debug, Clone)]
+struct BranchStage {
+    joints: usize,
+    /// `[w, h1, h2, …]`.
+    sizes: Vec<usize>,
+    /// Per layer `[J, d_in, d_out]` row-major.
+    weights: Vec<Vec<f32>>,
+    /// Per layer `[J, d_out]`.
+    biases: Vec<Vec<f32>>,
+}
+
+impl candle_core::CustomOp1 for BranchStage {
+    fn name(&self) -> &'static str {
+        "perceive-branch-stage"
+    }
+
+    fn cpu_fwd(
+        &self,
+        storage: &candle_core::CpuStorage,
+        layout: &candle_core::Layout,
+    ) -> candle_core::Result<(candle_core::CpuStorage, candle_core::Shape)> {
+        let candle_core::CpuStorage::F32(data) = storage else {
+            candle_core::bail!("the branch stage takes F32 inputs");
+        };
+        let Some((start, end)) = layout.contiguous_offsets() else {
+            candle_core::bail!("the branch stage takes a contiguous input");
+        };
+        let x = &data[start..end];
+        let (j, w) = (self.joints, self.sizes[0]);
+        let last = *self.sizes.last().unwrap_or(&w);
+        let rows = x.len() / (j * w);
+        let widest = self.sizes.iter().copied().max().unwrap_or(w);
+        let mut out = vec![0.0f32; rows * j * last];
+        let (mut a, mut b) = (vec![0.0f32; widest], vec![0.0f32; widest]);
+        for r in 0..rows {
+            for jj in 0..j {
+                let base = (r * j + jj) * w;
+                a[..w].copy_from_slice(&x[base..base + w]);
+                for (k, pair) in self.sizes.windows(2).enumerate() {
+                    let (d_in, d_out) = (pair[0], pair[1]);
+                    let wk = &self.weights[k][jj * d_in * d_out..(jj + 1) * d_in * d_out];
+                    let bk = &self.biases[k][jj * d_out..(jj + 1) * d_out];
+                    b[..d_out].copy_from_slice(bk);
+                    for i in 0..d_in {
+                        let xi = a[i];
+                        let row = &wk[i * d_out..(i + 1) * d_out];
+                        for (acc, wv) in b[..d_out].iter_mut().zip(row) {
+                            *acc += xi * wv;
+                        }
+                    }
+                    for (dst, v) in a[..d_out].iter_mut().zip(&b[..d_out]) {
+                        *dst = tanh_exp(*v);
+                    }
+                }
+                out[(r * j + jj) * last..(r * j + jj + 1) * last].copy_from_slice(&a[..last]);
+            }
+        }
+        Ok((
+            candle_core::CpuStorage::F32(out),
+            candle_core::Shape::from((rows, j * last)),
+        ))
+    }
 }
 
 /// An inverse-dynamics expert on candle.
@@ -76,7 +176,7 @@ pub struct CandleExpert {
     /// The checkpoint's manifest.
     pub manifest: Manifest,
     arch: ExpertArchitecture,
-    branch: Vec<Layer>,
+    branch: BranchStage,
     trunk: Vec<Layer>,
     input_mean: Vec<f32>,
     input_scale: Vec<f32>,
@@ -109,14 +209,18 @@ impl CandleExpert {
             }
             .into());
         };
-        let branch = (0..arch.branch.len())
-            .map(|k| {
-                let weight = tensor(&file, &format!("branch.{k}.weight"), &device)?;
-                // [J, h] → [J, 1, h] to broadcast over the batch.
-                let bias = tensor(&file, &format!("branch.{k}.bias"), &device)?.unsqueeze(1)?;
-                Ok(Layer { weight, bias })
-            })
-            .collect::<Result<Vec<_>, EvalError>>()?;
+        let branch = BranchStage {
+            joints: arch.joints,
+            sizes: std::iter::once(arch.width)
+                .chain(arch.branch.iter().copied())
+                .collect(),
+            weights: (0..arch.branch.len())
+                .map(|k| file.tensors[&format!("branch.{k}.weight")].values.clone())
+                .collect(),
+            biases: (0..arch.branch.len())
+                .map(|k| file.tensors[&format!("branch.{k}.bias")].values.clone())
+                .collect(),
+        };
         let trunk = linear_stack(&file, "trunk", arch.trunk_sizes().len() - 1, &device)?;
         let n = &file.manifest.normalisation;
         Ok(Self {
@@ -174,23 +278,13 @@ impl CandleExpert {
                 what: format!("input value {i} is not finite"),
             });
         }
-        // Normalise and lay out as [J, B, w] for the batched branch product.
-        let mut x = vec![0.0f32; rows * len];
-        for r in 0..rows {
-            for jj in 0..j {
-                for s in 0..w {
-                    let i = jj * w + s;
-                    x[(jj * rows + r) * w + s] =
-                        (inputs[r * len + i] as f32 - self.input_mean[i]) * self.input_scale[i];
-                }
-            }
-        }
-        let mut h = Tensor::from_vec(x, (j, rows, w), &self.device)?;
-        for l in &self.branch {
-            h = h.matmul(&l.weight)?.broadcast_add(&l.bias)?.tanh()?;
-        }
-        let last = h.dim(2)?;
-        let mut z = h.transpose(0, 1)?.contiguous()?.reshape((rows, j * last))?;
+        let x: Vec<f32> = inputs
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (*v as f32 - self.input_mean[i % len]) * self.input_scale[i % len])
+            .collect();
+        let mut z =
+            Tensor::from_vec(x, (rows, len), &self.device)?.apply_op1_no_bwd(&self.branch)?;
         if f > 0 {
             let fv: Vec<f32> = features
                 .iter()

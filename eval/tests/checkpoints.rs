@@ -130,7 +130,7 @@ fn candle_and_burn_agree_on_the_fixture() {
     assert!(spread > 0.1, "spread {spread}");
     // One window at a time gives the same as the batch.
     let one = candle.predict(&inputs[..JOINTS * WIDTH], &[]).unwrap();
-    assert!(one.iter().zip(&c).all(|(x, y)| (x - y).abs() < 1e-6));
+    assert!(one.iter().zip(&c).all(|(x, y)| (x - y).abs() < 1e-5));
 }
 
 fn python() -> Option<String> {

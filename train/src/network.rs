@@ -17,6 +17,15 @@ use perceive::checkpoint::{ExpertArchitecture, GateOutput, GatingArchitecture, S
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// `tanh(x) = 2σ(2x) − 1`. burn-flex evaluates `tanh` with libm's `tanhf` (through
+/// `expm1f`), which took 70 % of a training step in a profile; the logistic form costs one
+/// `expf` per element and keeps a stable backward (`σ(1 − σ)`).
+pub fn tanh<const D: usize>(x: Tensor<D>) -> Tensor<D> {
+    activation::sigmoid(x.mul_scalar(2.0))
+        .mul_scalar(2.0)
+        .sub_scalar(1.0)
+}
+
 /// One layer of the J branches: `[J, B, d_in] → tanh([J, B, d_in] · [J, d_in, d_out] + b)`.
 #[derive(Module, Debug)]
 pub struct BranchLayer {
@@ -30,7 +39,7 @@ impl BranchLayer {
     /// Forward over all branches at once.
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
         let b = self.bias.val().unsqueeze_dim::<3>(1);
-        activation::tanh(x.matmul(self.weight.val()) + b)
+        tanh(x.matmul(self.weight.val()) + b)
     }
 }
 
@@ -148,7 +157,7 @@ impl ExpertNet {
         for (k, layer) in self.trunk.iter().enumerate() {
             z = layer.forward(z);
             if k < last {
-                z = activation::tanh(z);
+                z = tanh(z);
             }
         }
         z
@@ -180,7 +189,7 @@ impl GatingNet {
         for (k, layer) in self.gate.iter().enumerate() {
             z = layer.forward(z);
             if k < last {
-                z = activation::tanh(z);
+                z = tanh(z);
             }
         }
         match output {

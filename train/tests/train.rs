@@ -249,3 +249,73 @@ fn bad_configs_and_datasets_are_refused() {
     assert!(format!("{e:#}").contains("garbage.mcap"), "{e:#}");
     assert!(!dir.path().join("o").join(WEIGHTS_FILE).exists());
 }
+
+/// A bag in the common public form (JointState positions in rad, velocities, torques as
+/// efforts; accelerations by differences) trains with `input_form = "position_velocity_acceleration"`:
+/// rigid-body torques of the 7-DoF human arm along smooth motions are learned.
+#[test]
+fn position_velocity_effort_bags_train_the_same_way() {
+    use perceive::dynamics::{load_urdf_file, rnea};
+    let dir = tempfile::tempdir().unwrap();
+    let model = load_urdf_file(repo("robots/human_arm_7dof.urdf")).unwrap();
+    let names: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
+    let n = model.dof();
+    let path = dir.path().join("arm.mcap");
+    let mut writer = DatasetWriter::create(&path, BTreeMap::new()).unwrap();
+    let mut data = model.data();
+    let dt = 0.01;
+    for k in 0..6000 {
+        let t = k as f64 * dt;
+        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for j in 0..n {
+            // Two incommensurate sines per joint.
+            let (w1, w2) = (0.7 + 0.13 * j as f64, 1.9 + 0.07 * j as f64);
+            q[j] = 0.6 * (w1 * t).sin() + 0.3 * (w2 * t + j as f64).sin();
+            qd[j] = 0.6 * w1 * (w1 * t).cos() + 0.3 * w2 * (w2 * t + j as f64).cos();
+            qdd[j] = -0.6 * w1 * w1 * (w1 * t).sin() - 0.3 * w2 * w2 * (w2 * t + j as f64).sin();
+        }
+        let tau = rnea(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
+        writer
+            .joint_states(
+                perceive::dataset::topics::JOINT_STATES,
+                &perceive::dataset::messages::JointState {
+                    stamp_ns: (t * 1e9).round() as u64,
+                    name: names.clone(),
+                    position: q,
+                    velocity: qd,
+                    effort: tau.as_slice().to_vec(),
+                },
+            )
+            .unwrap();
+    }
+    writer.finish().unwrap();
+    let mut config = small_config();
+    config.physics = None;
+    config.data.input_form = perceive::checkpoint::InputForm::PositionVelocityAcceleration;
+    config.network.trunk = vec![64];
+    config.training.epochs = 60;
+    config.training.batch = 64;
+    config.training.learning_rate = 3e-3;
+    let out = dir.path().join("run");
+    let r = perceive_train::expert::train_expert(
+        &config,
+        std::slice::from_ref(&path),
+        &out,
+        Session::default(),
+        false,
+    )
+    .unwrap();
+    // Shoulder torques (gravity-dominated) are fitted closely; the mean over joints well.
+    assert!(r.network.overall_r > 0.8, "r = {:?}", r.network);
+    assert!(
+        r.network.pearson_r[0] > 0.95 && r.network.pearson_r[1] > 0.9,
+        "{:?}",
+        r.network
+    );
+    let file = CheckpointFile::open(&out).unwrap();
+    assert_eq!(
+        file.manifest.input_form,
+        perceive::checkpoint::InputForm::PositionVelocityAcceleration
+    );
+    assert_eq!(file.manifest.expert().unwrap().width, 3);
+}
