@@ -13,7 +13,7 @@ APT_PACKAGES := pkg-config
 # Extra packages for the benchmark peers (Eigen headers for native Pinocchio).
 APT_BENCH_PACKAGES := pkg-config libeigen3-dev g++
 
-.PHONY: all demo test bench golden deps deps-bench apt fmt clippy clean peers
+.PHONY: all demo test bench golden deps deps-bench apt fmt clippy check-gpu clean peers
 
 all: test
 
@@ -37,8 +37,13 @@ fmt:
 clippy: deps
 	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
-test: deps fmt clippy $(PY_CLIENTS)
+test: deps fmt clippy check-gpu $(PY_CLIENTS)
 	PERCEIVE_PYTHON=$(abspath $(PY_CLIENTS)) PERCEIVE_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace
+
+# The GPU training backend compiles (wgpu; CUDA's build script downloads LLVM, so it is built
+# only where that is possible: `cargo build -p perceive-train --features cuda`).
+check-gpu:
+	$(CARGO) check --release -p perceive-train --features wgpu
 
 # Python test clients (the official mcap readers) in a venv under the build directory.
 $(PY_CLIENTS): tests/clients/requirements.txt
@@ -69,7 +74,8 @@ demo: deps
 	done
 	$(TARGET_DIR)/release/perceive-train gating --config train/configs/gating.toml --expert checkpoints/expert_obj1 checkpoints/expert_obj2 checkpoints/expert_obj3 --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/gating
 	$(TARGET_DIR)/release/perceive-train expert --with-features --config train/configs/expert.toml --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/expert_with_features
-	$(TARGET_DIR)/release/perceive-train evaluate --checkpoint checkpoints/expert_obj3 checkpoints/gating checkpoints/expert_with_features --dataset datasets/free_holding_obj4.mcap datasets/free_holding_objdecoy.mcap --json reports/training/held_out.json
+	$(TARGET_DIR)/release/perceive-train gating --config train/configs/gating_linear.toml --expert checkpoints/expert_obj1 checkpoints/expert_obj2 checkpoints/expert_obj3 --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/gating_linear
+	$(TARGET_DIR)/release/perceive-train evaluate --checkpoint checkpoints/expert_obj3 checkpoints/gating checkpoints/gating_linear checkpoints/expert_with_features --dataset datasets/free_holding_obj3.mcap datasets/free_holding_obj4.mcap datasets/free_holding_objdecoy.mcap --out reports/training/held_out
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):

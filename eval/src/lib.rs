@@ -71,6 +71,21 @@ fn forward_stack(mut z: Tensor, layers: &[Layer]) -> Result<Tensor, EvalError> {
     Ok(z)
 }
 
+/// The F32 values of a contiguous CPU tensor (the custom ops' input).
+fn contiguous_f32<'a>(
+    storage: &'a candle_core::CpuStorage,
+    layout: &candle_core::Layout,
+    op: &str,
+) -> candle_core::Result<&'a [f32]> {
+    let candle_core::CpuStorage::F32(data) = storage else {
+        candle_core::bail!("{op} takes F32 inputs");
+    };
+    let Some((start, end)) = layout.contiguous_offsets() else {
+        candle_core::bail!("{op} takes a contiguous input");
+    };
+    Ok(&data[start..end])
+}
+
 /// Elementwise [`tanh_exp`] as a candle CPU op (candle's `tanh` calls libm's `tanhf`).
 struct TanhExp;
 
@@ -84,13 +99,10 @@ impl candle_core::CustomOp1 for TanhExp {
         storage: &candle_core::CpuStorage,
         layout: &candle_core::Layout,
     ) -> candle_core::Result<(candle_core::CpuStorage, candle_core::Shape)> {
-        let candle_core::CpuStorage::F32(data) = storage else {
-            candle_core::bail!("tanh-exp takes F32 inputs");
-        };
-        let Some((start, end)) = layout.contiguous_offsets() else {
-            candle_core::bail!("tanh-exp takes a contiguous input");
-        };
-        let out = data[start..end].iter().map(|v| tanh_exp(*v)).collect();
+        let out = contiguous_f32(storage, layout, self.name())?
+            .iter()
+            .map(|v| tanh_exp(*v))
+            .collect();
         Ok((candle_core::CpuStorage::F32(out), layout.shape().clone()))
     }
 }
@@ -128,13 +140,7 @@ impl candle_core::CustomOp1 for BranchStage {
         storage: &candle_core::CpuStorage,
         layout: &candle_core::Layout,
     ) -> candle_core::Result<(candle_core::CpuStorage, candle_core::Shape)> {
-        let candle_core::CpuStorage::F32(data) = storage else {
-            candle_core::bail!("the branch stage takes F32 inputs");
-        };
-        let Some((start, end)) = layout.contiguous_offsets() else {
-            candle_core::bail!("the branch stage takes a contiguous input");
-        };
-        let x = &data[start..end];
+        let x = contiguous_f32(storage, layout, self.name())?;
         let (j, w) = (self.joints, self.sizes[0]);
         let last = *self.sizes.last().unwrap_or(&w);
         let rows = x.len() / (j * w);

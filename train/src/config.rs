@@ -126,6 +126,8 @@ pub struct TrainingConfig {
     pub patience: usize,
     /// CPU threads (1 is fastest for these small networks and bitwise reproducible).
     pub threads: usize,
+    /// Compute device: `flex` (CPU), `wgpu[:N]` or `cuda[:N]` (built with those features).
+    pub device: String,
 }
 
 impl Default for TrainingConfig {
@@ -140,6 +142,7 @@ impl Default for TrainingConfig {
             clip_norm: 1.0,
             patience: 12,
             threads: 1,
+            device: "flex".into(),
         }
     }
 }

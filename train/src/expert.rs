@@ -190,8 +190,8 @@ pub fn train_expert(
         epochs: 0,
         metrics: BTreeMap::new(),
     };
-    let train_device = Device::flex().autodiff();
-    let eval_device = Device::flex();
+    let eval_device = crate::device::parse_device(&config.training.device)?;
+    let train_device = eval_device.clone().autodiff();
     let model =
         ExpertNet::from_values(&arch, &initial_values(&arch.tensors(), seed), &train_device);
     let outcome: FitOutcome = fit(

@@ -112,6 +112,29 @@ pub struct DatasetEvaluation {
     pub metrics: FitMetrics,
     /// Mean predicted pressure difference per joint (V): how the model responds to the object.
     pub mean_prediction: Vec<f64>,
+    /// Mean measured pressure difference per joint (V).
+    pub mean_measured: Vec<f64>,
+}
+
+impl DatasetEvaluation {
+    /// Mean over joints of (mean predicted − mean measured) (V): positive when the model
+    /// expects more effort than the object takes (the decoy's over-lift).
+    pub fn mean_bias(&self) -> f64 {
+        let n = self.mean_prediction.len().max(1) as f64;
+        self.mean_prediction
+            .iter()
+            .zip(&self.mean_measured)
+            .map(|(p, m)| p - m)
+            .sum::<f64>()
+            / n
+    }
+}
+
+fn column_means(values: &[f64], columns: usize) -> Vec<f64> {
+    let rows = values.len().checked_div(columns).unwrap_or(0).max(1) as f64;
+    (0..columns)
+        .map(|c| values.iter().skip(c).step_by(columns.max(1)).sum::<f64>() / rows)
+        .collect()
 }
 
 /// Gate data: features and the experts' predictions scaled by the target std.
@@ -163,7 +186,7 @@ pub fn train_gating(
         &out.join("config.toml"),
         toml::to_string(config)?.as_bytes(),
     )?;
-    let eval_device = Device::flex();
+    let eval_device = crate::device::parse_device(&config.training.device)?;
     let frozen = load_experts(experts, &eval_device)?;
     let first = &frozen[0].file.manifest;
     let data_cfg = DataConfig {
@@ -261,7 +284,7 @@ pub fn train_gating(
         epochs: 0,
         metrics: BTreeMap::new(),
     };
-    let train_device = Device::flex().autodiff();
+    let train_device = eval_device.clone().autodiff();
     let output = config.gate.output;
     let gate = GatingNet::from_values(&arch, &initial_values(&arch.tensors(), seed), &train_device);
     let outcome = fit(
@@ -398,17 +421,13 @@ fn evaluate_rows(
         .first()
         .map(|&r| data.features[r * 2..r * 2 + 2].to_vec())
         .unwrap_or_default();
-    let mean_prediction = (0..j)
-        .map(|c| {
-            (0..rows.len()).map(|k| predicted[k * j + c]).sum::<f64>() / rows.len().max(1) as f64
-        })
-        .collect();
     DatasetEvaluation {
         dataset: path.display().to_string(),
         features,
         mean_weights,
         metrics: fit_metrics(predicted, &measured, j),
-        mean_prediction,
+        mean_prediction: column_means(predicted, j),
+        mean_measured: column_means(&measured, j),
     }
 }
 
@@ -495,11 +514,6 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> anyhow::Result<DatasetEval
             (out, mean)
         }
     };
-    let mean_prediction = (0..j)
-        .map(|c| {
-            (0..rows.len()).map(|k| predicted[k * j + c]).sum::<f64>() / rows.len().max(1) as f64
-        })
-        .collect();
     let feats = rec
         .objects
         .first()
@@ -510,6 +524,7 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> anyhow::Result<DatasetEval
         features: feats,
         mean_weights: weights,
         metrics: fit_metrics(&predicted, &measured, j),
-        mean_prediction,
+        mean_prediction: column_means(&predicted, j),
+        mean_measured: column_means(&measured, j),
     })
 }

@@ -40,6 +40,9 @@ enum Command {
         /// Stop after this many epochs, keeping the state for --resume (preemptible jobs).
         #[arg(long)]
         pause_after: Option<usize>,
+        /// Compute device (flex, wgpu[:N], cuda[:N]); overrides training.device.
+        #[arg(long)]
+        device: Option<String>,
         /// Give the network the rod's length and radius as extra inputs (the baseline to gating).
         #[arg(long)]
         with_features: bool,
@@ -64,6 +67,9 @@ enum Command {
         /// Stop after this many epochs, keeping the state for --resume (preemptible jobs).
         #[arg(long)]
         pause_after: Option<usize>,
+        /// Compute device (flex, wgpu[:N], cuda[:N]); overrides training.device.
+        #[arg(long)]
+        device: Option<String>,
     },
     /// Evaluate checkpoints on recordings (Pearson r, nMSE, gate weights) and print a table.
     Evaluate {
@@ -73,9 +79,9 @@ enum Command {
         /// Recordings.
         #[arg(long, required = true, num_args = 1..)]
         dataset: Vec<PathBuf>,
-        /// Write the results as JSON here.
+        /// Write `results.json` and `report.md` into this directory.
         #[arg(long)]
-        json: Option<PathBuf>,
+        out: Option<PathBuf>,
     },
 }
 
@@ -87,13 +93,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             resume,
             pause_after,
+            device,
             with_features,
         } => {
             let session = Session {
                 resume,
                 pause_after,
             };
-            let cfg = RunConfig::load(&config)?;
+            let mut cfg = RunConfig::load(&config)?;
+            if let Some(d) = device {
+                cfg.training.device = d;
+            }
             perceive_train::set_threads(cfg.training.threads);
             let r =
                 perceive_train::expert::train_expert(&cfg, &dataset, &out, session, with_features)?;
@@ -120,12 +130,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             resume,
             pause_after,
+            device,
         } => {
             let session = Session {
                 resume,
                 pause_after,
             };
-            let cfg = RunConfig::load(&config)?;
+            let mut cfg = RunConfig::load(&config)?;
+            if let Some(d) = device {
+                cfg.training.device = d;
+            }
             perceive_train::set_threads(cfg.training.threads);
             let r = perceive_train::gating::train_gating(&cfg, &expert, &dataset, &out, session)?;
             println!(
@@ -146,29 +160,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Evaluate {
             checkpoint,
             dataset,
-            json,
+            out,
         } => {
             perceive_train::set_threads(1);
-            let mut rows = Vec::new();
-            println!("| checkpoint | dataset | r | nMSE | gate weights |\n|---|---|---|---|---|");
+            let mut results = Vec::new();
             for c in &checkpoint {
                 for d in &dataset {
-                    let e = perceive_train::gating::evaluate(c, d)?;
-                    println!(
-                        "| {} | {} | {:.4} | {:.4} | {:.3?} |",
-                        c.display(),
-                        d.display(),
-                        e.metrics.overall_r,
-                        e.metrics.overall_nmse,
-                        e.mean_weights
-                    );
-                    rows.push(
-                        serde_json::json!({"checkpoint": c.display().to_string(), "evaluation": e}),
-                    );
+                    results.push((c.clone(), perceive_train::gating::evaluate(c, d)?));
                 }
             }
-            if let Some(path) = json {
-                perceive::io::write_atomic(&path, serde_json::to_string_pretty(&rows)?.as_bytes())?;
+            let table = perceive_train::report::evaluation_table(&results);
+            println!("{table}");
+            if let Some(dir) = out {
+                perceive_train::report::write_evaluation(&dir, &results, &table)?;
             }
         }
     }

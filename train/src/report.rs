@@ -158,3 +158,57 @@ pub fn write_expert_report(
     perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     Ok(())
 }
+
+/// A markdown table of evaluations: r, nMSE, the mean bias of the predicted pressure
+/// differences and, for a gate, its mean weights over the experts.
+pub fn evaluation_table(results: &[(PathBuf, crate::gating::DatasetEvaluation)]) -> String {
+    let mut t = String::from(
+        "| checkpoint | dataset | rod length, radius (m) | r | nMSE | mean bias (V) | gate weights |\n|---|---|---|---|---|---|---|\n",
+    );
+    for (c, e) in results {
+        t.push_str(&format!(
+            "| {} | {} | {} | {:.4} | {:.4} | {:+.4} | {} |\n",
+            c.display(),
+            e.dataset,
+            e.features
+                .iter()
+                .map(|v| format!("{v:.3}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            e.metrics.overall_r,
+            e.metrics.overall_nmse,
+            e.mean_bias(),
+            if e.mean_weights.is_empty() {
+                "–".to_string()
+            } else {
+                e.mean_weights
+                    .iter()
+                    .map(|w| format!("{w:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        ));
+    }
+    t
+}
+
+/// `dir/results.json` and `dir/report.md` of an evaluation.
+pub fn write_evaluation(
+    dir: &Path,
+    results: &[(PathBuf, crate::gating::DatasetEvaluation)],
+    table: &str,
+) -> anyhow::Result<()> {
+    let json: Vec<serde_json::Value> = results
+        .iter()
+        .map(|(c, e)| serde_json::json!({"checkpoint": c.display().to_string(), "evaluation": e, "mean_bias": e.mean_bias()}))
+        .collect();
+    perceive::io::write_atomic(
+        &dir.join("results.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    let md = format!(
+        "# Learned inverse models on held-out recordings\n\nPearson r and nMSE of the predicted pressure differences over every window; the mean bias is the mean over joints of (mean predicted − mean measured): positive when a model expects a heavier object than it holds (seed 5.3: the decoy is over-lifted). Gate weights are the mean mixture weights over the experts, in the gate's order.\n\n{table}"
+    );
+    perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    Ok(())
+}

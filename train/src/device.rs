@@ -1,0 +1,61 @@
+//! The compute device a run trains on: `flex` (burn's pure-Rust CPU backend, always built),
+//! `wgpu` (Vulkan/Metal/DX12 GPUs, feature `wgpu`) or `cuda[:N]` (feature `cuda`).
+
+use burn::tensor::Device;
+
+/// Parses a device name into a burn device (without autodiff).
+pub fn parse_device(name: &str) -> anyhow::Result<Device> {
+    let (kind, index) = match name.split_once(':') {
+        Some((k, i)) => (
+            k,
+            i.parse::<usize>()
+                .map_err(|_| anyhow::anyhow!("device {name:?}: {i:?} is not a device index"))?,
+        ),
+        None => (name, 0),
+    };
+    match kind {
+        "flex" | "cpu" => Ok(Device::flex()),
+        "wgpu" => wgpu(index),
+        "cuda" => cuda(index),
+        other => anyhow::bail!("unknown device {other:?}: use flex, wgpu[:N] or cuda[:N]"),
+    }
+}
+
+#[cfg(feature = "wgpu")]
+fn wgpu(index: usize) -> anyhow::Result<Device> {
+    Ok(Device::wgpu(burn::tensor::DeviceKind::DiscreteGpu(index)))
+}
+
+#[cfg(not(feature = "wgpu"))]
+fn wgpu(_index: usize) -> anyhow::Result<Device> {
+    anyhow::bail!(
+        "this perceive-train was built without the wgpu backend: rebuild with `--features wgpu`"
+    )
+}
+
+#[cfg(feature = "cuda")]
+fn cuda(index: usize) -> anyhow::Result<Device> {
+    Ok(Device::cuda(index))
+}
+
+#[cfg(not(feature = "cuda"))]
+fn cuda(_index: usize) -> anyhow::Result<Device> {
+    anyhow::bail!(
+        "this perceive-train was built without the CUDA backend: rebuild with `--features cuda`"
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_or_fail_clearly() {
+        assert!(parse_device("flex").is_ok());
+        assert!(parse_device("cpu").is_ok());
+        let e = parse_device("tpu").err().unwrap().to_string();
+        assert!(e.contains("tpu"), "{e}");
+        let e = parse_device("cuda:x").err().unwrap().to_string();
+        assert!(e.contains("index"), "{e}");
+    }
+}
