@@ -285,3 +285,110 @@ fn joint_names_and_inputs_are_checked() {
     w[3] = f64::NAN;
     assert!(candle.predict(&w, &[]).is_err());
 }
+
+/// A gating checkpoint over two experts runs the same in candle and burn: weights and mixture.
+#[test]
+fn candle_and_burn_agree_on_a_gate() {
+    use perceive::checkpoint::{ExpertRef, GateOutput, GatingArchitecture};
+    let dir = tempfile::tempdir().unwrap();
+    let mut refs = Vec::new();
+    for (k, seed) in [7u64, 8].iter().enumerate() {
+        let (mut m, _) = fixture();
+        let arch = m.expert().unwrap().clone();
+        let mut t = perceive_train::network::initial_values(&arch.tensors(), *seed);
+        t.values_mut()
+            .for_each(|x| x.values.iter_mut().for_each(|v| *v *= 2.0));
+        m.seed = *seed;
+        let d = dir.path().join(format!("expert{k}"));
+        std::fs::create_dir_all(&d).unwrap();
+        let bytes = to_bytes(&m, &t).unwrap();
+        std::fs::write(d.join("model.safetensors"), &bytes).unwrap();
+        refs.push(ExpertRef {
+            dir: format!("../expert{k}"),
+            sha256: perceive::checkpoint::sha256_hex(&bytes),
+        });
+    }
+    for output in [GateOutput::Softmax, GateOutput::Linear] {
+        let arch = GatingArchitecture {
+            features: 2,
+            hidden: vec![6],
+            experts: 2,
+            output,
+        };
+        let (base, _) = fixture();
+        let mut t = perceive_train::network::initial_values(&arch.tensors(), 11);
+        t.values_mut()
+            .for_each(|x| x.values.iter_mut().for_each(|v| *v *= 3.0));
+        let m = Manifest {
+            kind: ModelKind::Gating,
+            architecture: Architecture::Gating(arch),
+            feature_names: vec!["rod_length_m".into(), "rod_radius_m".into()],
+            normalisation: Normalisation {
+                input_mean: Vec::new(),
+                input_std: Vec::new(),
+                feature_mean: vec![0.2, 0.02],
+                feature_std: vec![0.05, 0.005],
+                ..base.normalisation.clone()
+            },
+            experts: refs.clone(),
+            ..base
+        };
+        let gate_dir = dir.path().join("gate");
+        std::fs::create_dir_all(&gate_dir).unwrap();
+        std::fs::write(
+            gate_dir.join("model.safetensors"),
+            to_bytes(&m, &t).unwrap(),
+        )
+        .unwrap();
+        let candle = perceive_eval::CandleGating::load(&gate_dir).unwrap();
+        let device = burn::tensor::Device::flex();
+        let (gate, _) = perceive_train::checkpoint::load_gating(&gate_dir, &device).unwrap();
+        let window = probes(1);
+        for features in [[0.23, 0.025], [0.12, 0.01], [0.3, 0.03]] {
+            let w = candle.weights(&features).unwrap();
+            let fx: Vec<f32> = features
+                .iter()
+                .zip([0.2, 0.02].iter().zip([0.05, 0.005]))
+                .map(|(f, (m, s))| ((f - m) / s) as f32)
+                .collect();
+            let bw = gate
+                .weights(
+                    burn::tensor::Tensor::from_data(
+                        burn::tensor::TensorData::new(fx, [1, 2]),
+                        &device,
+                    ),
+                    output,
+                )
+                .into_data();
+            let bw = bw.as_slice::<f32>().unwrap();
+            for (a, b) in w.iter().zip(bw) {
+                assert!(
+                    (a - *b as f64).abs() < 1e-5,
+                    "{output:?}: candle {w:?} burn {bw:?}"
+                );
+            }
+            if output == GateOutput::Softmax {
+                assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-5);
+            }
+            // The mixture is Σ w_e p_e of the experts' own predictions.
+            let p = candle.predict(&window, &features).unwrap();
+            let e0 = candle.experts[0].predict(&window, &[]).unwrap();
+            let e1 = candle.experts[1].predict(&window, &[]).unwrap();
+            for c in 0..JOINTS {
+                let expected = w[0] * e0[c] + w[1] * e1[c];
+                assert!((p[c] - expected).abs() < 1e-9);
+            }
+        }
+    }
+    // An expert edited after the gate was trained is refused.
+    let e0 = dir.path().join("expert0/model.safetensors");
+    let mut bytes = std::fs::read(&e0).unwrap();
+    let n = bytes.len();
+    bytes[n - 1] ^= 0x01;
+    std::fs::write(&e0, &bytes).unwrap();
+    let e = perceive_eval::CandleGating::load(&dir.path().join("gate"))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("changed since the gate was trained"), "{e}");
+}
