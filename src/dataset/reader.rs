@@ -90,12 +90,14 @@ fn check_joint_state(
     Ok(())
 }
 
-/// Reads a whole file, naming it in the error.
-fn read_file(path: &Path) -> Result<Vec<u8>, DatasetError> {
-    std::fs::read(path).map_err(|e| DatasetError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
+/// Opens a file for streaming, naming it in the error.
+fn open_file(path: &Path) -> Result<std::io::BufReader<std::fs::File>, DatasetError> {
+    std::fs::File::open(path)
+        .map(|f| std::io::BufReader::with_capacity(1 << 16, f))
+        .map_err(|e| DatasetError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
 }
 
 /// Longest record (and decompressed chunk) the reader accepts (bytes). The MCAP reader
@@ -103,12 +105,12 @@ fn read_file(path: &Path) -> Result<Vec<u8>, DatasetError> {
 /// an lz4 chunk, which has no checksum of its own) would abort the process for lack of memory.
 const MAX_RECORD_BYTES: usize = 1 << 30;
 
-/// Calls `visit` with each message of an MCAP file held in `buf`, in file order, with chunk
-/// CRCs checked; `visit` gets the 1-based message number. A cut file is reported as
-/// unfinished, with how many messages came before the cut.
+/// Calls `visit` with each message of an MCAP stream `source` (a file or bytes), in file order,
+/// with chunk CRCs checked; `visit` gets the 1-based message number. Memory stays bounded by
+/// one chunk. A cut file is reported as unfinished, with how many messages came before the cut.
 fn for_each_message(
     path: &Path,
-    buf: &[u8],
+    source: impl std::io::Read,
     mut visit: impl FnMut(usize, &mcap::Message) -> Result<(), DatasetError>,
 ) -> Result<(), DatasetError> {
     let mcap_err = |read: usize, e: mcap::McapError| {
@@ -125,7 +127,7 @@ fn for_each_message(
     let options = mcap::sans_io::LinearReaderOptions::default()
         .with_prevalidate_chunk_crcs(true)
         .with_record_length_limit(MAX_RECORD_BYTES);
-    let stream = mcap::io::MessageReader::new_with_options(buf, options);
+    let stream = mcap::io::MessageReader::new_with_options(source, options);
     let mut read = 0usize;
     for message in stream {
         let message = message.map_err(|e| mcap_err(read, e))?;
@@ -136,16 +138,25 @@ fn for_each_message(
 }
 
 impl Recording {
-    /// Reads and checks `path`.
+    /// Reads and checks `path`, streaming it (memory bounded by one chunk plus the result).
     pub fn read(path: &Path) -> Result<Self, DatasetError> {
-        Self::from_bytes(path, &read_file(path)?)
+        let mut rec = Self::from_reader(path, open_file(path)?)?;
+        rec.metadata = read_metadata(open_file(path)?);
+        Ok(rec)
     }
 
     /// Reads a recording held in memory (`path` names it in errors).
     pub fn from_bytes(path: &Path, buf: &[u8]) -> Result<Self, DatasetError> {
+        let mut rec = Self::from_reader(path, buf)?;
+        rec.metadata = read_metadata(buf);
+        Ok(rec)
+    }
+
+    /// The messages of a stream, checked (metadata not included).
+    fn from_reader(path: &Path, source: impl std::io::Read) -> Result<Self, DatasetError> {
         let mut rec = Recording::default();
         let mut last_time: BTreeMap<String, u64> = BTreeMap::new();
-        for_each_message(path, buf, |read, message| {
+        for_each_message(path, source, |read, message| {
             let topic = message.channel.topic.clone();
             let schema = message
                 .channel
@@ -217,16 +228,6 @@ impl Recording {
                 topic: topics::JOINT_STATES.to_string(),
             });
         }
-        // Session metadata lives in top-level Metadata records.
-        if let Ok(records) = mcap::read::LinearReader::new(buf) {
-            for record in records.flatten() {
-                if let mcap::records::Record::Metadata(m) = record {
-                    for (k, v) in m.metadata {
-                        rec.metadata.insert(format!("{}/{k}", m.name), v);
-                    }
-                }
-            }
-        }
         Ok(rec)
     }
 
@@ -237,6 +238,40 @@ impl Recording {
             _ => 0.0,
         }
     }
+}
+
+/// Session metadata (top-level Metadata records, `name/key` → value) of a stream already
+/// checked by the message pass; chunks are skipped, not decompressed.
+fn read_metadata(mut source: impl std::io::Read) -> BTreeMap<String, String> {
+    let options = mcap::sans_io::LinearReaderOptions::default()
+        .with_emit_chunks(true)
+        .with_record_length_limit(MAX_RECORD_BYTES);
+    let mut reader = mcap::sans_io::LinearReader::new_with_options(options);
+    let mut out = BTreeMap::new();
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
+                let n = match source.read(reader.insert(need)) {
+                    Ok(n) => n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                    Err(_) => break,
+                };
+                reader.notify_read(n);
+            }
+            Ok(mcap::sans_io::LinearReadEvent::Record { data, opcode }) => {
+                if opcode == mcap::records::op::METADATA {
+                    if let Ok(mcap::records::Record::Metadata(m)) = mcap::parse_record(opcode, data)
+                    {
+                        for (k, v) in m.metadata {
+                            out.insert(format!("{}/{k}", m.name), v);
+                        }
+                    }
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    out
 }
 
 /// One message of any MCAP file, as stored.
@@ -257,9 +292,8 @@ pub struct RawMessage {
 /// Every message of an MCAP file in file order, with chunk CRCs checked (the generic reader
 /// under [`Recording::read`]).
 pub fn read_messages(path: &Path) -> Result<Vec<RawMessage>, DatasetError> {
-    let buf = read_file(path)?;
     let mut out = Vec::new();
-    for_each_message(path, &buf, |_, m| {
+    for_each_message(path, open_file(path)?, |_, m| {
         out.push(RawMessage {
             topic: m.channel.topic.clone(),
             sequence: m.sequence,

@@ -65,6 +65,13 @@ fn record_then_read_and_window() {
             .collect()
     };
     assert!(samples(&train).is_disjoint(&samples(&val)));
+    // Streaming from the file and parsing the bytes in memory agree, metadata included.
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(Recording::from_bytes(&path, &bytes).unwrap(), rec);
+    // Object features per window come from the /object messages.
+    let f = w.object_features(&rec).unwrap();
+    assert_eq!(f.len(), 2 * w.len());
+    assert_eq!(f[0], rec.objects[0].1.length_m);
 }
 
 #[test]
