@@ -17,9 +17,10 @@ use perceive::checkpoint::{ExpertArchitecture, GateOutput, GatingArchitecture, S
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// `tanh(x) = 2σ(2x) − 1`. burn-flex evaluates `tanh` with libm's `tanhf` (through
-/// `expm1f`), which took 70 % of a training step in a profile; the logistic form costs one
-/// `expf` per element and keeps a stable backward (`σ(1 − σ)`).
+/// `tanh(x) = 1 − 2 / (e^{2x} + 1)` on x clamped to ±15 (where tanh is ±1 in f32). burn-flex
+/// evaluates `tanh` with libm's `tanhf` (through `expm1f`), which took 70 % of a training step
+/// in a profile; this form costs one `expf` per element, and its backward reuses the forward's
+/// exponential (burn's sigmoid backward recomputes it), with no overflow inside the clamp.
 pub fn tanh<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     activation::sigmoid(x.mul_scalar(2.0))
         .mul_scalar(2.0)
