@@ -22,9 +22,8 @@ use rand_chacha::ChaCha8Rng;
 /// in a profile; this form costs one `expf` per element, and its backward reuses the forward's
 /// exponential (burn's sigmoid backward recomputes it), with no overflow inside the clamp.
 pub fn tanh<const D: usize>(x: Tensor<D>) -> Tensor<D> {
-    activation::sigmoid(x.mul_scalar(2.0))
-        .mul_scalar(2.0)
-        .sub_scalar(1.0)
+    let e = x.clamp(-15.0, 15.0).mul_scalar(2.0).exp();
+    e.add_scalar(1.0).recip().mul_scalar(-2.0).add_scalar(1.0)
 }
 
 /// One layer of the J branches: `[J, B, d_in] → tanh([J, B, d_in] · [J, d_in, d_out] + b)`.
