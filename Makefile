@@ -8,6 +8,7 @@ TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
 VENV := $(TARGET_DIR)/venv
 PY_PIN := $(VENV)/pin/bin/python
 PY_CLIENTS := $(VENV)/clients/bin/python
+PY_TORCH := $(VENV)/torch/bin/python
 # Debian packages the build needs (none beyond the toolchain yet); installed when missing.
 APT_PACKAGES := pkg-config
 # Extra packages for the benchmark peers (Eigen headers for native Pinocchio).
@@ -86,13 +87,19 @@ golden: $(PY_PIN)
 	$(PY_PIN) tests/fixtures/pinocchio/generate.py > tests/fixtures/pinocchio/human_arm_7dof.json.tmp
 	mv tests/fixtures/pinocchio/human_arm_7dof.json.tmp tests/fixtures/pinocchio/human_arm_7dof.json
 
-peers: deps-bench $(PY_PIN)
+peers: deps-bench $(PY_PIN) $(PY_TORCH)
 	bash benches/peers/run_peers.sh $(PY_PIN) $(TARGET_DIR)/peers
+	$(PY_TORCH) benches/peers/torch_mlp.py --threads 1 --variants branched_bmm,plain_mlp > $(TARGET_DIR)/peers/torch_mlp.json.tmp
+	mv $(TARGET_DIR)/peers/torch_mlp.json.tmp $(TARGET_DIR)/peers/torch_mlp.json
+
+$(PY_TORCH):
+	python3 -m venv $(VENV)/torch
+	$(VENV)/torch/bin/pip install -q -r benches/peers/requirements-torch.txt
 
 bench: deps peers
-	PERCEIVE_PEER_DIR=$(TARGET_DIR)/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset
-	RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training
-	RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
+	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset
+	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training
+	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 
 clean:
 	$(CARGO) clean

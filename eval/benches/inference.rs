@@ -60,8 +60,17 @@ fn bench(c: &mut Criterion) {
     for _ in 0..n {
         let _ = expert.predict(&window, &[]);
     }
+    let torch = std::env::var("PERCEIVE_PEER_DIR")
+        .ok()
+        .and_then(|d| std::fs::read_to_string(std::path::Path::new(&d).join("torch_mlp.json")).ok())
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["results"]["branched_bmm"]["infer_us_threads1"]["median"].as_f64())
+        .map_or(
+            "PyTorch: run `make peers` (stored runs here: 56-89 µs)".to_string(),
+            |us| format!("PyTorch branched, measured now: {us:.1} µs"),
+        );
     println!(
-        "candle single-sample inference (J = 38, w = 5): {:.1} µs mean over {n} calls (target ≤ 20 µs; PyTorch here 56-89 µs)",
+        "candle single-sample inference (J = 38, w = 5): {:.1} µs mean over {n} calls (target ≤ 20 µs); {torch}",
         start.elapsed().as_secs_f64() * 1e6 / n as f64
     );
 }

@@ -15,26 +15,41 @@ use rand::{Rng, SeedableRng};
 
 const BATCH: usize = 256;
 
-/// Median of PyTorch's one-thread training samples/s over the stored peer runs.
-fn torch_figure() -> Option<(f64, f64)> {
+/// PyTorch's one-thread training samples/s (branched_bmm, plain MLP): from this machine's live
+/// run (`make peers` writes `$PERCEIVE_PEER_DIR/torch_mlp.json`), else the median of the runs
+/// stored beside the project (`../shared/peers/results/torch_mlp.jsonl`).
+fn torch_figure() -> Option<(f64, f64, &'static str)> {
+    let figure = |v: &serde_json::Value| -> Option<(f64, f64)> {
+        let r = &v["results"];
+        Some((
+            r["branched_bmm"]["train_samples_per_s_threads1"]["median"].as_f64()?,
+            r["plain_mlp"]["train_samples_per_s_threads1"]["median"].as_f64()?,
+        ))
+    };
+    if let Ok(dir) = std::env::var("PERCEIVE_PEER_DIR") {
+        let path = std::path::Path::new(&dir).join("torch_mlp.json");
+        if let Ok(text) = std::fs::read_to_string(path) {
+            if let Some((b, p)) = serde_json::from_str(&text).ok().as_ref().and_then(figure) {
+                return Some((b, p, "measured now"));
+            }
+        }
+    }
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../shared/peers/results/torch_mlp.jsonl"
     );
     let text = std::fs::read_to_string(path).ok()?;
-    let mut branched = Vec::new();
-    let mut plain = Vec::new();
+    let (mut branched, mut plain) = (Vec::new(), Vec::new());
     for line in text.lines() {
-        let v: serde_json::Value = serde_json::from_str(line).ok()?;
-        let r = &v["results"];
-        branched.push(r["branched_bmm"]["train_samples_per_s_threads1"]["median"].as_f64()?);
-        plain.push(r["plain_mlp"]["train_samples_per_s_threads1"]["median"].as_f64()?);
+        let (b, p) = figure(&serde_json::from_str(line).ok()?)?;
+        branched.push(b);
+        plain.push(p);
     }
     let med = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    Some((med(branched), med(plain)))
+    Some((med(branched), med(plain), "stored runs"))
 }
 
 fn bench(c: &mut Criterion) {
@@ -82,8 +97,8 @@ fn bench(c: &mut Criterion) {
     }
     let ours = (steps * BATCH) as f64 / start.elapsed().as_secs_f64();
     match torch_figure() {
-        Some((branched, plain)) => println!(
-            "expert training, batch 256, 1 thread: burn {ours:.0} samples/s; PyTorch branched {branched:.0} (ratio {:.2}), PyTorch plain MLP {plain:.0}",
+        Some((branched, plain, source)) => println!(
+            "expert training, batch 256, 1 thread: burn {ours:.0} samples/s; PyTorch ({source}) branched {branched:.0} (ratio {:.2}), plain MLP {plain:.0}",
             ours / branched
         ),
         None => println!("expert training, batch 256, 1 thread: burn {ours:.0} samples/s (peer results not found)"),
