@@ -205,7 +205,24 @@ pub fn fit<M: Module>(
             .with_context(|| format!("reading {}", files.state().display()))?;
         state = serde_json::from_str(&text)
             .with_context(|| format!("parsing {}", files.state().display()))?;
-        model = rebuild(&read_tensors(&files.model())?);
+        let saved = read_tensors(&files.model())?;
+        // The saved weights must be this architecture's, tensor for tensor.
+        for (name, t) in named_values(&model) {
+            match saved.get(&name) {
+                Some(s) if s.shape == t.shape && s.values.iter().all(|v| v.is_finite()) => {}
+                Some(s) => anyhow::bail!(
+                    "{}: tensor {name:?} has shape {:?} or non-finite values; the run's architecture needs {:?}",
+                    files.model().display(),
+                    s.shape,
+                    t.shape
+                ),
+                None => anyhow::bail!(
+                    "{}: tensor {name:?} is missing; was the run's configuration changed?",
+                    files.model().display()
+                ),
+            }
+        }
+        model = rebuild(&saved);
         optim = optim
             .load(files.optimizer())
             .map_err(|e| anyhow::anyhow!("loading {}: {e:?}", files.optimizer().display()))?;

@@ -319,3 +319,50 @@ fn position_velocity_effort_bags_train_the_same_way() {
     );
     assert_eq!(file.manifest.expert().unwrap().width, 3);
 }
+
+/// Resuming with another architecture, or from damaged state, is an error, not a panic.
+#[test]
+fn resume_state_is_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("obj1.mcap");
+    record(&data, "1", 20.0, 1);
+    let mut config = small_config();
+    config.physics = None;
+    let out = dir.path().join("run");
+    let pause = Session {
+        resume: false,
+        pause_after: Some(1),
+    };
+    perceive_train::expert::train_expert(&config, std::slice::from_ref(&data), &out, pause, false)
+        .unwrap();
+    let resume = Session {
+        resume: true,
+        pause_after: None,
+    };
+    let mut other = config.clone();
+    other.network.trunk = vec![16];
+    let e = perceive_train::expert::train_expert(
+        &other,
+        std::slice::from_ref(&data),
+        &out,
+        resume,
+        false,
+    )
+    .err()
+    .unwrap();
+    assert!(format!("{e:#}").contains("trunk.0"), "{e:#}");
+    std::fs::write(out.join("resume/model.safetensors"), b"damaged").unwrap();
+    let e = perceive_train::expert::train_expert(
+        &config,
+        std::slice::from_ref(&data),
+        &out,
+        resume,
+        false,
+    )
+    .err()
+    .unwrap();
+    assert!(
+        format!("{e:#}").contains("resume/model.safetensors"),
+        "{e:#}"
+    );
+}
