@@ -329,40 +329,21 @@ fn resume_state_is_checked() {
     let mut config = small_config();
     config.physics = None;
     let out = dir.path().join("run");
-    let pause = Session {
-        resume: false,
-        pause_after: Some(1),
+    let run = |c: &RunConfig, resume: bool, pause_after: Option<usize>| {
+        let session = Session {
+            resume,
+            pause_after,
+        };
+        perceive_train::expert::train_expert(c, std::slice::from_ref(&data), &out, session, false)
+            .map(|_| ())
+            .map_err(|e| format!("{e:#}"))
     };
-    perceive_train::expert::train_expert(&config, std::slice::from_ref(&data), &out, pause, false)
-        .unwrap();
-    let resume = Session {
-        resume: true,
-        pause_after: None,
-    };
+    run(&config, false, Some(1)).unwrap();
     let mut other = config.clone();
     other.network.trunk = vec![16];
-    let e = perceive_train::expert::train_expert(
-        &other,
-        std::slice::from_ref(&data),
-        &out,
-        resume,
-        false,
-    )
-    .err()
-    .unwrap();
-    assert!(format!("{e:#}").contains("trunk.0"), "{e:#}");
+    let e = run(&other, true, None).err().unwrap();
+    assert!(e.contains("trunk.0"), "{e}");
     std::fs::write(out.join("resume/model.safetensors"), b"damaged").unwrap();
-    let e = perceive_train::expert::train_expert(
-        &config,
-        std::slice::from_ref(&data),
-        &out,
-        resume,
-        false,
-    )
-    .err()
-    .unwrap();
-    assert!(
-        format!("{e:#}").contains("resume/model.safetensors"),
-        "{e:#}"
-    );
+    let e = run(&config, true, None).err().unwrap();
+    assert!(e.contains("resume/model.safetensors"), "{e}");
 }
