@@ -17,12 +17,13 @@ use perceive::checkpoint::{ExpertArchitecture, GateOutput, GatingArchitecture, S
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// `tanh(x) = 1 − 2 / (e^{2x} + 1)` on x clamped to ±15 (where tanh is ±1 in f32). burn-flex
-/// evaluates `tanh` with libm's `tanhf` (through `expm1f`), which took 70 % of a training step
-/// in a profile; this form costs one `expf` per element, and its backward reuses the forward's
-/// exponential (burn's sigmoid backward recomputes it), with no overflow inside the clamp.
+/// `tanh(x) = 1 − 2 / (e^{2x} + 1)` with x clamped above at 15 (tanh is 1 in f32 there; below,
+/// e^{2x} only underflows to 0, which gives −1 and a zero gradient). burn-flex evaluates `tanh`
+/// with libm's `tanhf` (through `expm1f`), which took 70 % of a training step in a profile;
+/// this form costs one `expf` per element, its backward reuses the forward's exponential
+/// (burn's sigmoid backward recomputes it), and one-sided clamping costs one mask, not two.
 pub fn tanh<const D: usize>(x: Tensor<D>) -> Tensor<D> {
-    let e = x.clamp(-15.0, 15.0).mul_scalar(2.0).exp();
+    let e = x.clamp_max(15.0).mul_scalar(2.0).exp();
     e.add_scalar(1.0).recip().mul_scalar(-2.0).add_scalar(1.0)
 }
 
