@@ -542,59 +542,44 @@ impl CheckpointFile {
         manifest
             .validate()
             .map_err(|what| CheckpointError::Manifest { path: p(), what })?;
-        let st =
-            safetensors::SafeTensors::deserialize(bytes).map_err(|e| CheckpointError::Format {
-                path: p(),
-                what: e.to_string(),
-            })?;
+        let mut stored = tensors_from_bytes(path, bytes)?;
         let kind = manifest.kind.name().to_string();
         let expected = manifest.tensors();
-        for name in st.names() {
-            if !expected.iter().any(|(n, _)| n == name) {
-                return Err(CheckpointError::UnexpectedTensor {
-                    path: p(),
-                    tensor: name.to_string(),
-                    kind,
-                });
-            }
+        if let Some(name) = stored
+            .keys()
+            .find(|name| !expected.iter().any(|(n, _)| n == *name))
+        {
+            return Err(CheckpointError::UnexpectedTensor {
+                path: p(),
+                tensor: name.clone(),
+                kind,
+            });
         }
         let mut tensors = BTreeMap::new();
         for (name, shape) in expected {
-            let view = st
-                .tensor(&name)
-                .map_err(|_| CheckpointError::MissingTensor {
+            let t = stored
+                .remove(&name)
+                .ok_or_else(|| CheckpointError::MissingTensor {
                     path: p(),
                     tensor: name.clone(),
                     kind: kind.clone(),
                 })?;
-            if view.dtype() != safetensors::Dtype::F32 {
-                return Err(CheckpointError::Dtype {
-                    path: p(),
-                    tensor: name,
-                    found: format!("{:?}", view.dtype()),
-                });
-            }
-            if view.shape() != shape.as_slice() {
+            if t.shape != shape {
                 return Err(CheckpointError::Shape {
                     path: p(),
                     tensor: name,
                     expected: shape,
-                    found: view.shape().to_vec(),
+                    found: t.shape,
                 });
             }
-            let values: Vec<f32> = view
-                .data()
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect();
-            if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+            if let Some(index) = t.values.iter().position(|v| !v.is_finite()) {
                 return Err(CheckpointError::NonFinite {
                     path: p(),
                     tensor: name,
                     index,
                 });
             }
-            tensors.insert(name, StoredTensor { shape, values });
+            tensors.insert(name, t);
         }
         Ok(Self {
             manifest,
@@ -619,6 +604,40 @@ impl CheckpointFile {
         }
         Ok(())
     }
+}
+
+/// Every tensor of safetensors `bytes` (`path` names the file in errors), which must all be F32.
+pub fn tensors_from_bytes(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<BTreeMap<String, StoredTensor>, CheckpointError> {
+    let st = safetensors::SafeTensors::deserialize(bytes).map_err(|e| CheckpointError::Format {
+        path: path.display().to_string(),
+        what: e.to_string(),
+    })?;
+    let mut out = BTreeMap::new();
+    for (name, view) in st.tensors() {
+        if view.dtype() != safetensors::Dtype::F32 {
+            return Err(CheckpointError::Dtype {
+                path: path.display().to_string(),
+                tensor: name,
+                found: format!("{:?}", view.dtype()),
+            });
+        }
+        let values = view
+            .data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        out.insert(
+            name,
+            StoredTensor {
+                shape: view.shape().to_vec(),
+                values,
+            },
+        );
+    }
+    Ok(out)
 }
 
 /// SHA-256 of `bytes`, lower-case hex.

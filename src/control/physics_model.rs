@@ -203,11 +203,20 @@ impl PhysicsInverseModel {
 
     /// Predicted pressure differences (V) for one potentiometer window (joint-major).
     pub fn predict(&mut self, window: &[f64], out: &mut [f64]) -> Result<(), PhysicsModelError> {
-        let n = self.joints.len();
-        let mut design = DMatrix::<f64>::zeros(n, self.coefficients.len());
-        self.design_rows(window, &mut design)?;
-        let p = &design * &self.coefficients;
-        out.copy_from_slice(p.as_slice());
+        let mut design = DMatrix::<f64>::zeros(self.joints.len(), self.coefficients.len());
+        self.predict_with(window, &mut design, out)
+    }
+
+    /// [`Self::predict`] with a caller's n × cols scratch design matrix.
+    fn predict_with(
+        &mut self,
+        window: &[f64],
+        design: &mut DMatrix<f64>,
+        out: &mut [f64],
+    ) -> Result<(), PhysicsModelError> {
+        self.design_rows(window, design)?;
+        let mut p = nalgebra::DVectorViewMut::from_slice(out, self.joints.len());
+        p.gemv(1.0, design, &self.coefficients, 0.0);
         Ok(())
     }
 
@@ -220,9 +229,10 @@ impl PhysicsInverseModel {
         let n = self.joints.len();
         let width = windows.input_len();
         let mut out = vec![0.0; rows.len() * n];
+        let mut design = DMatrix::<f64>::zeros(n, self.coefficients.len());
         for (k, &r) in rows.iter().enumerate() {
             let window = &windows.inputs[r * width..(r + 1) * width];
-            self.predict(window, &mut out[k * n..(k + 1) * n])?;
+            self.predict_with(window, &mut design, &mut out[k * n..(k + 1) * n])?;
         }
         Ok(out)
     }

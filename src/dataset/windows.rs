@@ -146,27 +146,6 @@ impl Windows {
         Ok(out)
     }
 
-    /// The rows of `indices` as a new set (same b, f).
-    pub fn select(&self, indices: &[usize]) -> Self {
-        let w = self.inputs.len() / self.len().max(1);
-        let mut out = Self {
-            before: self.before,
-            after: self.after,
-            joints: self.joints,
-            inputs: Vec::with_capacity(indices.len() * w),
-            targets: Vec::with_capacity(indices.len() * self.joints),
-            centers: Vec::with_capacity(indices.len()),
-        };
-        for &i in indices {
-            out.inputs
-                .extend_from_slice(&self.inputs[i * w..(i + 1) * w]);
-            out.targets
-                .extend_from_slice(&self.targets[i * self.joints..(i + 1) * self.joints]);
-            out.centers.push(self.centers[i]);
-        }
-        out
-    }
-
     /// Inputs per window (J × width).
     pub fn input_len(&self) -> usize {
         self.inputs.len() / self.len().max(1)

@@ -2,7 +2,7 @@
 //! normalised with statistics of the training rows only, and gathered into `[J, B, w]`
 //! minibatches for the batched branch layers.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 use burn::tensor::{Device, Tensor, TensorData};
@@ -166,89 +166,23 @@ impl TrainingData {
         let windows = all.context("no windows")?;
         periods.sort_by(f64::total_cmp);
         let dt = periods[periods.len() / 2];
-        Self::from_parts(
-            joint_names,
-            windows,
-            features,
-            source,
-            train,
-            validation,
-            digests,
-            dt,
-            config.input_form,
-        )
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn from_parts(
-        joint_names: Vec<String>,
-        windows: Windows,
-        features: Vec<f64>,
-        source: Vec<usize>,
-        train: Vec<usize>,
-        validation: Vec<usize>,
-        digests: Vec<DatasetDigest>,
-        dt: f64,
-        form: InputForm,
-    ) -> anyhow::Result<Self> {
-        let j = windows.joints;
-        let width = windows.width();
-        let len = windows.input_len();
-        // Potentiometer windows share one scale per joint (a differentiating filter must see
-        // the same units at every tap); the q/q̇/q̈ form scales each channel.
-        let (mut input_mean, mut input_std) = match form {
-            InputForm::Potentiometer => {
-                let (m, s) = mean_std(j, &train, |r, c| {
-                    windows.inputs[r * len + c * width + windows.before]
-                });
-                let expand = |v: Vec<f64>| {
-                    v.iter()
-                        .flat_map(|x| std::iter::repeat_n(*x, width))
-                        .collect::<Vec<_>>()
-                };
-                (expand(m), expand(s))
-            }
-            InputForm::PositionVelocityAcceleration => {
-                mean_std(len, &train, |r, c| windows.inputs[r * len + c])
-            }
-        };
-        input_mean.truncate(len);
-        input_std.truncate(len);
-        let (target_mean, target_std) = mean_std(j, &train, |r, c| windows.targets[r * j + c]);
-        let f = if features.is_empty() {
-            0
-        } else {
-            OBJECT_FEATURES.len()
-        };
-        let (feature_mean, feature_std) = if f > 0 {
-            mean_std(f, &train, |r, c| features[r * f + c])
-        } else {
-            (Vec::new(), Vec::new())
-        };
-        let normalisation = Normalisation {
-            input_mean,
-            input_std,
-            target_mean,
-            target_std,
-            feature_mean,
-            feature_std,
-        };
-        let inputs = normalise(
-            &windows.inputs,
-            &normalisation.input_mean,
-            &normalisation.input_std,
-        );
-        let targets = normalise(
-            &windows.targets,
-            &normalisation.target_mean,
-            &normalisation.target_std,
-        );
-        let features_normalised = normalise(
-            &features,
-            &normalisation.feature_mean,
-            &normalisation.feature_std,
-        );
+        let normalisation = statistics(&windows, &features, &train, config.input_form);
         Ok(Self {
+            inputs: normalise(
+                &windows.inputs,
+                &normalisation.input_mean,
+                &normalisation.input_std,
+            ),
+            targets: normalise(
+                &windows.targets,
+                &normalisation.target_mean,
+                &normalisation.target_std,
+            ),
+            features_normalised: normalise(
+                &features,
+                &normalisation.feature_mean,
+                &normalisation.feature_std,
+            ),
             joint_names,
             windows,
             features,
@@ -256,9 +190,6 @@ impl TrainingData {
             train,
             validation,
             normalisation,
-            inputs,
-            targets,
-            features_normalised,
             digests,
             dt,
         })
@@ -309,13 +240,50 @@ impl TrainingData {
             device,
         )
     }
+}
 
-    /// The recordings' paths, in order.
-    pub fn dataset_paths(&self) -> Vec<&Path> {
-        self.digests
-            .iter()
-            .map(|d| Path::new(d.path.as_str()))
-            .collect()
+/// The normalisation of the training rows `train`. Potentiometer windows share one scale per
+/// joint (a differentiating filter must see the same units at every tap); the q/q̇/q̈ form
+/// scales each channel.
+fn statistics(
+    windows: &Windows,
+    features: &[f64],
+    train: &[usize],
+    form: InputForm,
+) -> Normalisation {
+    let j = windows.joints;
+    let width = windows.width();
+    let len = windows.input_len();
+    let (input_mean, input_std) = match form {
+        InputForm::Potentiometer => {
+            let (m, s) = mean_std(j, train, |r, c| {
+                windows.inputs[r * len + c * width + windows.before]
+            });
+            let expand = |v: Vec<f64>| {
+                v.iter()
+                    .flat_map(|x| std::iter::repeat_n(*x, width))
+                    .collect::<Vec<_>>()
+            };
+            (expand(m), expand(s))
+        }
+        InputForm::PositionVelocityAcceleration => {
+            mean_std(len, train, |r, c| windows.inputs[r * len + c])
+        }
+    };
+    let (target_mean, target_std) = mean_std(j, train, |r, c| windows.targets[r * j + c]);
+    let f = if features.is_empty() {
+        0
+    } else {
+        OBJECT_FEATURES.len()
+    };
+    let (feature_mean, feature_std) = mean_std(f, train, |r, c| features[r * f + c]);
+    Normalisation {
+        input_mean,
+        input_std,
+        target_mean,
+        target_std,
+        feature_mean,
+        feature_std,
     }
 }
 

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use burn::tensor::{Device, Tensor, TensorData};
 use perceive::checkpoint::{
-    Architecture, CheckpointFile, ExpertArchitecture, Manifest, ModelKind, Normalisation, FORMAT,
+    Architecture, ExpertArchitecture, Manifest, ModelKind, Normalisation, FORMAT,
 };
 use perceive::control::PhysicsInverseModel;
 use perceive::dataset::windows::OBJECT_FEATURES;
@@ -140,12 +140,7 @@ pub fn train_expert(
     session: Session,
     with_features: bool,
 ) -> anyhow::Result<ExpertResult> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut log = RunLog::open(out, session.resume)?;
-    perceive::io::write_atomic(
-        &out.join("config.toml"),
-        toml::to_string(config)?.as_bytes(),
-    )?;
+    let mut log = RunLog::start(out, config, session.resume)?;
     let seed = config.training.seed;
     let data = TrainingData::load(datasets, &config.data, seed, with_features)?;
     log.line(&format!(
@@ -251,7 +246,7 @@ pub fn train_expert(
             .metrics
             .insert("physics_nmse".into(), p.overall_nmse);
     }
-    save(out, &manifest, &file.tensors.clone())?;
+    save(out, &manifest, &file.tensors)?;
     let result = ExpertResult {
         network,
         physics,
@@ -319,24 +314,4 @@ pub fn finish(out: &Path, log: &mut RunLog, outcome: &FitOutcome) -> anyhow::Res
         ))?,
     }
     crate::fit::ResumeFiles::new(out).remove()
-}
-
-/// Checks a checkpoint fits a dataset (joints, window form).
-pub fn check_against(
-    file: &CheckpointFile,
-    path: &Path,
-    data: &TrainingData,
-) -> anyhow::Result<()> {
-    file.check_joints(path, &data.joint_names)?;
-    let m = &file.manifest;
-    anyhow::ensure!(
-        m.window_before == data.windows.before && m.window_after == data.windows.after,
-        "checkpoint {} uses windows b = {}, f = {}; the data b = {}, f = {}",
-        path.display(),
-        m.window_before,
-        m.window_after,
-        data.windows.before,
-        data.windows.after
-    );
-    Ok(())
 }

@@ -137,29 +137,7 @@ pub fn write_tensors(path: &Path, tensors: &BTreeMap<String, StoredTensor>) -> a
 /// Reads a plain safetensors file of F32 tensors.
 pub fn read_tensors(path: &Path) -> anyhow::Result<BTreeMap<String, StoredTensor>> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    let st = safetensors::SafeTensors::deserialize(&bytes)
-        .with_context(|| format!("{} is not a safetensors file", path.display()))?;
-    let mut out = BTreeMap::new();
-    for (name, view) in st.tensors() {
-        anyhow::ensure!(
-            view.dtype() == safetensors::Dtype::F32,
-            "{}: tensor {name:?} is not F32",
-            path.display()
-        );
-        let values = view
-            .data()
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        out.insert(
-            name,
-            StoredTensor {
-                shape: view.shape().to_vec(),
-                values,
-            },
-        );
-    }
-    Ok(out)
+    Ok(perceive::checkpoint::tensors_from_bytes(path, &bytes)?)
 }
 
 /// Trains `model`.

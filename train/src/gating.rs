@@ -180,12 +180,7 @@ pub fn train_gating(
     out: &Path,
     session: Session,
 ) -> anyhow::Result<GatingResult> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut log = RunLog::open(out, session.resume)?;
-    perceive::io::write_atomic(
-        &out.join("config.toml"),
-        toml::to_string(config)?.as_bytes(),
-    )?;
+    let mut log = RunLog::start(out, config, session.resume)?;
     let eval_device = crate::device::parse_device(&config.training.device)?;
     let frozen = load_experts(experts, &eval_device)?;
     let first = &frozen[0].file.manifest;
@@ -308,14 +303,13 @@ pub fn train_gating(
     finish(out, &mut log, &outcome)?;
     let best_epoch = outcome.best_epoch.context("no epoch finished")?;
     let (gate, file) = load_gating(out, &eval_device)?;
-    let predicted = gate_predict(
-        &gate,
-        output,
-        &per_expert,
-        &data,
-        &data.validation,
-        &eval_device,
-    );
+    // Weights and mixture of validation rows, all together and per dataset.
+    let evaluate_rows = |rows: &[usize]| {
+        let w = gate_weights(&gate, output, data.feature_batch(rows, &eval_device));
+        let predicted = mix_rows(&w, &per_expert, rows, j);
+        (predicted, mean_weights(&w, e))
+    };
+    let (predicted, _) = evaluate_rows(&data.validation);
     let measured = crate::expert::targets(&data, &data.validation);
     let mixture = fit_metrics(&predicted, &measured, j);
     let mut per_dataset = Vec::new();
@@ -326,12 +320,14 @@ pub fn train_gating(
             .copied()
             .filter(|&r| data.source[r] == k)
             .collect();
-        per_dataset.push(evaluate_rows(
-            path,
-            &data,
-            &rows,
-            &gate_predict(&gate, output, &per_expert, &data, &rows, &eval_device),
-            mean_weights(&gate, output, &data, &rows, &eval_device),
+        let (predicted, weights) = evaluate_rows(&rows);
+        let features = rows
+            .first()
+            .map(|&r| data.features[r * 2..r * 2 + 2].to_vec())
+            .unwrap_or_default();
+        let measured = crate::expert::targets(&data, &rows);
+        per_dataset.push(DatasetEvaluation::new(
+            path, features, weights, &predicted, &measured, j,
         ));
     }
     let mut m = file.manifest.clone();
@@ -356,78 +352,51 @@ pub fn train_gating(
     Ok(result)
 }
 
-fn gate_weights(
-    gate: &GatingNet,
-    output: GateOutput,
-    data: &TrainingData,
-    rows: &[usize],
-    device: &Device,
-) -> Vec<f32> {
-    let w = gate
-        .weights(data.feature_batch(rows, device), output)
-        .into_data();
+/// Gate weights `[rows, E]` (row-major) for normalised features `[rows, F]`.
+fn gate_weights(gate: &GatingNet, output: GateOutput, features: Tensor<2>) -> Vec<f32> {
+    let w = gate.weights(features, output).into_data();
     w.as_slice::<f32>().map(|s| s.to_vec()).unwrap_or_default()
 }
 
-fn mean_weights(
-    gate: &GatingNet,
-    output: GateOutput,
-    data: &TrainingData,
-    rows: &[usize],
-    device: &Device,
-) -> Vec<f64> {
-    let w = gate_weights(gate, output, data, rows, device);
-    let e = w.len() / rows.len().max(1);
-    (0..e)
-        .map(|k| {
-            (0..rows.len()).map(|r| w[r * e + k] as f64).sum::<f64>() / rows.len().max(1) as f64
-        })
-        .collect()
-}
-
-fn gate_predict(
-    gate: &GatingNet,
-    output: GateOutput,
-    per_expert: &[Vec<f64>],
-    data: &TrainingData,
-    rows: &[usize],
-    device: &Device,
-) -> Vec<f64> {
-    let j = data.joints();
+/// `Σ_e w_e p_e` per row: `weights` `[k, E]` for the k-th of `rows`, `per_expert[e]` indexed by
+/// the row itself (`[rows, J]`).
+fn mix_rows(weights: &[f32], per_expert: &[Vec<f64>], rows: &[usize], joints: usize) -> Vec<f64> {
     let e = per_expert.len();
-    let w = gate_weights(gate, output, data, rows, device);
-    let mut out = vec![0.0; rows.len() * j];
+    let mut out = vec![0.0; rows.len() * joints];
     for (k, &r) in rows.iter().enumerate() {
         for (x, p) in per_expert.iter().enumerate() {
-            let we = w[k * e + x] as f64;
-            for c in 0..j {
-                out[k * j + c] += we * p[r * j + c];
+            let we = weights[k * e + x] as f64;
+            for c in 0..joints {
+                out[k * joints + c] += we * p[r * joints + c];
             }
         }
     }
     out
 }
 
-fn evaluate_rows(
-    path: &Path,
-    data: &TrainingData,
-    rows: &[usize],
-    predicted: &[f64],
-    mean_weights: Vec<f64>,
-) -> DatasetEvaluation {
-    let j = data.joints();
-    let measured = crate::expert::targets(data, rows);
-    let features = rows
-        .first()
-        .map(|&r| data.features[r * 2..r * 2 + 2].to_vec())
-        .unwrap_or_default();
-    DatasetEvaluation {
-        dataset: path.display().to_string(),
-        features,
-        mean_weights,
-        metrics: fit_metrics(predicted, &measured, j),
-        mean_prediction: column_means(predicted, j),
-        mean_measured: column_means(&measured, j),
+/// Per-expert means of row-major `[rows, E]` weights.
+fn mean_weights(weights: &[f32], experts: usize) -> Vec<f64> {
+    let w: Vec<f64> = weights.iter().map(|v| *v as f64).collect();
+    column_means(&w, experts)
+}
+
+impl DatasetEvaluation {
+    fn new(
+        dataset: &Path,
+        features: Vec<f64>,
+        mean_weights: Vec<f64>,
+        predicted: &[f64],
+        measured: &[f64],
+        joints: usize,
+    ) -> Self {
+        Self {
+            dataset: dataset.display().to_string(),
+            features,
+            mean_weights,
+            metrics: fit_metrics(predicted, measured, joints),
+            mean_prediction: column_means(predicted, joints),
+            mean_measured: column_means(measured, joints),
+        }
     }
 }
 
@@ -490,28 +459,12 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> anyhow::Result<DatasetEval
                 &m.normalisation.feature_std,
             );
             let f = OBJECT_FEATURES.len();
-            let wt = gate
-                .weights(
-                    Tensor::from_data(TensorData::new(fnorm, [rows.len(), f]), &device),
-                    arch.output,
-                )
-                .into_data();
-            let w: Vec<f32> = wt.as_slice::<f32>().map(|s| s.to_vec()).unwrap_or_default();
-            let e = per_expert.len();
-            let mut out = vec![0.0; rows.len() * j];
-            for r in 0..rows.len() {
-                for (x, p) in per_expert.iter().enumerate() {
-                    for c in 0..j {
-                        out[r * j + c] += w[r * e + x] as f64 * p[r * j + c];
-                    }
-                }
-            }
-            let mean: Vec<f64> = (0..e)
-                .map(|x| {
-                    (0..rows.len()).map(|r| w[r * e + x] as f64).sum::<f64>() / rows.len() as f64
-                })
-                .collect();
-            (out, mean)
+            let ft = Tensor::from_data(TensorData::new(fnorm, [rows.len(), f]), &device);
+            let w = gate_weights(&gate, arch.output, ft);
+            (
+                mix_rows(&w, &per_expert, &rows, j),
+                mean_weights(&w, per_expert.len()),
+            )
         }
     };
     let feats = rec
@@ -519,12 +472,7 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> anyhow::Result<DatasetEval
         .first()
         .map(|(_, o)| vec![o.length_m, o.radius_m])
         .unwrap_or_default();
-    Ok(DatasetEvaluation {
-        dataset: dataset.display().to_string(),
-        features: feats,
-        mean_weights: weights,
-        metrics: fit_metrics(&predicted, &measured, j),
-        mean_prediction: column_means(&predicted, j),
-        mean_measured: column_means(&measured, j),
-    })
+    Ok(DatasetEvaluation::new(
+        dataset, feats, weights, &predicted, &measured, j,
+    ))
 }

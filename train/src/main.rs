@@ -21,55 +21,68 @@ struct Cli {
     command: Command,
 }
 
+/// What every training run takes.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Run configuration (TOML).
+    #[arg(long)]
+    config: PathBuf,
+    /// Run directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue an interrupted run in `out`.
+    #[arg(long)]
+    resume: bool,
+    /// Stop after this many epochs, keeping the state for --resume (preemptible jobs).
+    #[arg(long)]
+    pause_after: Option<usize>,
+    /// Compute device (flex, wgpu[:N], cuda[:N]); overrides training.device.
+    #[arg(long)]
+    device: Option<String>,
+}
+
+impl RunArgs {
+    /// The run configuration with the device override (and the thread count set).
+    fn config(&self) -> anyhow::Result<RunConfig> {
+        let mut cfg = RunConfig::load(&self.config)?;
+        if let Some(d) = &self.device {
+            cfg.training.device = d.clone();
+        }
+        perceive_train::set_threads(cfg.training.threads);
+        Ok(cfg)
+    }
+
+    fn session(&self) -> Session {
+        Session {
+            resume: self.resume,
+            pause_after: self.pause_after,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Train one expert on recordings (seed Figure 5.6).
     Expert {
-        /// Run configuration (TOML).
-        #[arg(long)]
-        config: PathBuf,
         /// Recording(s) (MCAP).
         #[arg(long, required = true, num_args = 1..)]
         dataset: Vec<PathBuf>,
-        /// Run directory.
-        #[arg(long)]
-        out: PathBuf,
-        /// Continue an interrupted run in `out`.
-        #[arg(long)]
-        resume: bool,
-        /// Stop after this many epochs, keeping the state for --resume (preemptible jobs).
-        #[arg(long)]
-        pause_after: Option<usize>,
-        /// Compute device (flex, wgpu[:N], cuda[:N]); overrides training.device.
-        #[arg(long)]
-        device: Option<String>,
+        #[command(flatten)]
+        run: RunArgs,
         /// Give the network the rod's length and radius as extra inputs (the baseline to gating).
         #[arg(long)]
         with_features: bool,
     },
     /// Train the vision gating network over frozen experts (seed Figure 5.7).
     Gating {
-        /// Run configuration (TOML).
-        #[arg(long)]
-        config: PathBuf,
         /// Expert run directories, in mixture order.
         #[arg(long, required = true, num_args = 1..)]
         expert: Vec<PathBuf>,
         /// Recordings (the union of the experts' datasets).
         #[arg(long, required = true, num_args = 1..)]
         dataset: Vec<PathBuf>,
-        /// Run directory.
-        #[arg(long)]
-        out: PathBuf,
-        /// Continue an interrupted run in `out`.
-        #[arg(long)]
-        resume: bool,
-        /// Stop after this many epochs, keeping the state for --resume (preemptible jobs).
-        #[arg(long)]
-        pause_after: Option<usize>,
-        /// Compute device (flex, wgpu[:N], cuda[:N]); overrides training.device.
-        #[arg(long)]
-        device: Option<String>,
+        #[command(flatten)]
+        run: RunArgs,
     },
     /// Evaluate checkpoints on recordings (Pearson r, nMSE, gate weights) and print a table.
     Evaluate {
@@ -88,25 +101,18 @@ enum Command {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Expert {
-            config,
+            run,
             dataset,
-            out,
-            resume,
-            pause_after,
-            device,
             with_features,
         } => {
-            let session = Session {
-                resume,
-                pause_after,
-            };
-            let mut cfg = RunConfig::load(&config)?;
-            if let Some(d) = device {
-                cfg.training.device = d;
-            }
-            perceive_train::set_threads(cfg.training.threads);
-            let r =
-                perceive_train::expert::train_expert(&cfg, &dataset, &out, session, with_features)?;
+            let (cfg, out) = (run.config()?, &run.out);
+            let r = perceive_train::expert::train_expert(
+                &cfg,
+                &dataset,
+                out,
+                run.session(),
+                with_features,
+            )?;
             println!(
                 "{}: validation Pearson r {:.4}, nMSE {:.4}{} (best epoch {} of {})",
                 out.display(),
@@ -124,24 +130,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
         }
         Command::Gating {
-            config,
+            run,
             expert,
             dataset,
-            out,
-            resume,
-            pause_after,
-            device,
         } => {
-            let session = Session {
-                resume,
-                pause_after,
-            };
-            let mut cfg = RunConfig::load(&config)?;
-            if let Some(d) = device {
-                cfg.training.device = d;
-            }
-            perceive_train::set_threads(cfg.training.threads);
-            let r = perceive_train::gating::train_gating(&cfg, &expert, &dataset, &out, session)?;
+            let (cfg, out) = (run.config()?, &run.out);
+            let r =
+                perceive_train::gating::train_gating(&cfg, &expert, &dataset, out, run.session())?;
             println!(
                 "{}: validation Pearson r {:.4}, nMSE {:.4} (best epoch {} of {})",
                 out.display(),

@@ -27,6 +27,18 @@ pub fn tanh<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     e.add_scalar(1.0).recip().mul_scalar(-2.0).add_scalar(1.0)
 }
 
+/// `layers` in turn with tanh between them (not after the last): the trunk and the gate.
+fn linear_stack(layers: &[Linear], mut z: Tensor<2>) -> Tensor<2> {
+    let last = layers.len().saturating_sub(1);
+    for (k, layer) in layers.iter().enumerate() {
+        z = layer.forward(z);
+        if k < last {
+            z = tanh(z);
+        }
+    }
+    z
+}
+
 /// One layer of the J branches: `[J, B, d_in] → tanh([J, B, d_in] · [J, d_in, d_out] + b)`.
 #[derive(Module, Debug)]
 pub struct BranchLayer {
@@ -154,14 +166,7 @@ impl ExpertNet {
         if let Some(f) = features {
             z = Tensor::cat(vec![z, f], 1);
         }
-        let last = self.trunk.len() - 1;
-        for (k, layer) in self.trunk.iter().enumerate() {
-            z = layer.forward(z);
-            if k < last {
-                z = tanh(z);
-            }
-        }
-        z
+        linear_stack(&self.trunk, z)
     }
 }
 
@@ -185,14 +190,7 @@ impl GatingNet {
 
     /// Mixture weights `[B, E]` for normalised features `[B, F]`.
     pub fn weights(&self, features: Tensor<2>, output: GateOutput) -> Tensor<2> {
-        let mut z = features;
-        let last = self.gate.len() - 1;
-        for (k, layer) in self.gate.iter().enumerate() {
-            z = layer.forward(z);
-            if k < last {
-                z = tanh(z);
-            }
-        }
+        let z = linear_stack(&self.gate, features);
         match output {
             GateOutput::Softmax => activation::softmax(z, 1),
             GateOutput::Linear => z,

@@ -31,6 +31,21 @@ impl RunLog {
         Ok(Self { path, file })
     }
 
+    /// Starts a run in `dir`: creates it, opens the log and writes the run's `config.toml`.
+    pub fn start(
+        dir: &Path,
+        config: &crate::config::RunConfig,
+        resume: bool,
+    ) -> anyhow::Result<Self> {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let log = Self::open(dir, resume)?;
+        perceive::io::write_atomic(
+            &dir.join("config.toml"),
+            toml::to_string(config)?.as_bytes(),
+        )?;
+        Ok(log)
+    }
+
     /// Writes one line (and traces it).
     pub fn line(&mut self, text: &str) -> anyhow::Result<()> {
         tracing::info!("{text}");
