@@ -9,8 +9,9 @@ VENV := $(TARGET_DIR)/venv
 PY_PIN := $(VENV)/pin/bin/python
 PY_CLIENTS := $(VENV)/clients/bin/python
 PY_TORCH := $(VENV)/torch/bin/python
-# Debian packages the build needs (none beyond the toolchain yet); installed when missing.
-APT_PACKAGES := pkg-config
+# Debian packages the build needs (OpenCV 4.6 with contrib, PCL 1.13, libclang for the
+# opencv crate's binding generator); installed when missing.
+APT_PACKAGES := pkg-config g++ clang libclang-dev libopencv-dev libpcl-dev libeigen3-dev
 # Extra packages for the benchmark peers (Eigen headers for native Pinocchio).
 APT_BENCH_PACKAGES := pkg-config libeigen3-dev g++
 
@@ -61,6 +62,8 @@ demo: deps
 	  $(TARGET_DIR)/release/perceive sim --scenario scenarios/mounoud_bower.toml --object $$rod --trials 8 -o reports/sim/mounoud_bower_rod_$$rod || exit 1; \
 	done
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/elbow_step.toml -o reports/sim/elbow_step
+	$(TARGET_DIR)/release/perceive measure-rod --scenario scenarios/mounoud_bower.toml --rod 1 2 3 decoy 4 --seed 1 -o reports/vision/table_5_3
+	$(TARGET_DIR)/release/perceive measure-rod --pcd tests/fixtures/pcl-table-cylinders/table_scene_mug_stereo_textured.pcd --object any -o reports/vision/mug
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/free_120s.toml -o reports/sim/free_120s
 	for rod in 1 2 3; do \
 	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed $$rod --seconds 600 -o datasets/free_holding_obj$$rod.mcap || exit 1; \
@@ -87,8 +90,10 @@ golden: $(PY_PIN)
 	$(PY_PIN) tests/fixtures/pinocchio/generate.py > tests/fixtures/pinocchio/human_arm_7dof.json.tmp
 	mv tests/fixtures/pinocchio/human_arm_7dof.json.tmp tests/fixtures/pinocchio/human_arm_7dof.json
 
-peers: deps-bench $(PY_PIN) $(PY_TORCH)
+peers: deps deps-bench $(PY_PIN) $(PY_TORCH)
 	bash benches/peers/run_peers.sh $(PY_PIN) $(TARGET_DIR)/peers
+	$(CARGO) build --release -p perceive
+	bash benches/peers/run_vision_peer.sh $(TARGET_DIR)/release/perceive $(TARGET_DIR)/peers
 	$(PY_TORCH) benches/peers/torch_mlp.py --threads 1 --variants branched_bmm,plain_mlp > $(TARGET_DIR)/peers/torch_mlp.json.tmp
 	mv $(TARGET_DIR)/peers/torch_mlp.json.tmp $(TARGET_DIR)/peers/torch_mlp.json
 
@@ -97,7 +102,7 @@ $(PY_TORCH):
 	$(VENV)/torch/bin/pip install -q -r benches/peers/requirements-torch.txt
 
 bench: deps peers
-	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset
+	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset --bench vision
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 

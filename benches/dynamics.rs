@@ -46,11 +46,9 @@ fn states(model: &perceive::dynamics::Model) -> States {
     s
 }
 
-fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"))
-}
+#[path = "common/criterion_median.rs"]
+mod criterion_median;
+use criterion_median::{median_ns, target_dir};
 
 /// (criterion group, URDF relative to the package root)
 const MODELS: [(&str, &str); 2] = [
@@ -101,13 +99,7 @@ fn bench_dynamics(c: &mut Criterion, group_name: &str, urdf: &str) {
 
 /// Median of a finished criterion benchmark, in µs.
 fn our_median_us(group: &str, name: &str) -> Option<f64> {
-    let path = target_dir()
-        .join("criterion")
-        .join(group)
-        .join(name)
-        .join("new/estimates.json");
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
-    Some(v["median"]["point_estimate"].as_f64()? / 1000.0)
+    Some(median_ns(group, name)? / 1000.0)
 }
 
 fn print_peer_comparison(group: &str, urdf: &str) {

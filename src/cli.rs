@@ -28,4 +28,7 @@ pub enum Command {
     Sim(crate::commands::sim::SimArgs),
     /// Record a dataset (MCAP) of the simulated arm running a scenario under the baseline PID.
     Record(crate::commands::record::RecordArgs),
+    /// Measure the rod's radius and length from RGBD: simulated frames of the arm holding it,
+    /// a PCD file, or a colour + depth PNG pair (OpenCV segmentation, PCL cylinder fit).
+    MeasureRod(crate::commands::measure_rod::MeasureRodArgs),
 }

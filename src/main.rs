@@ -25,6 +25,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::Identify(args) => commands::identify::run(args),
         cli::Command::Sim(args) => commands::sim::run(args),
         cli::Command::Record(args) => commands::record::run(args),
+        cli::Command::MeasureRod(args) => commands::measure_rod::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -13,4 +13,5 @@ mod perceive {
     mod rapier_mirror;
     mod sim;
     mod urdf_errors;
+    mod vision;
 }

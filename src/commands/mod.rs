@@ -2,5 +2,6 @@
 
 pub mod identify;
 pub mod inspect;
+pub mod measure_rod;
 pub mod record;
 pub mod sim;

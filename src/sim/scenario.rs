@@ -258,6 +258,10 @@ pub struct Step<'a> {
     pub flex_volts: &'a [f64],
     /// A rod presented in this period.
     pub presented: Option<&'a Rod>,
+    /// True joint angles (rad), as the simulation has them (what a camera sees).
+    pub angles_rad: &'a [f64],
+    /// The rod held, if any.
+    pub held: Option<&'a Rod>,
 }
 
 /// Runs `scenario` on `arm` with the arm's configured PID gains, presenting `object` when the
@@ -322,6 +326,8 @@ pub fn run_scenario_observed<E: From<SimError>>(
             ext_volts: &ext,
             flex_volts: &flex,
             presented: presented.as_ref(),
+            angles_rad: &arm.q,
+            held: arm.held(),
         })?;
         trace.time_secs.push(t);
         trace.q_desired_volts.push(q_desired);

@@ -1,0 +1,308 @@
+//! Colour and depth images of an RGBD frame, and their PNG files: 8-bit colour (any PNG colour
+//! type, read as RGB) and 16-bit grayscale depth in [`Intrinsics::depth_units_per_metre`]
+//! units, 0 = no depth.
+//!
+//! [`Intrinsics::depth_units_per_metre`]: super::Intrinsics::depth_units_per_metre
+
+use std::fs::File;
+use std::io::BufReader;
+use std::path::Path;
+
+use super::VisionError;
+
+/// An 8-bit RGB image, rows top to bottom.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColorImage {
+    /// Width (px).
+    pub width: usize,
+    /// Height (px).
+    pub height: usize,
+    /// R, G, B per pixel, row-major.
+    pub rgb: Vec<u8>,
+}
+
+/// A depth image in metres; 0 means the sensor reported no depth there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DepthImage {
+    /// Width (px).
+    pub width: usize,
+    /// Height (px).
+    pub height: usize,
+    /// Depth z (m) per pixel, row-major; 0 = none.
+    pub metres: Vec<f32>,
+}
+
+/// A registered colour + depth pair.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RgbdFrame {
+    /// The colour image.
+    pub color: ColorImage,
+    /// The depth image, pixel for pixel with the colour.
+    pub depth: DepthImage,
+}
+
+impl RgbdFrame {
+    /// Pairs the two images, refusing different sizes.
+    pub fn new(color: ColorImage, depth: DepthImage) -> Result<Self, VisionError> {
+        if (color.width, color.height) != (depth.width, depth.height) {
+            return Err(VisionError::Mismatch(format!(
+                "colour is {}×{} but depth is {}×{}",
+                color.width, color.height, depth.width, depth.height
+            )));
+        }
+        Ok(Self { color, depth })
+    }
+}
+
+impl ColorImage {
+    /// A black image.
+    pub fn new(width: usize, height: usize) -> Self {
+        Self {
+            width,
+            height,
+            rgb: vec![0; width * height * 3],
+        }
+    }
+
+    /// Reads a PNG of any colour type and bit depth as 8-bit RGB (alpha dropped, gray spread).
+    pub fn read_png(path: &Path) -> Result<Self, VisionError> {
+        let (width, height, color, bytes) =
+            decode_png(path, png::Transformations::normalize_to_color8())?;
+        let channels = match color {
+            png::ColorType::Grayscale => 1,
+            png::ColorType::GrayscaleAlpha => 2,
+            png::ColorType::Rgb => 3,
+            png::ColorType::Rgba => 4,
+            png::ColorType::Indexed => {
+                return Err(format_error(path, "an indexed PNG was not expanded"))
+            }
+        };
+        let mut rgb = Vec::with_capacity(width * height * 3);
+        for px in bytes.chunks_exact(channels).take(width * height) {
+            if channels < 3 {
+                rgb.extend_from_slice(&[px[0]; 3]);
+            } else {
+                rgb.extend_from_slice(&px[..3]);
+            }
+        }
+        Ok(Self { width, height, rgb })
+    }
+
+    /// Writes an 8-bit RGB PNG atomically.
+    pub fn write_png(&self, path: &Path) -> Result<(), VisionError> {
+        write_png(
+            path,
+            self.width,
+            self.height,
+            png::ColorType::Rgb,
+            png::BitDepth::Eight,
+            &self.rgb,
+        )
+    }
+
+    /// The pixel at column `u`, row `v`.
+    pub fn pixel(&self, u: usize, v: usize) -> [u8; 3] {
+        let i = 3 * (v * self.width + u);
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+}
+
+impl DepthImage {
+    /// An image with no depth anywhere.
+    pub fn new(width: usize, height: usize) -> Self {
+        Self {
+            width,
+            height,
+            metres: vec![0.0; width * height],
+        }
+    }
+
+    /// Depth from 16-bit values in `units_per_metre` (0 = none).
+    pub fn from_u16(width: usize, height: usize, values: &[u16], units_per_metre: f64) -> Self {
+        Self {
+            width,
+            height,
+            metres: values
+                .iter()
+                .map(|&v| (f64::from(v) / units_per_metre) as f32)
+                .collect(),
+        }
+    }
+
+    /// 16-bit values in `units_per_metre`, rounded; depth beyond the 16-bit range reads 0.
+    pub fn to_u16(&self, units_per_metre: f64) -> Vec<u16> {
+        self.metres
+            .iter()
+            .map(|&z| {
+                let v = (f64::from(z) * units_per_metre).round();
+                if v.is_finite() && v > 0.0 && v <= f64::from(u16::MAX) {
+                    v as u16
+                } else {
+                    0
+                }
+            })
+            .collect()
+    }
+
+    /// Reads a 16-bit grayscale PNG whose values are `units_per_metre`.
+    pub fn read_png(path: &Path, units_per_metre: f64) -> Result<Self, VisionError> {
+        let (width, height, color, bytes) = decode_png(path, png::Transformations::IDENTITY)?;
+        if color != png::ColorType::Grayscale || bytes.len() < 2 * width * height {
+            return Err(format_error(
+                path,
+                &format!("a depth image must be 16-bit grayscale, this one is {color:?} with {} bytes for {width}×{height} pixels", bytes.len()),
+            ));
+        }
+        let values: Vec<u16> = bytes
+            .chunks_exact(2)
+            .take(width * height)
+            .map(|b| u16::from_be_bytes([b[0], b[1]]))
+            .collect();
+        Ok(Self::from_u16(width, height, &values, units_per_metre))
+    }
+
+    /// Writes a 16-bit grayscale PNG in `units_per_metre`.
+    pub fn write_png(&self, path: &Path, units_per_metre: f64) -> Result<(), VisionError> {
+        let bytes: Vec<u8> = self
+            .to_u16(units_per_metre)
+            .iter()
+            .flat_map(|v| v.to_be_bytes())
+            .collect();
+        write_png(
+            path,
+            self.width,
+            self.height,
+            png::ColorType::Grayscale,
+            png::BitDepth::Sixteen,
+            &bytes,
+        )
+    }
+
+    /// Depth (m) at column `u`, row `v`; 0 = none.
+    pub fn at(&self, u: usize, v: usize) -> f32 {
+        self.metres[v * self.width + u]
+    }
+
+    /// A picture of the depth for people: near is bright, far is dark, no depth is black
+    /// (the 2nd and 98th percentiles of the valid depths span the gray levels).
+    pub fn to_view(&self) -> ColorImage {
+        let mut valid: Vec<f32> = self.metres.iter().copied().filter(|z| *z > 0.0).collect();
+        let mut view = ColorImage::new(self.width, self.height);
+        if valid.is_empty() {
+            return view;
+        }
+        valid.sort_by(f32::total_cmp);
+        let near = valid[valid.len() / 50];
+        let far = valid[valid.len() - 1 - valid.len() / 50].max(near + 1e-3);
+        for (px, &z) in view.rgb.chunks_exact_mut(3).zip(&self.metres) {
+            if z > 0.0 {
+                let level = 40.0 + 215.0 * (1.0 - ((z - near) / (far - near)).clamp(0.0, 1.0));
+                px.fill(level.round() as u8);
+            }
+        }
+        view
+    }
+
+    /// How many pixels have depth.
+    pub fn valid_pixels(&self) -> usize {
+        self.metres.iter().filter(|z| **z > 0.0).count()
+    }
+}
+
+fn format_error(path: &Path, reason: &str) -> VisionError {
+    VisionError::Format {
+        path: path.to_path_buf(),
+        reason: reason.to_string(),
+    }
+}
+
+fn decode_png(
+    path: &Path,
+    transformations: png::Transformations,
+) -> Result<(usize, usize, png::ColorType, Vec<u8>), VisionError> {
+    let file = File::open(path).map_err(|e| VisionError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let mut decoder = png::Decoder::new(BufReader::new(file));
+    decoder.set_transformations(transformations);
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| format_error(path, &format!("not a readable PNG: {e}")))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| format_error(path, "the PNG is too large"))?;
+    let mut bytes = vec![0; size];
+    let info = reader
+        .next_frame(&mut bytes)
+        .map_err(|e| format_error(path, &format!("PNG data: {e}")))?;
+    bytes.truncate(info.buffer_size());
+    Ok((
+        info.width as usize,
+        info.height as usize,
+        info.color_type,
+        bytes,
+    ))
+}
+
+fn write_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    color: png::ColorType,
+    depth: png::BitDepth,
+    bytes: &[u8],
+) -> Result<(), VisionError> {
+    let encode_error = |e: png::EncodingError| VisionError::Format {
+        path: path.to_path_buf(),
+        reason: format!("PNG encoding: {e}"),
+    };
+    let mut encoded = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut encoded, width as u32, height as u32);
+        encoder.set_color(color);
+        encoder.set_depth(depth);
+        let mut writer = encoder.write_header().map_err(encode_error)?;
+        writer.write_image_data(bytes).map_err(encode_error)?;
+        writer.finish().map_err(encode_error)?;
+    }
+    crate::io::write_atomic(path, &encoded)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn depth_png_round_trips_in_its_units() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("depth.png");
+        let mut depth = DepthImage::new(4, 3);
+        depth.metres[5] = 1.2345;
+        depth.metres[7] = 7.0; // beyond 6.5535 m at 0.1 mm: reads as no depth
+        depth.write_png(&path, 10000.0).expect("write");
+        let back = DepthImage::read_png(&path, 10000.0).expect("read");
+        assert!((back.metres[5] - 1.2345).abs() < 1e-4);
+        assert_eq!(back.metres[7], 0.0);
+        assert_eq!(back.valid_pixels(), 1);
+    }
+
+    #[test]
+    fn colour_png_round_trips_and_depth_reader_refuses_it() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("color.png");
+        let mut color = ColorImage::new(3, 2);
+        color.rgb[3..6].copy_from_slice(&[200, 10, 20]);
+        color.write_png(&path).expect("write");
+        assert_eq!(ColorImage::read_png(&path).expect("read"), color);
+        let err = DepthImage::read_png(&path, 1000.0).expect_err("8-bit RGB is not depth");
+        assert!(err.to_string().contains("16-bit grayscale"), "{err}");
+    }
+
+    #[test]
+    fn frames_of_different_sizes_are_refused() {
+        let err = RgbdFrame::new(ColorImage::new(4, 3), DepthImage::new(4, 4)).expect_err("sizes");
+        assert!(err.to_string().contains("4×3"), "{err}");
+    }
+}
