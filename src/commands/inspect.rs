@@ -68,8 +68,13 @@ fn inspect_recording(path: &std::path::Path) -> Result<()> {
     let _ = writeln!(out, "duration: {duration:.2} s");
     let _ = writeln!(out, "topics:");
     for (topic, count) in &rec.counts {
-        let rate = if duration > 0.0 {
-            (*count as f64 - 1.0) / duration
+        // The rate over the topic's own span (camera frames cover only the hold).
+        let span = rec
+            .time_spans
+            .get(topic)
+            .map_or(0.0, |(first, last)| (last - first) as f64 * 1e-9);
+        let rate = if span > 0.0 {
+            (*count as f64 - 1.0) / span
         } else {
             0.0
         };
@@ -86,12 +91,17 @@ fn inspect_recording(path: &std::path::Path) -> Result<()> {
     for (t, o) in &rec.objects {
         let _ = writeln!(
             out,
-            "object at {:.2} s: rod {} ({:.3} m × r {:.3} m, {:.3} kg)",
+            "object at {:.2} s: rod {} ({:.4} m × r {:.4} m, {:.3} kg), {}",
             *t as f64 * 1e-9,
             o.label,
             o.length_m,
             o.radius_m,
-            o.mass_kg
+            o.mass_kg,
+            if o.measured {
+                "measured by the camera"
+            } else {
+                "as presented"
+            }
         );
     }
     let _ = writeln!(

@@ -4,6 +4,7 @@
 //!   the simulated Kinect while the arm holds rod N, and measures every frame.
 //! - `--pcd FILE`: one real or exported cloud (ascii, binary or binary_compressed).
 //! - `--color A.png --depth B.png --intrinsics C.toml`: one real RGBD pair.
+//! - `--dataset FILE.mcap`: every frame of a recording's camera topics.
 //!
 //! `--object red` segments the red rod by colour first; `--object any` finds the largest
 //! cylinder after removing the supporting plane. With `-o DIR` it writes `report.md`,
@@ -22,6 +23,7 @@ use serde::Serialize;
 use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod, Scenario};
 use perceive::vision::capture::{capture_holding, CaptureSettings};
 use perceive::vision::measure::back_project;
+use perceive::vision::recorded::for_each_recorded_frame;
 use perceive::vision::{
     measure_cloud, measure_frame, segment_red, ColorImage, DepthImage, Intrinsics, MeasureSettings,
     Measurement, ObjectMode, PointCloud, RgbdFrame, RodSummary,
@@ -31,8 +33,11 @@ use perceive::vision::{
 #[derive(Debug, Args)]
 pub struct MeasureRodArgs {
     /// A PCD file to measure.
-    #[arg(long, conflicts_with_all = ["color", "scenario"])]
+    #[arg(long, conflicts_with_all = ["color", "scenario", "dataset"])]
     pub pcd: Option<PathBuf>,
+    /// A recording (.mcap) whose camera topics to measure, frame by frame.
+    #[arg(long, conflicts_with_all = ["color", "scenario"])]
+    pub dataset: Option<PathBuf>,
     /// Colour PNG of an RGBD pair.
     #[arg(long, requires_all = ["depth", "intrinsics"], conflicts_with = "scenario")]
     pub color: Option<PathBuf>,
@@ -142,8 +147,12 @@ pub fn run(args: MeasureRodArgs) -> Result<()> {
         let measured = single(color, Some((frame.clone(), k)), measurement)?;
         return finish(&measured, args.out.as_deref(), &args, &settings).map(|_| ());
     }
+    if let Some(dataset) = &args.dataset {
+        let measured = recorded(dataset, &args, &settings)?;
+        return finish(&measured, args.out.as_deref(), &args, &settings).map(|_| ());
+    }
     let Some(scenario) = &args.scenario else {
-        bail!("say what to measure: --pcd FILE, --color/--depth/--intrinsics, or --scenario FILE --rod N");
+        bail!("say what to measure: --pcd FILE, --color/--depth/--intrinsics, --dataset FILE.mcap, or --scenario FILE --rod N");
     };
     let rods: Vec<Rod> = args
         .rod
@@ -177,6 +186,55 @@ pub fn run(args: MeasureRodArgs) -> Result<()> {
         println!("Table 5.3 in {}", dir.join("report.md").display());
     }
     Ok(())
+}
+
+/// Every camera frame of a recording, measured; the truth is the presented rod named on its
+/// `/object` topic, when there is one.
+fn recorded(path: &Path, args: &MeasureRodArgs, settings: &MeasureSettings) -> Result<Measured> {
+    let mut truth = None;
+    perceive::dataset::reader::visit_messages(path, |m| {
+        if m.topic == perceive::dataset::topics::OBJECT {
+            let info = perceive::dataset::messages::ObjectInfo::decode(&m.data)?;
+            if !info.measured && truth.is_none() {
+                truth = rod(&info.label);
+            }
+        }
+        Ok(())
+    })
+    .with_context(|| format!("reading {}", path.display()))?;
+    let mut frames = Vec::new();
+    let mut first = None;
+    let mut elapsed = Vec::new();
+    let count = for_each_recorded_frame(path, |stamp, frame, k| {
+        let started = Instant::now();
+        let measurement = measure_frame(&frame, &k, args.object, settings)?;
+        elapsed.push(started.elapsed().as_secs_f64() * 1e3);
+        frames.push(FrameRecord {
+            time_secs: Some(stamp as f64 * 1e-9),
+            measurement,
+        });
+        if first.is_none() {
+            first = Some((frame, k));
+        }
+        Ok(())
+    })?;
+    if count == 0 {
+        bail!(
+            "{} has no camera frames ({}, {} and {} at one stamp)",
+            path.display(),
+            perceive::dataset::topics::CAMERA_COLOR,
+            perceive::dataset::topics::CAMERA_DEPTH,
+            perceive::dataset::topics::CAMERA_INFO
+        );
+    }
+    print_timing(&elapsed);
+    Ok(Measured {
+        source: path.display().to_string(),
+        truth,
+        capture: None,
+        frames,
+        first,
+    })
 }
 
 /// One capture from a file, measured and timed.

@@ -9,9 +9,12 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use perceive::dataset::messages::ObjectInfo;
 use perceive::dataset::DatasetWriter;
 use perceive::sim::scenario::run_scenario_observed;
 use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
+use perceive::vision::capture::{CaptureSettings, HoldCapture};
+use perceive::vision::{measure_frame, MeasureSettings, ObjectMode, RodSummary};
 
 /// Arguments of `perceive record`.
 #[derive(Debug, Args)]
@@ -34,6 +37,10 @@ pub struct RecordArgs {
     /// Output file (.mcap).
     #[arg(short, long)]
     pub out: PathBuf,
+    /// RGBD frames to record while the arm holds the rod (30 fps, after the grasp settles);
+    /// the rod is measured from them and the measurement recorded on `/object`. 0: no camera.
+    #[arg(long, default_value_t = 60)]
+    pub camera_frames: usize,
 }
 
 /// Runs the subcommand.
@@ -68,6 +75,24 @@ pub fn run(args: RecordArgs) -> Result<()> {
             format!("{}", 1.0 / arm.control_period_secs()),
         ),
     ]);
+    let capture_settings = CaptureSettings {
+        frames: args.camera_frames.max(1),
+        ..CaptureSettings::default()
+    };
+    let intrinsics = capture_settings.intrinsics;
+    let mut capture = match (&object, args.camera_frames) {
+        (Some(_), n) if n > 0 => Some(HoldCapture::new(
+            &urdf,
+            &arm.config().grasp_frame,
+            capture_settings,
+            args.seed,
+        )?),
+        _ => None,
+    };
+    let measure_settings = MeasureSettings::default();
+    let mut measurements = Vec::new();
+    let mut last_frame_ns = 0;
+    let presented = object.clone();
     let mut writer = DatasetWriter::create(&args.out, metadata)?;
     writer.robot_description(0, &urdf)?;
     let bar = ProgressBar::new(1000);
@@ -82,14 +107,57 @@ pub fn run(args: RecordArgs) -> Result<()> {
         object,
         args.seed,
         |f| bar.set_position((f * 1000.0) as u64),
-        |step| {
-            writer
-                .record_step(&names, step)
-                .map_err(anyhow::Error::from)
+        |step| -> Result<()> {
+            writer.record_step(&names, step)?;
+            let Some(capture) = capture.as_mut() else {
+                return Ok(());
+            };
+            if let Some(captured) = capture.observe(step.time_secs, step.angles_rad, step.held)? {
+                let time_ns = (captured.time_secs * 1e9).round() as u64;
+                writer.camera_frame(time_ns, &captured.frame, &intrinsics)?;
+                measurements.push(measure_frame(
+                    &captured.frame,
+                    &intrinsics,
+                    ObjectMode::Red,
+                    &measure_settings,
+                )?);
+                last_frame_ns = time_ns;
+            }
+            Ok(())
         },
     )
     .with_context(|| format!("recording scenario {:?}", scenario.name))?;
     bar.finish_and_clear();
+    if let (Some(capture), Some(rod)) = (&capture, &presented) {
+        let summary = RodSummary::of(&measurements);
+        match (summary.length_m, summary.radius_m) {
+            (Some(length), Some(radius)) => {
+                writer.object(
+                    last_frame_ns + 1,
+                    &ObjectInfo {
+                        label: rod.label.clone(),
+                        length_m: length.mean,
+                        radius_m: radius.mean,
+                        mass_kg: rod.mass_kg,
+                        measured: true,
+                    },
+                )?;
+                println!(
+                    "camera: {} of {} frames, rod found in {}: length {:.2} cm, radius {:.2} cm",
+                    capture.taken(),
+                    args.camera_frames,
+                    summary.found,
+                    100.0 * length.mean,
+                    100.0 * radius.mean
+                );
+            }
+            _ => eprintln!(
+                "warning: camera: {} of {} frames, no rod measured; /object keeps the presented size",
+                capture.taken(),
+                args.camera_frames
+            ),
+        }
+    }
     let path = writer.finish()?;
     println!(
         "recorded {} samples ({:.1} s at 100 Hz) to {}",

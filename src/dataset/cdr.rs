@@ -75,6 +75,27 @@ impl CdrWriter {
         }
     }
 
+    /// `uint8` (and `bool`, as 0 or 1).
+    pub fn u8(&mut self, v: u8) {
+        self.buf.push(v);
+    }
+
+    /// `uint8[]`.
+    pub fn bytes(&mut self, v: &[u8]) {
+        self.u32(v.len() as u32);
+        self.buf.extend_from_slice(v);
+    }
+
+    /// `float64[N]`, a fixed-size array: no count, the elements only.
+    pub fn f64_array(&mut self, v: &[f64]) {
+        if !v.is_empty() {
+            self.align(8);
+        }
+        for &x in v {
+            self.buf.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+
     /// The bytes.
     pub fn finish(self) -> Vec<u8> {
         self.buf
@@ -184,6 +205,22 @@ impl<'a> CdrReader<'a> {
         if n > 0 {
             self.align(8);
         }
+        (0..n).map(|_| self.f64()).collect()
+    }
+
+    /// `uint8` (and `bool`).
+    pub fn u8(&mut self) -> Result<u8, DatasetError> {
+        Ok(self.take(1, "uint8")?[0])
+    }
+
+    /// `uint8[]`.
+    pub fn bytes(&mut self) -> Result<&'a [u8], DatasetError> {
+        let n = self.count(1, "uint8[]")?;
+        self.take(n, "uint8[]")
+    }
+
+    /// `float64[N]`.
+    pub fn f64_array(&mut self, n: usize) -> Result<Vec<f64>, DatasetError> {
         (0..n).map(|_| self.f64()).collect()
     }
 }

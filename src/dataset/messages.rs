@@ -28,7 +28,23 @@ pub fn pneumatic_state_schema() -> String {
 /// `perceive_msgs/msg/ObjectInfo` schema: the presented object (ground truth mass only in
 /// simulation).
 pub fn object_info_schema() -> String {
-    "# The object presented to the hand.\nstring label\nfloat64 length_m\nfloat64 radius_m\nfloat64 mass_kg\n".to_string()
+    "# The object presented to the hand. When measured is false, length and radius are as presented\n# (the simulation's truth); when true, as measured from the camera's frames (seed Table 5.3).\nstring label\nfloat64 length_m\nfloat64 radius_m\nfloat64 mass_kg\nbool measured\n".to_string()
+}
+
+const ROI_DEPS: &str = "MSG: sensor_msgs/RegionOfInterest\nuint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify\n";
+
+/// `sensor_msgs/msg/Image` schema.
+pub fn image_schema() -> String {
+    format!(
+        "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\nuint32 step\nuint8[] data\n{SEPARATOR}{HEADER_DEPS}{SEPARATOR}{TIME_DEPS}"
+    )
+}
+
+/// `sensor_msgs/msg/CameraInfo` schema.
+pub fn camera_info_schema() -> String {
+    format!(
+        "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\nfloat64[] d\nfloat64[9] k\nfloat64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 binning_y\nRegionOfInterest roi\n{SEPARATOR}{HEADER_DEPS}{SEPARATOR}{TIME_DEPS}{SEPARATOR}{ROI_DEPS}"
+    )
 }
 
 /// `std_msgs/msg/String` schema.
@@ -43,15 +59,19 @@ fn write_header(w: &mut CdrWriter, stamp_ns: u64, frame_id: &str) {
 }
 
 fn read_header(r: &mut CdrReader) -> Result<u64, DatasetError> {
+    Ok(read_header_and_frame(r)?.0)
+}
+
+fn read_header_and_frame(r: &mut CdrReader) -> Result<(u64, String), DatasetError> {
     let sec = r.i32()?;
     let nanosec = r.u32()?;
-    let _frame = r.string()?;
+    let frame = r.string()?;
     if sec < 0 || nanosec >= 1_000_000_000 {
         return Err(DatasetError::Decode {
             what: format!("header stamp {sec} s {nanosec} ns is not a valid time"),
         });
     }
-    Ok(sec as u64 * 1_000_000_000 + nanosec as u64)
+    Ok((sec as u64 * 1_000_000_000 + nanosec as u64, frame))
 }
 
 /// `sensor_msgs/msg/JointState`.
@@ -185,6 +205,8 @@ pub struct ObjectInfo {
     pub radius_m: f64,
     /// Mass (kg), simulation ground truth.
     pub mass_kg: f64,
+    /// Whether length and radius were measured by the camera (else: as presented).
+    pub measured: bool,
 }
 
 impl ObjectInfo {
@@ -195,6 +217,7 @@ impl ObjectInfo {
         w.f64(self.length_m);
         w.f64(self.radius_m);
         w.f64(self.mass_kg);
+        w.u8(u8::from(self.measured));
         w.finish()
     }
 
@@ -206,6 +229,7 @@ impl ObjectInfo {
             length_m: r.f64()?,
             radius_m: r.f64()?,
             mass_kg: r.f64()?,
+            measured: r.u8()? != 0,
         })
     }
 }
@@ -220,4 +244,170 @@ pub fn encode_string(s: &str) -> Vec<u8> {
 /// `std_msgs/msg/String` from bytes.
 pub fn decode_string(bytes: &[u8]) -> Result<String, DatasetError> {
     CdrReader::new(bytes)?.string()
+}
+
+/// The start Image and CameraInfo share: header, height, width.
+fn read_image_start(bytes: &[u8]) -> Result<(CdrReader<'_>, u64, String, u32, u32), DatasetError> {
+    let mut r = CdrReader::new(bytes)?;
+    let (stamp_ns, frame_id) = read_header_and_frame(&mut r)?;
+    let height = r.u32()?;
+    let width = r.u32()?;
+    Ok((r, stamp_ns, frame_id, height, width))
+}
+
+/// `sensor_msgs/msg/Image`: `rgb8` colour or `16UC1` depth in millimetres (REP 118, 0 = none).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// Header stamp (ns).
+    pub stamp_ns: u64,
+    /// Frame of the optical axes.
+    pub frame_id: String,
+    /// Rows.
+    pub height: u32,
+    /// Columns.
+    pub width: u32,
+    /// `rgb8`, `16UC1`, ….
+    pub encoding: String,
+    /// Row length in bytes.
+    pub step: u32,
+    /// Pixels, little-endian for 16-bit encodings.
+    pub data: Vec<u8>,
+}
+
+impl Image {
+    /// CDR bytes.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::new();
+        write_header(&mut w, self.stamp_ns, &self.frame_id);
+        w.u32(self.height);
+        w.u32(self.width);
+        w.string(&self.encoding);
+        w.u8(0);
+        w.u32(self.step);
+        w.bytes(&self.data);
+        w.finish()
+    }
+
+    /// From CDR bytes; the data must fill height × step.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DatasetError> {
+        let (mut r, stamp_ns, frame_id, height, width) = read_image_start(bytes)?;
+        let encoding = r.string()?;
+        let big_endian = r.u8()?;
+        let step = r.u32()?;
+        let data = r.bytes()?.to_vec();
+        if big_endian != 0 {
+            return Err(DatasetError::Decode {
+                what: "big-endian images are not read".into(),
+            });
+        }
+        if data.len() as u64 != u64::from(height) * u64::from(step) {
+            return Err(DatasetError::Decode {
+                what: format!(
+                    "image data holds {} bytes, not height {height} × step {step}",
+                    data.len()
+                ),
+            });
+        }
+        Ok(Self {
+            stamp_ns,
+            frame_id,
+            height,
+            width,
+            encoding,
+            step,
+            data,
+        })
+    }
+}
+
+/// `sensor_msgs/msg/CameraInfo` of an undistorted pinhole camera (plumb_bob, d = 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraInfo {
+    /// Header stamp (ns).
+    pub stamp_ns: u64,
+    /// Frame of the optical axes.
+    pub frame_id: String,
+    /// Rows.
+    pub height: u32,
+    /// Columns.
+    pub width: u32,
+    /// Intrinsic matrix K, row-major.
+    pub k: [f64; 9],
+}
+
+impl CameraInfo {
+    /// CDR bytes.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::new();
+        write_header(&mut w, self.stamp_ns, &self.frame_id);
+        w.u32(self.height);
+        w.u32(self.width);
+        w.string("plumb_bob");
+        w.f64s(&[0.0; 5]);
+        w.f64_array(&self.k);
+        w.f64_array(&[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]);
+        let k = &self.k;
+        w.f64_array(&[
+            k[0], k[1], k[2], 0.0, k[3], k[4], k[5], 0.0, k[6], k[7], k[8], 0.0,
+        ]);
+        w.u32(0);
+        w.u32(0);
+        for _ in 0..4 {
+            w.u32(0);
+        }
+        w.u8(0);
+        w.finish()
+    }
+
+    /// From CDR bytes (distortion, rectification and projection are read and not kept).
+    pub fn decode(bytes: &[u8]) -> Result<Self, DatasetError> {
+        let (mut r, stamp_ns, frame_id, height, width) = read_image_start(bytes)?;
+        let _model = r.string()?;
+        let _d = r.f64s()?;
+        let k = r.f64_array(9)?;
+        let _r = r.f64_array(9)?;
+        let _p = r.f64_array(12)?;
+        let mut out = [0.0; 9];
+        out.copy_from_slice(&k);
+        Ok(Self {
+            stamp_ns,
+            frame_id,
+            height,
+            width,
+            k: out,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn images_and_camera_info_round_trip_and_short_data_is_refused() {
+        let image = Image {
+            stamp_ns: 1_500_000_000,
+            frame_id: "camera".into(),
+            height: 2,
+            width: 3,
+            encoding: "rgb8".into(),
+            step: 9,
+            data: (0..18).collect(),
+        };
+        assert_eq!(Image::decode(&image.encode()).expect("decode"), image);
+        let short = Image {
+            data: vec![0; 10],
+            ..image
+        };
+        let err = Image::decode(&short.encode()).expect_err("10 bytes for 2 × 9");
+        assert!(err.to_string().contains("height 2 × step 9"), "{err}");
+        let info = CameraInfo {
+            stamp_ns: 7,
+            frame_id: "camera".into(),
+            height: 480,
+            width: 640,
+            k: [525.0, 0.0, 319.5, 0.0, 525.0, 239.5, 0.0, 0.0, 1.0],
+        };
+        assert_eq!(CameraInfo::decode(&info.encode()).expect("decode"), info);
+    }
 }

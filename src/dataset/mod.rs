@@ -38,6 +38,12 @@ pub mod topics {
     pub const OBJECT: &str = "/object";
     /// The URDF.
     pub const ROBOT_DESCRIPTION: &str = "/robot_description";
+    /// Colour frames of the RGBD camera (`rgb8`).
+    pub const CAMERA_COLOR: &str = "/camera/color/image_raw";
+    /// Depth frames registered to the colour (`16UC1`, millimetres, 0 = none).
+    pub const CAMERA_DEPTH: &str = "/camera/depth/image_raw";
+    /// The camera's intrinsics, one per frame.
+    pub const CAMERA_INFO: &str = "/camera/camera_info";
 }
 
 /// Errors of datasets, each naming the file and where in it.

@@ -34,6 +34,8 @@ pub struct Recording {
     pub counts: BTreeMap<String, u64>,
     /// Schema name per topic.
     pub schemas: BTreeMap<String, String>,
+    /// First and last log time (ns) per topic.
+    pub time_spans: BTreeMap<String, (u64, u64)>,
 }
 
 fn check_joint_state(
@@ -180,6 +182,10 @@ impl Recording {
                 }
             }
             last_time.insert(topic.clone(), message.log_time);
+            rec.time_spans
+                .entry(topic.clone())
+                .and_modify(|span| span.1 = message.log_time)
+                .or_insert((message.log_time, message.log_time));
             let expect = |want: &str| -> Result<(), DatasetError> {
                 let encoding = &message.channel.message_encoding;
                 if schema != want || encoding != "cdr" {
@@ -293,15 +299,26 @@ pub struct RawMessage {
 /// under [`Recording::read`]).
 pub fn read_messages(path: &Path) -> Result<Vec<RawMessage>, DatasetError> {
     let mut out = Vec::new();
+    visit_messages(path, |m| {
+        out.push(m);
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Streams every message of an MCAP file in file order to `visit`, with chunk CRCs checked;
+/// an error from `visit` stops the stream.
+pub fn visit_messages(
+    path: &Path,
+    mut visit: impl FnMut(RawMessage) -> Result<(), DatasetError>,
+) -> Result<(), DatasetError> {
     for_each_message(path, open_file(path)?, |_, m| {
-        out.push(RawMessage {
+        visit(RawMessage {
             topic: m.channel.topic.clone(),
             sequence: m.sequence,
             log_time: m.log_time,
             publish_time: m.publish_time,
             data: m.data.to_vec(),
-        });
-        Ok(())
-    })?;
-    Ok(out)
+        })
+    })
 }

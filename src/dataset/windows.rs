@@ -122,8 +122,10 @@ impl Windows {
     }
 
     /// Per window the visual features of [`OBJECT_FEATURES`] (rod length and radius, m) of the
-    /// object presented at its time: the latest `/object` message at or before the centre
-    /// sample, or the first one for windows before any. Row-major, 2 per window.
+    /// object presented at its time: the camera's measurement (an `/object` message with
+    /// `measured` set) when the recording has one, else the latest `/object` message at or
+    /// before the centre sample, or the first one for windows before any. Row-major, 2 per
+    /// window.
     pub fn object_features(&self, rec: &Recording) -> Result<Vec<f64>, DatasetError> {
         if rec.objects.is_empty() {
             return Err(DatasetError::Invalid {
@@ -134,6 +136,14 @@ impl Windows {
             });
         }
         let mut out = Vec::with_capacity(self.len() * OBJECT_FEATURES.len());
+        // A camera measurement of the session's object stands for the whole session, as the
+        // seed measures each rod before its trials (Table 5.3).
+        if let Some((_, o)) = rec.objects.iter().find(|(_, o)| o.measured) {
+            for _ in &self.centers {
+                out.extend_from_slice(&[o.length_m, o.radius_m]);
+            }
+            return Ok(out);
+        }
         let mut k = 0;
         for &c in &self.centers {
             let t = rec.time_ns[c];

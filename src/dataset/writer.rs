@@ -8,11 +8,13 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use super::messages::{
-    encode_joint_state, encode_pneumatic_state, joint_state_schema, object_info_schema,
-    pneumatic_state_schema, string_schema, JointState, ObjectInfo, PneumaticState,
+    camera_info_schema, encode_joint_state, encode_pneumatic_state, image_schema,
+    joint_state_schema, object_info_schema, pneumatic_state_schema, string_schema, CameraInfo,
+    Image, JointState, ObjectInfo, PneumaticState,
 };
 use super::{topics, DatasetError};
 use crate::sim::scenario::Step;
+use crate::vision::{Intrinsics, RgbdFrame};
 
 /// An open recording.
 pub struct DatasetWriter {
@@ -55,7 +57,7 @@ impl DatasetWriter {
             .create(BufWriter::new(tmp))
             .map_err(mcap_err(path))?;
         let mut channels = BTreeMap::new();
-        let specs: [(&'static str, &str, String); 5] = [
+        let specs: [(&'static str, &str, String); 8] = [
             (
                 topics::JOINT_STATES,
                 "sensor_msgs/msg/JointState",
@@ -80,6 +82,21 @@ impl DatasetWriter {
                 topics::ROBOT_DESCRIPTION,
                 "std_msgs/msg/String",
                 string_schema(),
+            ),
+            (
+                topics::CAMERA_COLOR,
+                "sensor_msgs/msg/Image",
+                image_schema(),
+            ),
+            (
+                topics::CAMERA_DEPTH,
+                "sensor_msgs/msg/Image",
+                image_schema(),
+            ),
+            (
+                topics::CAMERA_INFO,
+                "sensor_msgs/msg/CameraInfo",
+                camera_info_schema(),
             ),
         ];
         let mut schema_ids: BTreeMap<&str, u16> = BTreeMap::new();
@@ -190,6 +207,7 @@ impl DatasetWriter {
                     length_m: rod.length_m,
                     radius_m: rod.radius_m,
                     mass_kg: rod.mass_kg,
+                    measured: false,
                 },
             )?;
         }
@@ -213,6 +231,52 @@ impl DatasetWriter {
     /// `/object` at `time_ns`.
     pub fn object(&mut self, time_ns: u64, msg: &ObjectInfo) -> Result<(), DatasetError> {
         self.write(topics::OBJECT, time_ns, &msg.encode())
+    }
+
+    /// One RGBD frame at `time_ns`: `/camera/color/image_raw` (`rgb8`),
+    /// `/camera/depth/image_raw` (`16UC1` millimetres, REP 118) and `/camera/camera_info`.
+    pub fn camera_frame(
+        &mut self,
+        time_ns: u64,
+        frame: &RgbdFrame,
+        intrinsics: &Intrinsics,
+    ) -> Result<(), DatasetError> {
+        let (w, h) = (frame.color.width as u32, frame.color.height as u32);
+        let frame_id = "camera_color_optical_frame".to_string();
+        let color = Image {
+            stamp_ns: time_ns,
+            frame_id: frame_id.clone(),
+            height: h,
+            width: w,
+            encoding: "rgb8".into(),
+            step: 3 * w,
+            data: frame.color.rgb.clone(),
+        };
+        self.write(topics::CAMERA_COLOR, time_ns, &color.encode())?;
+        let depth = Image {
+            stamp_ns: time_ns,
+            frame_id: frame_id.clone(),
+            height: h,
+            width: w,
+            encoding: "16UC1".into(),
+            step: 2 * w,
+            data: frame
+                .depth
+                .to_u16(1000.0)
+                .iter()
+                .flat_map(|v| v.to_le_bytes())
+                .collect(),
+        };
+        self.write(topics::CAMERA_DEPTH, time_ns, &depth.encode())?;
+        let k = intrinsics;
+        let info = CameraInfo {
+            stamp_ns: time_ns,
+            frame_id,
+            height: h,
+            width: w,
+            k: [k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
+        };
+        self.write(topics::CAMERA_INFO, time_ns, &info.encode())
     }
 
     /// `/robot_description` (the URDF) at `time_ns`.

@@ -15,6 +15,7 @@ pub mod cylinder;
 pub mod image;
 pub mod measure;
 pub mod pcd;
+pub mod recorded;
 pub mod render;
 pub mod scene;
 pub mod segment;

@@ -43,8 +43,20 @@ fn record_then_read_and_window() {
     assert_eq!(rec.counts[topics::DESIRED], 1000);
     assert_eq!(rec.counts[topics::PNEUMATICS], 1000);
     assert_eq!(rec.counts[topics::ROBOT_DESCRIPTION], 1);
-    assert_eq!(rec.objects.len(), 1);
+    // The rod as presented at 8 s, then as the camera measured it over the frames of the hold.
+    assert_eq!(rec.objects.len(), 2);
     assert_eq!(rec.objects[0].1.label, "3");
+    assert!(!rec.objects[0].1.measured && rec.objects[1].1.measured);
+    assert!((rec.objects[1].1.radius_m - 0.025).abs() < 0.002);
+    assert!((rec.objects[1].1.length_m - 0.23).abs() < 0.005);
+    let frames = rec.counts[topics::CAMERA_COLOR];
+    // The 10 s recording ends during the hold: fewer than the 60 frames asked for.
+    assert!(
+        (5..60).contains(&frames),
+        "{frames} frames between the settled grasp and the end"
+    );
+    assert_eq!(rec.counts[topics::CAMERA_DEPTH], frames);
+    assert_eq!(rec.counts[topics::CAMERA_INFO], frames);
     assert_eq!(rec.metadata["session/seed"], "1");
     assert!((rec.duration_secs() - 9.99).abs() < 1e-9);
     let w = Windows::from_recording(&rec, 2, 2).unwrap();
@@ -68,10 +80,28 @@ fn record_then_read_and_window() {
     // Streaming from the file and parsing the bytes in memory agree, metadata included.
     let bytes = std::fs::read(&path).unwrap();
     assert_eq!(Recording::from_bytes(&path, &bytes).unwrap(), rec);
-    // Object features per window come from the /object messages.
+    // Object features per window are the camera's measurement, for the whole session.
     let f = w.object_features(&rec).unwrap();
     assert_eq!(f.len(), 2 * w.len());
-    assert_eq!(f[0], rec.objects[0].1.length_m);
+    assert_eq!(f[0], rec.objects[1].1.length_m);
+    assert_eq!(f[1], rec.objects[1].1.radius_m);
+    // The recorded frames measure as the recording said.
+    let mut measured = Vec::new();
+    let count = perceive::vision::recorded::for_each_recorded_frame(&path, |_, frame, k| {
+        measured.push(perceive::vision::measure_frame(
+            &frame,
+            &k,
+            perceive::vision::ObjectMode::Red,
+            &perceive::vision::MeasureSettings::default(),
+        )?);
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(count as u64, frames);
+    let summary = perceive::vision::RodSummary::of(&measured);
+    assert_eq!(summary.found, count);
+    // Depth is stored in millimetres, so the re-measurement differs a little.
+    assert!((summary.radius_m.unwrap().mean - rec.objects[1].1.radius_m).abs() < 0.001);
 }
 
 #[test]
@@ -174,10 +204,20 @@ with open(sys.argv[1], "rb") as f:
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
         if channel.topic == "/joint_states":
             last = msg
+        if channel.topic == "/camera/color/image_raw":
+            color = msg
+        if channel.topic == "/camera/depth/image_raw":
+            depth = msg
+        if channel.topic == "/camera/camera_info":
+            info = msg
 print(counts["/joint_states"], counts["/pneumatics"], counts["/desired"], counts["/object"])
 print(" ".join(last.name))
 print(" ".join(repr(v) for v in last.position))
 print(" ".join(repr(v) for v in last.effort))
+print(counts["/camera/color/image_raw"], counts["/camera/depth/image_raw"], counts["/camera/camera_info"])
+print(color.width, color.height, color.encoding, color.step, len(color.data), depth.encoding, depth.step, len(depth.data))
+print(" ".join(repr(v) for v in info.k), info.distortion_model, len(info.d))
+print(color.header.stamp.sec * 1000000000 + color.header.stamp.nanosec, sum(bytes(color.data)), sum(bytes(depth.data)))
 "#;
     let o = Command::new(&python)
         .arg("-c")
@@ -188,7 +228,31 @@ print(" ".join(repr(v) for v in last.effort))
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8(o.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "1000 1000 1000 1");
+    assert_eq!(lines[0], "1000 1000 1000 2");
+    let frames = rec.counts[topics::CAMERA_COLOR];
+    assert_eq!(lines[4], format!("{frames} {frames} {frames}"));
+    assert_eq!(lines[5], "640 480 rgb8 1920 921600 16UC1 1280 614400");
+    assert_eq!(
+        lines[6],
+        "525.0 0.0 319.5 0.0 525.0 239.5 0.0 0.0 1.0 plumb_bob 5"
+    );
+    // The last frame's pixels, summed, as our reader decodes them.
+    let mut last = None;
+    perceive::vision::recorded::for_each_recorded_frame(&path, |t, frame, _| {
+        last = Some((t, frame));
+        Ok(())
+    })
+    .unwrap();
+    let (t, frame) = last.unwrap();
+    let color_sum: u64 = frame.color.rgb.iter().map(|&b| u64::from(b)).sum();
+    let depth_sum: u64 = frame
+        .depth
+        .to_u16(1000.0)
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .map(u64::from)
+        .sum();
+    assert_eq!(lines[7], format!("{t} {color_sum} {depth_sum}"));
     assert_eq!(lines[1], rec.joint_names.join(" "));
     let parse = |l: &str| -> Vec<f64> { l.split(' ').map(|v| v.parse().unwrap()).collect() };
     assert_eq!(parse(lines[2]), *rec.position.last().unwrap());

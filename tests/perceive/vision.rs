@@ -166,6 +166,17 @@ fn perceive() -> Command {
     c
 }
 
+/// Runs `perceive` with `args`, which must succeed; its stdout.
+fn succeeds(args: &[&str]) -> String {
+    let out = perceive().args(args).output().expect("runs");
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 fn fails_with(args: &[&str], expected: &str) {
     let out = perceive().args(args).output().expect("runs");
     let err = String::from_utf8_lossy(&out.stderr);
@@ -259,28 +270,20 @@ fn measure_rod_writes_the_same_report_twice() {
     let dir = tempfile::tempdir().expect("temp dir");
     let run = |sub: &str| {
         let out_dir = dir.path().join(sub);
-        let out = perceive()
-            .args([
-                "measure-rod",
-                "--scenario",
-                "scenarios/mounoud_bower.toml",
-                "--rod",
-                "2",
-                "--frames",
-                "3",
-                "--seed",
-                "4",
-                "-o",
-            ])
-            .arg(&out_dir)
-            .output()
-            .expect("runs");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let stdout = String::from_utf8_lossy(&out.stdout);
+        let out_arg = out_dir.display().to_string();
+        let stdout = succeeds(&[
+            "measure-rod",
+            "--scenario",
+            "scenarios/mounoud_bower.toml",
+            "--rod",
+            "2",
+            "--frames",
+            "3",
+            "--seed",
+            "4",
+            "-o",
+            &out_arg,
+        ]);
         assert!(stdout.contains("rod found in 3/3 frames"), "{stdout}");
         for f in [
             "report.md",
@@ -296,4 +299,38 @@ fn measure_rod_writes_the_same_report_twice() {
         )
     };
     assert_eq!(run("a"), run("b"));
+}
+
+#[test]
+fn a_recordings_camera_frames_measure_the_rod() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let record = |name: &str, frames: &str| {
+        let path = dir.path().join(name).display().to_string();
+        succeeds(&[
+            "record",
+            "--scenario",
+            "scenarios/mounoud_bower.toml",
+            "--object",
+            "4",
+            "--seed",
+            "2",
+            "--camera-frames",
+            frames,
+            "-o",
+            &path,
+        ]);
+        path
+    };
+    let with_camera = record("camera.mcap", "8");
+    let stdout = succeeds(&["measure-rod", "--dataset", &with_camera]);
+    assert!(stdout.contains("rod found in 8/8 frames"), "{stdout}");
+    assert!(
+        stdout.contains("truth radius 2.50 cm, length 27.00 cm"),
+        "{stdout}"
+    );
+    let without = record("no_camera.mcap", "0");
+    fails_with(
+        &["measure-rod", "--dataset", &without],
+        "has no camera frames",
+    );
 }
