@@ -15,6 +15,9 @@ use perceive::dynamics::{base_parameters, load_urdf_file, Model, PARAMETERS_PER_
 pub struct InspectArgs {
     /// A recording (.mcap) to describe.
     pub file: Option<PathBuf>,
+    /// Skip and count unusable /joint_states samples instead of stopping at the first.
+    #[arg(long)]
+    pub skip_bad_samples: bool,
     /// What kind of file.
     #[command(subcommand)]
     pub what: Option<InspectWhat>,
@@ -37,7 +40,7 @@ pub enum InspectWhat {
 pub fn run(args: InspectArgs) -> Result<()> {
     let what = match (args.what, args.file) {
         (Some(w), _) => w,
-        (None, Some(file)) => return inspect_recording(&file),
+        (None, Some(file)) => return inspect_recording(&file, args.skip_bad_samples),
         (None, None) => {
             anyhow::bail!("give a recording (perceive inspect FILE.mcap) or `robot FILE.urdf`")
         }
@@ -59,8 +62,9 @@ pub fn run(args: InspectArgs) -> Result<()> {
 }
 
 /// Topics, schemas, counts, rates, duration, metadata and per-joint ranges of a recording.
-fn inspect_recording(path: &std::path::Path) -> Result<()> {
-    let rec = perceive::dataset::Recording::read(path)
+fn inspect_recording(path: &std::path::Path, skip_bad_samples: bool) -> Result<()> {
+    let options = perceive::dataset::ReadOptions { skip_bad_samples };
+    let rec = perceive::dataset::Recording::read_with(path, options)
         .with_context(|| format!("reading recording {}", path.display()))?;
     let mut out = String::new();
     let duration = rec.duration_secs();
@@ -83,6 +87,9 @@ fn inspect_recording(path: &std::path::Path) -> Result<()> {
             out,
             "  {topic:<22} {count:>8} msgs {rate:>8.2} Hz  {schema}"
         );
+    }
+    for (reason, count) in &rec.skipped {
+        let _ = writeln!(out, "skipped: {count} /joint_states messages ({reason})");
     }
     let _ = writeln!(out, "metadata:");
     for (k, v) in &rec.metadata {

@@ -22,7 +22,7 @@ pub mod reader;
 pub mod windows;
 pub mod writer;
 
-pub use reader::Recording;
+pub use reader::{ReadOptions, Recording};
 pub use windows::Windows;
 pub use writer::DatasetWriter;
 

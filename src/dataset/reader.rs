@@ -36,6 +36,36 @@ pub struct Recording {
     pub schemas: BTreeMap<String, String>,
     /// First and last log time (ns) per topic.
     pub time_spans: BTreeMap<String, (u64, u64)>,
+    /// `/joint_states` messages skipped under [`ReadOptions::skip_bad_samples`], per reason.
+    pub skipped: BTreeMap<String, u64>,
+}
+
+/// How strict the reader is.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// Skip (and count in [`Recording::skipped`]) a `/joint_states` message that cannot be
+    /// used: undecodable, non-finite values, joint names or sizes unlike the first message's,
+    /// or a timestamp that does not follow the previous one. A glitch of one sample in a long
+    /// robot log then costs the windows around it (windows never span the gap) instead of
+    /// the whole file. Damage to the file itself (truncation, chunk CRC, schemas, a missing
+    /// topic) stays an error. Off by default: a simulated recording has no bad samples, so
+    /// one there is a bug to see.
+    pub skip_bad_samples: bool,
+}
+
+/// A short reason for a skipped message (the error without where it was).
+fn skip_reason(e: &DatasetError) -> String {
+    match e {
+        DatasetError::Invalid { what, .. } if what.starts_with("joint names") => {
+            "joint names differ from the first message's".into()
+        }
+        DatasetError::Invalid { what, .. } if what.starts_with("value") => {
+            "a non-finite value".into()
+        }
+        DatasetError::Invalid { .. } => "sizes differ from the joint names".into(),
+        DatasetError::NonFinite { .. } => "a non-finite value".into(),
+        _ => "undecodable message".into(),
+    }
 }
 
 fn check_joint_state(
@@ -142,20 +172,37 @@ fn for_each_message(
 impl Recording {
     /// Reads and checks `path`, streaming it (memory bounded by one chunk plus the result).
     pub fn read(path: &Path) -> Result<Self, DatasetError> {
-        let mut rec = Self::from_reader(path, open_file(path)?)?;
+        Self::read_with(path, ReadOptions::default())
+    }
+
+    /// [`Recording::read`] with `options`; skipped samples are logged as one warning.
+    pub fn read_with(path: &Path, options: ReadOptions) -> Result<Self, DatasetError> {
+        let mut rec = Self::from_reader(path, open_file(path)?, options)?;
         rec.metadata = read_metadata(open_file(path)?);
+        if !rec.skipped.is_empty() {
+            tracing::warn!(
+                "{}: skipped {} /joint_states messages: {:?}",
+                path.display(),
+                rec.skipped.values().sum::<u64>(),
+                rec.skipped
+            );
+        }
         Ok(rec)
     }
 
     /// Reads a recording held in memory (`path` names it in errors).
     pub fn from_bytes(path: &Path, buf: &[u8]) -> Result<Self, DatasetError> {
-        let mut rec = Self::from_reader(path, buf)?;
+        let mut rec = Self::from_reader(path, buf, ReadOptions::default())?;
         rec.metadata = read_metadata(buf);
         Ok(rec)
     }
 
     /// The messages of a stream, checked (metadata not included).
-    fn from_reader(path: &Path, source: impl std::io::Read) -> Result<Self, DatasetError> {
+    fn from_reader(
+        path: &Path,
+        source: impl std::io::Read,
+        options: ReadOptions,
+    ) -> Result<Self, DatasetError> {
         let mut rec = Recording::default();
         let mut last_time: BTreeMap<String, u64> = BTreeMap::new();
         for_each_message(path, source, |read, message| {
@@ -172,6 +219,12 @@ impl Recording {
                 .or_insert_with(|| schema.clone());
             if let Some(&prev) = last_time.get(&topic) {
                 if message.log_time <= prev {
+                    if options.skip_bad_samples && topic == topics::JOINT_STATES {
+                        *rec.skipped
+                            .entry("timestamp does not follow the previous one".into())
+                            .or_default() += 1;
+                        return Ok(());
+                    }
                     return Err(DatasetError::Invalid {
                         at: format!("{} {topic} message {read}", path.display()),
                         what: format!(
@@ -201,12 +254,28 @@ impl Recording {
             match topic.as_str() {
                 topics::JOINT_STATES => {
                     expect("sensor_msgs/msg/JointState")?;
-                    let msg =
-                        JointState::decode(&message.data).map_err(|e| e.at(path, &topic, read))?;
+                    let checked = JointState::decode(&message.data)
+                        .map_err(|e| e.at(path, &topic, read))
+                        .and_then(|msg| {
+                            let names = if rec.joint_names.is_empty() {
+                                &msg.name
+                            } else {
+                                &rec.joint_names
+                            };
+                            check_joint_state(path, &topic, read, &msg, names)?;
+                            Ok(msg)
+                        });
+                    let msg = match checked {
+                        Ok(msg) => msg,
+                        Err(e) if options.skip_bad_samples => {
+                            *rec.skipped.entry(skip_reason(&e)).or_default() += 1;
+                            return Ok(());
+                        }
+                        Err(e) => return Err(e),
+                    };
                     if rec.joint_names.is_empty() {
                         rec.joint_names = msg.name.clone();
                     }
-                    check_joint_state(path, &topic, read, &msg, &rec.joint_names)?;
                     rec.time_ns.push(message.log_time);
                     rec.position.push(msg.position);
                     rec.velocity.push(msg.velocity);

@@ -33,7 +33,7 @@ pub struct Windows {
 }
 
 impl Windows {
-    /// All windows of `rec`.
+    /// All windows of `rec` that do not span a gap in its timestamps.
     pub fn from_recording(
         rec: &Recording,
         before: usize,
@@ -60,7 +60,23 @@ impl Windows {
         let mut inputs = Vec::with_capacity(count * j * w);
         let mut targets = Vec::with_capacity(count * j);
         let mut centers = Vec::with_capacity(count);
+        // A window never spans a gap (a step over 1.5 sample periods, where a reader skipped
+        // messages): gaps[i] counts the gaps among the first i steps.
+        let period_ns = if n > 1 {
+            sample_period(rec)? * 1e9
+        } else {
+            f64::INFINITY
+        };
+        let mut gaps = vec![0usize; n];
+        for i in 1..n {
+            let step = rec.time_ns.get(i).zip(rec.time_ns.get(i - 1));
+            let gap = step.is_some_and(|(b, a)| (b - a) as f64 > 1.5 * period_ns);
+            gaps[i] = gaps[i - 1] + usize::from(gap);
+        }
         for t in before..n - after {
+            if gaps[t + after] != gaps[t - before] {
+                continue;
+            }
             for joint in 0..j {
                 for s in t - before..=t + after {
                     inputs.push(rec.position[s][joint]);

@@ -377,3 +377,79 @@ fn time_order_joint_names_and_schemas_are_checked() {
         "{e}"
     );
 }
+
+/// With `skip_bad_samples`, a NaN reading, a repeated timestamp and renamed joints each cost
+/// one message (counted by reason) and the windows around the gap; without it, an error.
+#[test]
+fn bad_samples_are_skipped_and_counted_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("glitches.mcap");
+    let names = |n: &[&str]| -> Vec<String> { n.iter().map(|s| s.to_string()).collect() };
+    {
+        let f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+        let mut w = mcap::Writer::new(f).unwrap();
+        let schema = perceive::dataset::messages::joint_state_schema();
+        let s = w
+            .add_schema("sensor_msgs/msg/JointState", "ros2msg", schema.as_bytes())
+            .unwrap();
+        let ch = w
+            .add_channel(s, "/joint_states", "cdr", &BTreeMap::new())
+            .unwrap();
+        for i in 0..100u64 {
+            let mut t = i * 10_000_000;
+            let mut msg = JointState {
+                stamp_ns: t,
+                name: names(&["a", "b"]),
+                position: vec![1.0 + i as f64 * 1e-3, 2.0],
+                velocity: vec![],
+                effort: vec![0.1, 0.2],
+            };
+            match i {
+                40 => msg.position[1] = f64::NAN,
+                60 => t = 59 * 10_000_000,
+                70 => msg.name = names(&["a", "c"]),
+                _ => {}
+            }
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: i as u32,
+                    log_time: t,
+                    publish_time: t,
+                },
+                &msg.encode(),
+            )
+            .unwrap();
+        }
+        w.finish().unwrap();
+    }
+    let e = Recording::read(&path).unwrap_err().to_string();
+    assert!(e.contains("glitches.mcap") && e.contains("NaN"), "{e}");
+    let rec = Recording::read_with(
+        &path,
+        perceive::dataset::ReadOptions {
+            skip_bad_samples: true,
+        },
+    )
+    .unwrap();
+    assert_eq!(rec.time_ns.len(), 97);
+    assert_eq!(rec.skipped.values().sum::<u64>(), 3);
+    assert_eq!(rec.skipped["a non-finite value"], 1);
+    assert_eq!(rec.skipped["timestamp does not follow the previous one"], 1);
+    assert_eq!(
+        rec.skipped["joint names differ from the first message's"],
+        1
+    );
+    let w = Windows::from_recording(&rec, 2, 2).unwrap();
+    // 93 windows of 5 samples in 97, less 4 around each of the 3 gaps.
+    assert_eq!(w.len(), 81);
+    for &c in &w.centers {
+        for s in c - 2..c + 2 {
+            assert_eq!(
+                rec.time_ns[s + 1] - rec.time_ns[s],
+                10_000_000,
+                "window at {c}"
+            );
+        }
+    }
+}

@@ -41,6 +41,9 @@ pub struct DataConfig {
     pub validation_fraction: f64,
     /// Length of a time block (s).
     pub block_seconds: f64,
+    /// Skip and count unusable `/joint_states` samples instead of refusing the recording
+    /// (`perceive::dataset::ReadOptions::skip_bad_samples`): for robot logs with glitches.
+    pub skip_bad_samples: bool,
 }
 
 impl Default for DataConfig {
@@ -51,6 +54,7 @@ impl Default for DataConfig {
             window_after: 2,
             validation_fraction: 0.2,
             block_seconds: 5.0,
+            skip_bad_samples: false,
         }
     }
 }

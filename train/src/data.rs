@@ -8,7 +8,7 @@ use anyhow::Context;
 use burn::tensor::{Device, Tensor, TensorData};
 use perceive::checkpoint::{file_sha256, DatasetDigest, InputForm, Normalisation};
 use perceive::dataset::windows::{sample_period, OBJECT_FEATURES};
-use perceive::dataset::{Recording, Windows};
+use perceive::dataset::{ReadOptions, Recording, Windows};
 
 use crate::config::DataConfig;
 
@@ -94,8 +94,11 @@ impl TrainingData {
         let mut joint_names: Vec<String> = Vec::new();
         let mut periods = Vec::new();
         for (k, path) in paths.iter().enumerate() {
-            let rec =
-                Recording::read(path).with_context(|| format!("dataset {}", path.display()))?;
+            let options = ReadOptions {
+                skip_bad_samples: config.skip_bad_samples,
+            };
+            let rec = Recording::read_with(path, options)
+                .with_context(|| format!("dataset {}", path.display()))?;
             if rec.position.is_empty() {
                 anyhow::bail!("dataset {} has no /joint_states messages", path.display());
             }

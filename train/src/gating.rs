@@ -104,7 +104,8 @@ pub struct GatingResult {
 pub struct DatasetEvaluation {
     /// Recording.
     pub dataset: String,
-    /// Rod features of the recording (first `/object` message), if any.
+    /// Rod features of the recording's windows (the camera's measurement when recorded), if
+    /// any.
     pub features: Vec<f64>,
     /// Mean gate weights (gating only).
     pub mean_weights: Vec<f64>,
@@ -467,10 +468,11 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> anyhow::Result<DatasetEval
             )
         }
     };
-    let feats = rec
-        .objects
-        .first()
-        .map(|(_, o)| vec![o.length_m, o.radius_m])
+    // The features the windows carry: the camera's measurement when the recording has one.
+    let feats = windows
+        .object_features(&rec)
+        .ok()
+        .and_then(|f| f.get(..OBJECT_FEATURES.len()).map(<[f64]>::to_vec))
         .unwrap_or_default();
     Ok(DatasetEvaluation::new(
         dataset, feats, weights, &predicted, &measured, j,
