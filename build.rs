@@ -4,6 +4,10 @@
 fn main() {
     println!("cargo:rerun-if-changed=src/vision/pcl/bridge.cpp");
     println!("cargo:rerun-if-changed=build.rs");
+    // The bridge belongs to the `vision` feature.
+    if std::env::var_os("CARGO_FEATURE_VISION").is_none() {
+        return;
+    }
     let mut build = cc::Build::new();
     build
         .cpp(true)

@@ -9,6 +9,7 @@ pub mod io;
 pub mod metrics;
 pub mod pneumatics;
 pub mod sim;
+#[cfg(feature = "vision")]
 pub mod vision;
 
 /// The README's examples, compiled and run as doctests.

@@ -9,11 +9,12 @@ use std::path::{Path, PathBuf};
 
 use super::messages::{
     camera_info_schema, encode_joint_state, encode_pneumatic_state, image_schema,
-    joint_state_schema, object_info_schema, pneumatic_state_schema, string_schema, CameraInfo,
-    Image, JointState, ObjectInfo, PneumaticState,
+    joint_state_schema, object_info_schema, pneumatic_state_schema, string_schema, JointState,
+    ObjectInfo, PneumaticState,
 };
 use super::{topics, DatasetError};
 use crate::sim::scenario::Step;
+#[cfg(feature = "vision")]
 use crate::vision::{Intrinsics, RgbdFrame};
 
 /// An open recording.
@@ -233,6 +234,7 @@ impl DatasetWriter {
         self.write(topics::OBJECT, time_ns, &msg.encode())
     }
 
+    #[cfg(feature = "vision")]
     /// One RGBD frame at `time_ns`: `/camera/color/image_raw` (`rgb8`),
     /// `/camera/depth/image_raw` (`16UC1` millimetres, REP 118) and `/camera/camera_info`.
     pub fn camera_frame(
@@ -241,6 +243,7 @@ impl DatasetWriter {
         frame: &RgbdFrame,
         intrinsics: &Intrinsics,
     ) -> Result<(), DatasetError> {
+        use super::messages::{CameraInfo, Image};
         let (w, h) = (frame.color.width as u32, frame.color.height as u32);
         let frame_id = "camera_color_optical_frame".to_string();
         let color = Image {
