@@ -65,21 +65,20 @@ demo: deps
 	$(TARGET_DIR)/release/perceive measure-rod --scenario scenarios/mounoud_bower.toml --rod 1 2 3 decoy 4 --seed 1 -o reports/vision/table_5_3
 	$(TARGET_DIR)/release/perceive measure-rod --pcd tests/fixtures/pcl-table-cylinders/table_scene_mug_stereo_textured.pcd --object any -o reports/vision/mug
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/free_120s.toml -o reports/sim/free_120s
-	for rod in 1 2 3; do \
+	for rod in 1 2 3 4; do \
 	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed $$rod --seconds 600 -o datasets/free_holding_obj$$rod.mcap || exit 1; \
 	done
-	for rod in 4 decoy; do \
-	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed 7 -o datasets/free_holding_obj$$rod.mcap || exit 1; \
-	done
+	$(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object decoy --seed 7 -o datasets/free_holding_objdecoy.mcap
 	$(TARGET_DIR)/release/perceive record --scenario scenarios/mounoud_bower.toml --object 3 --seed 1 -o datasets/mounoud_bower_obj3.mcap
 	$(TARGET_DIR)/release/perceive inspect datasets/mounoud_bower_obj3.mcap
-	for rod in 1 2 3; do \
+	for rod in 1 2 3 4; do \
 	  $(TARGET_DIR)/release/perceive-train expert --config train/configs/expert.toml --dataset datasets/free_holding_obj$$rod.mcap --out checkpoints/expert_obj$$rod || exit 1; \
 	done
 	$(TARGET_DIR)/release/perceive-train gating --config train/configs/gating.toml --expert checkpoints/expert_obj1 checkpoints/expert_obj2 checkpoints/expert_obj3 --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/gating
 	$(TARGET_DIR)/release/perceive-train expert --with-features --config train/configs/expert.toml --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/expert_with_features
 	$(TARGET_DIR)/release/perceive-train gating --config train/configs/gating_linear.toml --expert checkpoints/expert_obj1 checkpoints/expert_obj2 checkpoints/expert_obj3 --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/gating_linear
 	$(TARGET_DIR)/release/perceive-train evaluate --checkpoint checkpoints/expert_obj3 checkpoints/gating checkpoints/gating_linear checkpoints/expert_with_features --dataset datasets/free_holding_obj3.mcap datasets/free_holding_obj4.mcap datasets/free_holding_objdecoy.mcap --out reports/training/held_out
+	$(TARGET_DIR)/release/perceive-eval run --suite eval/suites/mounoud_bower.toml -o eval/reports/mounoud_bower
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):

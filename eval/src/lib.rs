@@ -8,6 +8,11 @@
 //! applied inside. For a controller process set `RAYON_NUM_THREADS=1`: single-sample calls are
 //! fastest on one thread.
 
+pub mod controller;
+pub mod report;
+pub mod stats;
+pub mod suite;
+
 use std::path::{Path, PathBuf};
 
 use candle_core::{DType, Device, Tensor};

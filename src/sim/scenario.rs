@@ -174,6 +174,9 @@ pub struct Trace {
     pub holding: Vec<bool>,
     /// When the rod was grasped (s).
     pub grasp_time_secs: Option<f64>,
+    /// Control periods where the feed-forward model failed (an error, a non-finite value or
+    /// the wrong length) and PID ran alone.
+    pub feed_forward_fallbacks: usize,
 }
 
 /// The desired angles over time for `scenario` on `arm` (seeded for free motion).
@@ -285,6 +288,58 @@ pub fn run_scenario_observed<E: From<SimError>>(
     scenario: &Scenario,
     object: Option<Rod>,
     seed: u64,
+    progress: impl FnMut(f64),
+    on_step: impl FnMut(&Step) -> Result<(), E>,
+) -> Result<Trace, E> {
+    run_scenario_with(arm, scenario, object, seed, &mut PidOnly, progress, on_step)
+}
+
+/// What a feed-forward model is given each control period (seed 5.13).
+#[derive(Debug)]
+pub struct FeedForwardRequest<'a> {
+    /// Time (s).
+    pub time_secs: f64,
+    /// Desired potentiometer readings (V) over the model's window, joint-major: per joint
+    /// `before + after + 1` samples one control period apart, centred on now.
+    pub desired_window_volts: &'a [f64],
+    /// Whether the hand holds the rod (the grasp signal).
+    pub holding: bool,
+}
+
+/// A feed-forward term for the cascaded PID: the desired pressure differences `p_j` of (5.13)
+/// (or `d^c` of (5.12)) added to the PID's.
+pub trait FeedForward {
+    /// Samples of the desired trajectory it needs before and after now.
+    fn window(&self) -> (usize, usize);
+    /// Desired pressure differences (V) per joint; `Ok(None)` for PID alone this period by
+    /// design, an error when the model failed (PID alone, counted).
+    fn feed_forward(&mut self, request: &FeedForwardRequest) -> Result<Option<Vec<f64>>, String>;
+}
+
+/// No feed-forward: the baseline PID.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PidOnly;
+
+impl FeedForward for PidOnly {
+    fn window(&self) -> (usize, usize) {
+        (0, 0)
+    }
+
+    fn feed_forward(&mut self, _: &FeedForwardRequest) -> Result<Option<Vec<f64>>, String> {
+        Ok(None)
+    }
+}
+
+/// [`run_scenario_observed`] with `feed_forward` added to the PID's desired pressure
+/// differences: computed torque (5.12), DNN computed torque (5.13) or VCT. A feed-forward
+/// output that is missing, of the wrong length or not finite falls back to PID alone for that
+/// period and is counted in [`Trace::feed_forward_fallbacks`].
+pub fn run_scenario_with<E: From<SimError>>(
+    arm: &mut PneumaticArm,
+    scenario: &Scenario,
+    object: Option<Rod>,
+    seed: u64,
+    feed_forward: &mut dyn FeedForward,
     mut progress: impl FnMut(f64),
     mut on_step: impl FnMut(&Step) -> Result<(), E>,
 ) -> Result<Trace, E> {
@@ -297,6 +352,16 @@ pub fn run_scenario_observed<E: From<SimError>>(
         joints: arm.joint_names().to_vec(),
         ..Trace::default()
     };
+    let volts = |angles: Vec<f64>| -> Vec<f64> {
+        angles
+            .iter()
+            .zip(&pots)
+            .map(|(angle, pot)| pot.gain * angle + pot.offset)
+            .collect()
+    };
+    let (before, after) = feed_forward.window();
+    let joints = pots.len();
+    let mut window = vec![0.0; joints * (before + after + 1)];
     let mut object = object;
     for step in 0..steps {
         let t = arm.time();
@@ -310,13 +375,28 @@ pub fn run_scenario_observed<E: From<SimError>>(
             }
         }
         let frame = arm.read_sensors();
-        let q_desired: Vec<f64> = desired(t)
-            .iter()
-            .zip(&pots)
-            .map(|(angle, pot)| pot.gain * angle + pot.offset)
-            .collect();
+        let q_desired = volts(desired(t));
+        let width = before + after + 1;
+        for k in 0..width {
+            let at = (t + (k as f64 - before as f64) * period).max(0.0);
+            for (j, v) in volts(desired(at)).into_iter().enumerate() {
+                window[j * width + k] = v;
+            }
+        }
+        let ff = match feed_forward.feed_forward(&FeedForwardRequest {
+            time_secs: t,
+            desired_window_volts: &window,
+            holding: arm.held().is_some(),
+        }) {
+            Ok(Some(f)) if f.len() == joints && f.iter().all(|v| v.is_finite()) => Some(f),
+            Ok(None) => None,
+            Ok(Some(_)) | Err(_) => {
+                trace.feed_forward_fallbacks += 1;
+                None
+            }
+        };
         let d = frame.pressure_difference_volts();
-        let u = pid.step(&q_desired, &frame.q_volts, &d, None);
+        let u = pid.step(&q_desired, &frame.q_volts, &d, ff.as_deref());
         let (ext, flex): (Vec<f64>, Vec<f64>) = u.iter().map(|&u| valve_voltages(u)).unzip();
         arm.write_valves(&ext, &flex)?;
         on_step(&Step {
@@ -394,5 +474,48 @@ impl Trace {
             .filter(|(_, &t)| t >= t0 && t <= t0 + window_secs)
             .map(|(i, _)| self.q_desired_volts[i][j] - self.q_volts[i][j])
             .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+    }
+
+    /// δ of (5.15) for joint `j`: the reading q_t with the largest |q^d − q_t| over the
+    /// `window_secs` after the grasp (the seed's dependent measure, with 0.5 s).
+    pub fn delta_after_grasp(&self, j: usize, window_secs: f64) -> Option<f64> {
+        let t0 = self.grasp_time_secs?;
+        self.time_secs
+            .iter()
+            .enumerate()
+            .filter(|(_, &t)| t >= t0 && t <= t0 + window_secs)
+            .map(|(i, _)| {
+                let q = self.q_volts[i][j];
+                ((self.q_desired_volts[i][j] - q).abs(), q)
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, q)| q)
+    }
+
+    /// The tracking error ρ of (5.14): the least over delays s (control periods, up to
+    /// `max_delay`) of α·s plus the mean over joints and over t ≥ s of (q_t − q^d_{t−s})²,
+    /// from row `from` on. The delay penalty lets a controller lag a little rather than judder.
+    pub fn tracking_error(
+        &self,
+        from: usize,
+        alpha: f64,
+        max_delay: usize,
+    ) -> Option<(f64, usize)> {
+        let n = self.q_volts.len();
+        let joints = self.joints.len().max(1);
+        (0..=max_delay)
+            .filter(|&s| from + s < n)
+            .map(|s| {
+                let mut sum = 0.0;
+                for t in from + s..n {
+                    for j in 0..joints {
+                        let e = self.q_volts[t][j] - self.q_desired_volts[t - s][j];
+                        sum += e * e;
+                    }
+                }
+                let mean = sum / ((n - from - s) * joints) as f64;
+                (alpha * s as f64 + mean, s)
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
     }
 }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::camera::{DepthNoise, Intrinsics};
 use super::image::RgbdFrame;
+use super::measure::{measure_frame, MeasureSettings, ObjectMode, RodSummary};
 use super::render::{RgbdCamera, SceneObject};
 use super::scene::{ArmScene, CameraRig};
 use super::VisionError;
@@ -212,4 +213,29 @@ pub fn capture_holding(
         )));
     }
     Ok(())
+}
+
+/// The rod measured by the simulated camera while the arm holds it in `scenario` (seed
+/// Table 5.3): every captured frame through [`measure_frame`] in red mode, summarised.
+pub fn measure_holding(
+    arm: &mut PneumaticArm,
+    urdf: &str,
+    scenario: &Scenario,
+    rod: &Rod,
+    settings: &CaptureSettings,
+    seed: u64,
+) -> Result<RodSummary, VisionError> {
+    let k = settings.intrinsics;
+    let measure = MeasureSettings::default();
+    let mut measurements = Vec::new();
+    capture_holding(arm, urdf, scenario, rod, settings, seed, |captured| {
+        measurements.push(measure_frame(
+            &captured.frame,
+            &k,
+            ObjectMode::Red,
+            &measure,
+        )?);
+        Ok(())
+    })?;
+    Ok(RodSummary::of(&measurements))
 }

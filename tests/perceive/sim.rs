@@ -423,3 +423,89 @@ fn malformed_scenarios_are_clear_errors() {
         .to_string();
     assert!(e.contains("tail_wag"), "{e}");
 }
+
+/// A feed-forward that fails, returns NaN or the wrong length runs PID alone that period and
+/// is counted; the trace is then PID's, bit for bit.
+struct Faulty {
+    calls: usize,
+}
+
+impl perceive::sim::scenario::FeedForward for Faulty {
+    fn window(&self) -> (usize, usize) {
+        (2, 2)
+    }
+
+    fn feed_forward(
+        &mut self,
+        request: &perceive::sim::scenario::FeedForwardRequest,
+    ) -> Result<Option<Vec<f64>>, String> {
+        self.calls += 1;
+        assert_eq!(request.desired_window_volts.len(), 9 * 5);
+        match self.calls % 3 {
+            0 => Err("model failed".into()),
+            1 => Ok(Some(vec![f64::NAN; 9])),
+            _ => Ok(Some(vec![0.0; 3])),
+        }
+    }
+}
+
+/// Feed-forward of a constant lift at the elbow while the rod is held.
+struct ElbowLift {
+    elbow: usize,
+}
+
+impl perceive::sim::scenario::FeedForward for ElbowLift {
+    fn window(&self) -> (usize, usize) {
+        (0, 0)
+    }
+
+    fn feed_forward(
+        &mut self,
+        request: &perceive::sim::scenario::FeedForwardRequest,
+    ) -> Result<Option<Vec<f64>>, String> {
+        let mut ff = vec![0.0; 9];
+        if request.holding {
+            ff[self.elbow] = 1.5;
+        }
+        Ok(Some(ff))
+    }
+}
+
+#[test]
+fn feed_forward_failures_fall_back_to_pid_and_are_counted() {
+    use perceive::sim::scenario::{run_scenario_with, PidOnly};
+    let s = scenario("mounoud_bower");
+    let run = |ff: &mut dyn perceive::sim::scenario::FeedForward| {
+        let mut arm = PneumaticArm::new(arm_config(), 3).unwrap();
+        run_scenario_with(
+            &mut arm,
+            &s,
+            rod("3"),
+            3,
+            ff,
+            |_| {},
+            |_| Ok::<(), SimError>(()),
+        )
+        .unwrap()
+    };
+    let pid = run(&mut PidOnly);
+    let faulty = run(&mut Faulty { calls: 0 });
+    assert_eq!(pid.feed_forward_fallbacks, 0);
+    assert_eq!(faulty.feed_forward_fallbacks, faulty.time_secs.len());
+    assert_eq!(faulty.q_volts, pid.q_volts);
+    // A lift at the elbow once the rod is held: a smaller drop than PID's.
+    let arm = PneumaticArm::new(arm_config(), 3).unwrap();
+    let elbow = joint(&arm, "elbow_flexion");
+    let lifted = run(&mut ElbowLift { elbow });
+    let delta = |t: &perceive::sim::scenario::Trace| t.delta_after_grasp(elbow, 0.5).unwrap();
+    assert!(
+        (delta(&lifted) - 1.4).abs() < (delta(&pid) - 1.4).abs(),
+        "δ lifted {} vs PID {}",
+        delta(&lifted),
+        delta(&pid)
+    );
+    // δ is a reading (V), near the 1.4 V target; ρ of a run against itself has no delay.
+    assert!((0.8..1.6).contains(&delta(&pid)));
+    let (rho, s) = pid.tracking_error(300, 0.01, 20).unwrap();
+    assert!(rho > 0.0 && rho.is_finite() && s <= 20);
+}

@@ -6,7 +6,7 @@
 use std::process::Command;
 
 use perceive::sim::{rod, ArmConfig, PneumaticArm, Scenario};
-use perceive::vision::capture::{capture_holding, CaptureSettings};
+use perceive::vision::capture::{measure_holding, CaptureSettings};
 use perceive::vision::{
     measure_cloud, measure_frame, ColorImage, DepthImage, Intrinsics, MeasureSettings, Measurement,
     ObjectMode, PointCloud, RgbdFrame, RodSummary,
@@ -26,28 +26,7 @@ fn measure_simulated(label: &str, seed: u64) -> RodSummary {
         frames: FRAMES,
         ..CaptureSettings::default()
     };
-    let k = settings.intrinsics;
-    let measure = MeasureSettings::default();
-    let mut measurements = Vec::new();
-    capture_holding(
-        &mut arm,
-        &urdf,
-        &scenario,
-        &truth,
-        &settings,
-        seed,
-        |captured| {
-            measurements.push(measure_frame(
-                &captured.frame,
-                &k,
-                ObjectMode::Red,
-                &measure,
-            )?);
-            Ok(())
-        },
-    )
-    .expect("capture");
-    RodSummary::of(&measurements)
+    measure_holding(&mut arm, &urdf, &scenario, &truth, &settings, seed).expect("capture")
 }
 
 fn assert_within_target(label: &str) {

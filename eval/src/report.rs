@@ -1,0 +1,274 @@
+//! The suite's report (eval/reports/SUITE/): `report.md` with the seed's tables beside ours,
+//! the t-tests and the findings the seed reports, checked; `results.json` with every trial;
+//! per grasp experiment the elbow around the grasp (mean ± sd per controller) as SVG.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+use serde::Serialize;
+
+use crate::stats::{Sample, TTest};
+use crate::suite::{ControllerKind, ExperimentResult};
+
+/// Everything a suite run found.
+#[derive(Debug, Clone, Serialize)]
+pub struct SuiteReport {
+    /// Suite name.
+    pub suite: String,
+    /// The experiments in the order run.
+    pub experiments: Vec<ExperimentResult>,
+}
+
+fn sample_cells(s: Option<Sample>) -> String {
+    s.map_or("– | –".into(), |s| {
+        format!("{:.3} | {:.3}", s.mean, s.sd)
+    })
+}
+
+fn test_text(t: Option<TTest>) -> String {
+    t.map_or("no spread to test".into(), |t| {
+        format!("t = {:.2}, df = {:.1}, p = {:.2e}", t.t, t.df, t.p)
+    })
+}
+
+/// One finding of the seed, checked on our trials.
+#[derive(Debug, Clone, Serialize)]
+pub struct Finding {
+    /// What the seed found.
+    pub claim: String,
+    /// Whether our trials show it.
+    pub holds: bool,
+}
+
+fn mean_of(e: &ExperimentResult, kind: ControllerKind) -> Option<f64> {
+    e.controllers
+        .iter()
+        .find(|c| c.controller == kind)
+        .and_then(|c| c.sample)
+        .map(|s| s.mean)
+}
+
+/// The seed's findings (chapter 5.4) as checks on `e`: the direction of the difference, and
+/// Welch's test significant at 0.05 where the seed reports a test between the controllers.
+pub fn findings(e: &ExperimentResult) -> Vec<Finding> {
+    let mut out = Vec::new();
+    let pid = mean_of(e, ControllerKind::Pid);
+    let significant = e.learned_vs_pid.is_some_and(|t| t.p < 0.05);
+    let p_text = e
+        .learned_vs_pid
+        .map_or("no test".to_string(), |t| format!("p = {:.1e}", t.p));
+    if let (Some(dnn), Some(pid)) = (mean_of(e, ControllerKind::DnnCt), pid) {
+        out.push(Finding {
+            claim: format!("DNN CT tracks better than PID ({dnn:.4} < {pid:.4}, {p_text})"),
+            holds: dnn < pid && significant,
+        });
+    }
+    if let (Some(vdnn), Some(pid), Some(target)) =
+        (mean_of(e, ControllerKind::Vdnn), pid, e.target_volts)
+    {
+        if e.object == "decoy" {
+            let over = e
+                .controllers
+                .iter()
+                .find(|c| c.controller == ControllerKind::Vdnn)
+                .and_then(|c| c.against_target);
+            out.push(Finding {
+                claim: format!(
+                    "VDNN over-lifts the decoy (δ {vdnn:.3} > {target}, one-sample {})",
+                    over.map_or("no test".into(), |t| format!("p = {:.1e}", t.p))
+                ),
+                holds: vdnn > target && over.is_some_and(|t| t.p < 0.05),
+            });
+            out.push(Finding {
+                claim: format!("PID sags with the decoy (δ {pid:.3} < {target})"),
+                holds: pid < target,
+            });
+        } else {
+            out.push(Finding {
+                claim: format!(
+                    "VDNN holds the rod closer to the target than PID (|δ − {target}|: {:.3} < {:.3}, {p_text})",
+                    (vdnn - target).abs(),
+                    (pid - target).abs()
+                ),
+                holds: (vdnn - target).abs() < (pid - target).abs() && significant,
+            });
+        }
+    }
+    out
+}
+
+/// Writes `report.md`, `results.json` and the plots into `dir`.
+pub fn write(dir: &Path, report: &SuiteReport) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut md = format!("# {}\n\n", report.suite);
+    md.push_str(
+        "Simulated pneumatic arm; every trial seeded (trial k of each controller uses the same \
+         seed). Ours beside the seed's figures; Welch's two-sample t-test of the learned \
+         controller against PID, two-sided.\n\n",
+    );
+    let mut all = Vec::new();
+    for (i, e) in report.experiments.iter().enumerate() {
+        let _ = writeln!(md, "## {} ({})\n", e.name, e.table);
+        let _ = writeln!(md, "Object: rod {}. Measure: {}.\n", e.object, e.measure);
+        if !e.features.is_empty() {
+            let _ = writeln!(
+                md,
+                "Visual features from the camera: length {:.2} cm, radius {:.2} cm; gate weights {}.\n",
+                100.0 * e.features[0],
+                100.0 * e.features[1],
+                e.gate_weights.as_ref().map_or("–".into(), |w| format!("{w:.3?}"))
+            );
+        }
+        md.push_str("| controller | mean | sd | seed mean | seed sd | trials | model fallbacks |\n|---|---|---|---|---|---|---|\n");
+        for c in &e.controllers {
+            let seed = c.seed.map_or("– | –".into(), |s| {
+                format!("{:.3} | {:.3}", s.mean, s.sd)
+            });
+            let fallbacks: usize = c.trials.iter().map(|t| t.fallbacks).sum();
+            let _ = writeln!(
+                md,
+                "| {} | {} | {seed} | {} | {fallbacks} |",
+                c.controller.label(),
+                sample_cells(c.sample),
+                c.trials.len()
+            );
+        }
+        let _ = writeln!(md, "\nLearned vs PID: {}.", test_text(e.learned_vs_pid));
+        if e.object == "decoy" {
+            if let Some(v) = e
+                .controllers
+                .iter()
+                .find(|c| c.controller == ControllerKind::Vdnn)
+            {
+                let _ = writeln!(
+                    md,
+                    "VDNN against the target {:.2} V (one-sample): {}.",
+                    e.target_volts.unwrap_or_default(),
+                    test_text(v.against_target)
+                );
+            }
+        }
+        md.push('\n');
+        for f in findings(e) {
+            let _ = writeln!(md, "- {} {}", if f.holds { "✓" } else { "✗" }, f.claim);
+            all.push(f);
+        }
+        if e.target_volts.is_some() {
+            let name = format!("elbow_{}_{}.svg", i + 1, e.object);
+            let svg = plot_around_grasp(e)?;
+            perceive::io::write_atomic(&dir.join(&name), svg.as_bytes())?;
+            let _ = writeln!(md, "\n![elbow around the grasp]({name})\n");
+        }
+        md.push('\n');
+    }
+    let held = all.iter().filter(|f| f.holds).count();
+    let _ = writeln!(
+        md,
+        "## The seed's findings\n\n{held} of {} hold on our arm.",
+        all.len()
+    );
+    perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    perceive::io::write_atomic(
+        &dir.join("results.json"),
+        &serde_json::to_vec_pretty(report)?,
+    )?;
+    Ok(())
+}
+
+fn mean_sd_rows(rows: &[&Vec<f64>]) -> Vec<(f64, f64)> {
+    let len = rows.iter().map(|r| r.len()).min().unwrap_or(0);
+    (0..len)
+        .map(|i| {
+            let v: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+            let n = v.len() as f64;
+            let m = v.iter().sum::<f64>() / n;
+            let sd = if v.len() > 1 {
+                (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+            } else {
+                0.0
+            };
+            (m, sd)
+        })
+        .collect()
+}
+
+/// The measured joint from 1 s before to 2 s after the grasp: mean and ± sd per controller,
+/// the target as a black line (Figures 5.14, 5.17, 5.20).
+fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
+    let series: Vec<(ControllerKind, Vec<(f64, f64)>)> = e
+        .controllers
+        .iter()
+        .map(|c| {
+            let rows: Vec<&Vec<f64>> = c.trials.iter().map(|t| &t.around_grasp).collect();
+            (c.controller, mean_sd_rows(&rows))
+        })
+        .collect();
+    let target = e.target_volts.unwrap_or_default();
+    let (lo, hi) = series
+        .iter()
+        .flat_map(|(_, s)| s.iter().flat_map(|(m, sd)| [m - sd, m + sd]))
+        .chain([target])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let pad = 0.05 * (hi - lo).max(0.1);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 450)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{}: elbow around the grasp", e.name),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(-1.0..2.0, (lo - pad)..(hi + pad))?;
+        chart
+            .configure_mesh()
+            .x_desc("time from the grasp (s)")
+            .y_desc("elbow potentiometer (V)")
+            .draw()?;
+        chart
+            .draw_series(LineSeries::new(
+                [(-1.0, target), (2.0, target)],
+                BLACK.stroke_width(3),
+            ))?
+            .label("target")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+        for (kind, s) in &series {
+            let colour = if *kind == ControllerKind::Pid {
+                BLUE
+            } else {
+                RED
+            };
+            let at = |i: usize| -1.0 + i as f64 * 0.01;
+            chart
+                .draw_series(LineSeries::new(
+                    s.iter().enumerate().map(|(i, (m, _))| (at(i), *m)),
+                    colour.stroke_width(2),
+                ))?
+                .label(kind.label())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+            for sign in [-1.0, 1.0] {
+                chart.draw_series(DashedLineSeries::new(
+                    s.iter()
+                        .enumerate()
+                        .map(|(i, (m, sd))| (at(i), m + sign * sd)),
+                    4,
+                    3,
+                    colour.into(),
+                ))?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+    }
+    Ok(svg)
+}

@@ -1,0 +1,565 @@
+//! Experiment suites (seed 5.3): a TOML names the arm, the checkpoints and the experiments;
+//! each experiment runs PID and a learned controller for N seeded trials in parallel on the
+//! simulated arm and measures the seed's dependent measure: δ of (5.15) after the grasp
+//! (Experiments 2-4, Tables 5.6-5.8) or the tracking error ρ of (5.14) (Experiment 1,
+//! Table 5.4). The visual features come from the camera: the rod is measured from simulated
+//! RGBD frames (Table 5.3) before its trials.
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use perceive::sim::scenario::{run_scenario_with, FeedForward, PidOnly, Trace};
+use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod, Scenario, SimError};
+use perceive::vision::capture::{measure_holding, CaptureSettings};
+use perceive::vision::RodSummary;
+
+use crate::controller::{BeforeGrasp, DnnComputedTorque, VisualComputedTorque};
+use crate::stats::{one_sample, welch, Sample, TTest};
+use crate::{CandleExpert, CandleGating};
+
+/// A suite file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suite {
+    /// Name, for the report.
+    pub name: String,
+    /// Arm configuration.
+    pub arm: PathBuf,
+    /// The gating network over the experts of objects 1-3 (VDNN).
+    pub gating: PathBuf,
+    /// An expert trained with nothing in the hand, for `before_grasp = "empty_hand"`.
+    #[serde(default)]
+    pub empty_hand_expert: Option<PathBuf>,
+    /// What VDNN feeds forward before the grasp: "pid" (nothing), "empty_hand" or "mixture".
+    #[serde(default)]
+    pub before_grasp: BeforeGrasp,
+    /// Seed of the first trial; trial k of every controller uses seed + k.
+    #[serde(default)]
+    pub seed: u64,
+    /// Frames the camera measures each rod over.
+    #[serde(default = "default_frames")]
+    pub camera_frames: usize,
+    /// The grasp experiments.
+    #[serde(default, rename = "grasp")]
+    pub grasps: Vec<GraspExperiment>,
+    /// The tracking experiment.
+    #[serde(default)]
+    pub tracking: Option<TrackingExperiment>,
+}
+
+fn default_frames() -> usize {
+    60
+}
+
+/// The seed's mean and standard deviation for one controller.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+pub struct SeedFigure {
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation.
+    pub sd: f64,
+}
+
+/// Experiments 2-4: the Mounoud & Bower trial with one rod.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspExperiment {
+    /// Name.
+    pub name: String,
+    /// The seed's table.
+    pub table: String,
+    /// Scenario (raise, grasp, hold).
+    pub scenario: PathBuf,
+    /// The rod.
+    pub object: String,
+    /// Trials per controller.
+    pub trials: usize,
+    /// The joint δ is read on.
+    #[serde(default = "default_joint")]
+    pub joint: String,
+    /// The period after the grasp δ looks over (s).
+    #[serde(default = "default_window")]
+    pub window_secs: f64,
+    /// The target reading of that joint during the hold (V), for the one-sample test.
+    pub target_volts: f64,
+    /// A recording of this rod whose camera measurement (`/object` with `measured`) gives the
+    /// visual features, as the gate's training recordings gave theirs; without it the camera
+    /// measures the rod in this experiment's scenario.
+    #[serde(default)]
+    pub features_from: Option<PathBuf>,
+    /// The seed's VDNN figure.
+    pub seed_vdnn: Option<SeedFigure>,
+    /// The seed's PID figure.
+    pub seed_pid: Option<SeedFigure>,
+}
+
+fn default_joint() -> String {
+    "elbow_flexion".into()
+}
+
+fn default_window() -> f64 {
+    0.5
+}
+
+/// Experiment 1: tracking a long trajectory holding a rod, PID against DNN CT.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackingExperiment {
+    /// Name.
+    pub name: String,
+    /// The seed's table.
+    pub table: String,
+    /// Scenario (the trajectory).
+    pub scenario: PathBuf,
+    /// The rod held.
+    pub object: String,
+    /// The expert trained on that rod (DNN CT).
+    pub expert: PathBuf,
+    /// Trials per controller.
+    pub trials: usize,
+    /// Delay penalty α of (5.14), per control period.
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// Longest delay tried (control periods).
+    #[serde(default = "default_delay")]
+    pub max_delay: usize,
+    /// Seconds at the start left out of the error (the grasp).
+    #[serde(default)]
+    pub skip_secs: f64,
+    /// The seed's DNN CT figure.
+    pub seed_dnn: Option<SeedFigure>,
+    /// The seed's PID figure.
+    pub seed_pid: Option<SeedFigure>,
+}
+
+fn default_alpha() -> f64 {
+    0.01
+}
+
+fn default_delay() -> usize {
+    50
+}
+
+/// Which controller a trial ran.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The cascaded PID alone (5.6)-(5.8).
+    Pid,
+    /// Visual computed torque with learned models.
+    Vdnn,
+    /// DNN computed torque with one expert (5.13).
+    DnnCt,
+}
+
+impl ControllerKind {
+    /// The seed's name.
+    pub fn label(self) -> &'static str {
+        match self {
+            ControllerKind::Pid => "PID",
+            ControllerKind::Vdnn => "VDNN",
+            ControllerKind::DnnCt => "DNN CT",
+        }
+    }
+}
+
+/// One trial.
+#[derive(Debug, Clone, Serialize)]
+pub struct Trial {
+    /// Controller.
+    pub controller: ControllerKind,
+    /// Seed.
+    pub seed: u64,
+    /// The dependent measure: δ (V) or ρ.
+    pub measure: f64,
+    /// For tracking, the delay s of (5.14) (control periods).
+    pub delay: Option<usize>,
+    /// When the grasp happened (s).
+    pub grasp_secs: Option<f64>,
+    /// Periods where the model failed and PID ran alone.
+    pub fallbacks: usize,
+    /// The measured joint's readings from 1 s before to 2 s after the grasp (V), one per period.
+    pub around_grasp: Vec<f64>,
+}
+
+/// A controller's trials summarised.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerResult {
+    /// Controller.
+    pub controller: ControllerKind,
+    /// The dependent measure over trials.
+    pub sample: Option<Sample>,
+    /// The seed's figure.
+    pub seed: Option<SeedFigure>,
+    /// One-sample test against the target (grasp experiments).
+    pub against_target: Option<TTest>,
+    /// Every trial.
+    pub trials: Vec<Trial>,
+}
+
+/// An experiment's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExperimentResult {
+    /// Name.
+    pub name: String,
+    /// The seed's table.
+    pub table: String,
+    /// The rod.
+    pub object: String,
+    /// The rod's measured features (length, radius in m) the learned controller was given.
+    pub features: Vec<f64>,
+    /// What the measure is.
+    pub measure: String,
+    /// The target (V) for grasp experiments.
+    pub target_volts: Option<f64>,
+    /// PID, then the learned controller.
+    pub controllers: Vec<ControllerResult>,
+    /// Welch's test, learned − PID.
+    pub learned_vs_pid: Option<TTest>,
+    /// The gate's weights over its experts for these features (VDNN).
+    pub gate_weights: Option<Vec<f64>>,
+}
+
+/// Errors of a suite run.
+pub type SuiteResult<T> = anyhow::Result<T>;
+
+impl Suite {
+    /// Reads a suite file; relative paths in it are relative to the working directory.
+    pub fn load(path: &Path) -> SuiteResult<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("reading suite {}: {e}", path.display()))?;
+        let suite: Suite =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("suite {}: {e}", path.display()))?;
+        for g in &suite.grasps {
+            anyhow::ensure!(
+                g.trials >= 2,
+                "suite {}: {} needs at least 2 trials per controller for its statistics",
+                path.display(),
+                g.name
+            );
+            anyhow::ensure!(
+                rod(&g.object).is_some(),
+                "suite {}: {}: unknown rod {:?}",
+                path.display(),
+                g.name,
+                g.object
+            );
+        }
+        if let Some(t) = &suite.tracking {
+            anyhow::ensure!(
+                t.trials >= 2,
+                "suite {}: {} needs at least 2 trials",
+                path.display(),
+                t.name
+            );
+            anyhow::ensure!(
+                rod(&t.object).is_some(),
+                "suite {}: {}: unknown rod {:?}",
+                path.display(),
+                t.name,
+                t.object
+            );
+        }
+        Ok(suite)
+    }
+}
+
+/// The rod's length and radius measured by the simulated camera while the arm holds it in
+/// the Mounoud & Bower trial (seed 5.2.4).
+pub fn measure_features(
+    config: &ArmConfig,
+    scenario: &Scenario,
+    rod: &Rod,
+    frames: usize,
+    seed: u64,
+) -> SuiteResult<(Vec<f64>, RodSummary)> {
+    let urdf = std::fs::read_to_string(&config.urdf)
+        .map_err(|e| anyhow::anyhow!("reading {}: {e}", config.urdf.display()))?;
+    let mut arm = PneumaticArm::new(config.clone(), seed)?;
+    let settings = CaptureSettings {
+        frames,
+        ..CaptureSettings::default()
+    };
+    let summary = measure_holding(&mut arm, &urdf, scenario, rod, &settings, seed)?;
+    match (summary.length_m, summary.radius_m) {
+        (Some(l), Some(r)) => Ok((vec![l.mean, r.mean], summary)),
+        _ => anyhow::bail!("the camera found no rod {} in {frames} frames", rod.label),
+    }
+}
+
+/// The column of joint `name` in a trace (the arm's joint order).
+/// The camera's measurement of the rod a recording holds (its `/object` message with
+/// `measured` set): length and radius (m).
+pub fn recorded_features(path: &Path) -> SuiteResult<Vec<f64>> {
+    let mut found = None;
+    perceive::dataset::reader::visit_messages(path, |m| {
+        if m.topic == perceive::dataset::topics::OBJECT {
+            let o = perceive::dataset::messages::ObjectInfo::decode(&m.data)?;
+            if o.measured && found.is_none() {
+                found = Some(vec![o.length_m, o.radius_m]);
+            }
+        }
+        Ok(())
+    })
+    .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+    found.ok_or_else(|| {
+        anyhow::anyhow!(
+            "{} has no camera measurement of its rod (an /object message with measured set)",
+            path.display()
+        )
+    })
+}
+
+fn joint_index(config: &ArmConfig, name: &str) -> SuiteResult<usize> {
+    use perceive::sim::Robot;
+    let arm = PneumaticArm::new(config.clone(), 0)?;
+    arm.joint_names()
+        .iter()
+        .position(|j| j == name)
+        .ok_or_else(|| anyhow::anyhow!("the arm has no joint {name:?}"))
+}
+
+fn around_grasp(trace: &Trace, j: usize) -> Vec<f64> {
+    let Some(g) = trace.grasp_time_secs else {
+        return Vec::new();
+    };
+    trace
+        .time_secs
+        .iter()
+        .zip(&trace.q_volts)
+        .filter(|(t, _)| **t >= g - 1.0 - 1e-9 && **t < g + 2.0 - 1e-9)
+        .map(|(_, q)| q[j])
+        .collect()
+}
+
+/// Builds a trial's controller; models are loaded per trial so trials run in parallel.
+type MakeController<'a> = dyn Fn() -> SuiteResult<Box<dyn FeedForward>> + Sync + 'a;
+
+/// A trial's dependent measure from its trace, and the delay where (5.14) has one.
+type MeasureFn<'a> = dyn Fn(&Trace) -> Option<(f64, Option<usize>)> + Sync + 'a;
+
+/// What every trial of an experiment shares.
+struct TrialPlan<'a> {
+    config: &'a ArmConfig,
+    scenario: &'a Scenario,
+    object: &'a Rod,
+    trials: usize,
+    seed: u64,
+    /// The joint whose readings around the grasp are kept.
+    joint: usize,
+    measure: &'a MeasureFn<'a>,
+}
+
+fn run_trials(
+    plan: &TrialPlan,
+    kind: ControllerKind,
+    make: &MakeController,
+) -> SuiteResult<Vec<Trial>> {
+    let TrialPlan {
+        config,
+        scenario,
+        object,
+        trials,
+        seed,
+        joint,
+        measure,
+    } = *plan;
+    (0..trials)
+        .into_par_iter()
+        .map(|k| {
+            let trial_seed = seed + k as u64;
+            let mut arm = PneumaticArm::new(config.clone(), trial_seed)?;
+            let mut controller = make()?;
+            let trace = run_scenario_with(
+                &mut arm,
+                scenario,
+                Some(object.clone()),
+                trial_seed,
+                controller.as_mut(),
+                |_| {},
+                |_| Ok::<(), SimError>(()),
+            )?;
+            let (value, delay) = measure(&trace).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{} trial with seed {trial_seed}: no measure (was the rod grasped?)",
+                    kind.label()
+                )
+            })?;
+            Ok(Trial {
+                controller: kind,
+                seed: trial_seed,
+                measure: value,
+                delay,
+                grasp_secs: trace.grasp_time_secs,
+                fallbacks: trace.feed_forward_fallbacks,
+                around_grasp: around_grasp(&trace, joint),
+            })
+        })
+        .collect()
+}
+
+fn summarise(
+    kind: ControllerKind,
+    trials: Vec<Trial>,
+    seed: Option<SeedFigure>,
+    target: Option<f64>,
+) -> ControllerResult {
+    let values: Vec<f64> = trials.iter().map(|t| t.measure).collect();
+    let sample = Sample::of(&values);
+    ControllerResult {
+        controller: kind,
+        against_target: sample
+            .as_ref()
+            .zip(target)
+            .and_then(|(s, t)| one_sample(s, t)),
+        sample,
+        seed,
+        trials,
+    }
+}
+
+fn learned_vs_pid(controllers: &[ControllerResult]) -> Option<TTest> {
+    let pid = controllers.first()?.sample?;
+    let learned = controllers.get(1)?.sample?;
+    welch(&learned, &pid)
+}
+
+/// Runs one grasp experiment: PID and VDNN on `g.object`, `g.trials` each.
+pub fn run_grasp(
+    suite: &Suite,
+    config: &ArmConfig,
+    g: &GraspExperiment,
+    progress: &(dyn Fn(&str) + Sync),
+) -> SuiteResult<ExperimentResult> {
+    let scenario = Scenario::load(&g.scenario)?;
+    let object = rod(&g.object).ok_or_else(|| anyhow::anyhow!("unknown rod {:?}", g.object))?;
+    let features = match &g.features_from {
+        Some(path) => recorded_features(path)?,
+        None => {
+            progress(&format!(
+                "{}: measuring rod {} with the camera",
+                g.name, object.label
+            ));
+            measure_features(config, &scenario, &object, suite.camera_frames, suite.seed)?.0
+        }
+    };
+    let joint = joint_index(config, &g.joint)?;
+    let window = g.window_secs;
+    let measure = move |trace: &Trace| trace.delta_after_grasp(joint, window).map(|d| (d, None));
+    let pid = || -> SuiteResult<Box<dyn FeedForward>> { Ok(Box::new(PidOnly)) };
+    let vdnn = || -> SuiteResult<Box<dyn FeedForward>> {
+        let gating = CandleGating::load(&suite.gating)?;
+        let empty = match &suite.empty_hand_expert {
+            Some(p) => Some(CandleExpert::load(p)?),
+            None => None,
+        };
+        Ok(Box::new(VisualComputedTorque::new(
+            gating,
+            features.clone(),
+            empty,
+            suite.before_grasp,
+        )?))
+    };
+    let weights = {
+        let gating = CandleGating::load(&suite.gating)?;
+        VisualComputedTorque::new(gating, features.clone(), None, BeforeGrasp::Pid)?.weights()?
+    };
+    let mut controllers = Vec::new();
+    for (kind, make, seed_figure) in [
+        (ControllerKind::Pid, &pid as &MakeController, g.seed_pid),
+        (ControllerKind::Vdnn, &vdnn as &MakeController, g.seed_vdnn),
+    ] {
+        progress(&format!(
+            "{}: {} trials of {}",
+            g.name,
+            g.trials,
+            kind.label()
+        ));
+        let plan = TrialPlan {
+            config,
+            scenario: &scenario,
+            object: &object,
+            trials: g.trials,
+            seed: suite.seed,
+            joint,
+            measure: &measure,
+        };
+        let trials = run_trials(&plan, kind, make)?;
+        controllers.push(summarise(kind, trials, seed_figure, Some(g.target_volts)));
+    }
+    Ok(ExperimentResult {
+        name: g.name.clone(),
+        table: g.table.clone(),
+        object: g.object.clone(),
+        features,
+        measure: format!(
+            "δ (5.15): {} reading farthest from the target over {window} s after the grasp (V)",
+            g.joint
+        ),
+        target_volts: Some(g.target_volts),
+        learned_vs_pid: learned_vs_pid(&controllers),
+        controllers,
+        gate_weights: Some(weights),
+    })
+}
+
+/// Runs the tracking experiment: PID and DNN CT with the rod's own expert.
+pub fn run_tracking(
+    suite: &Suite,
+    config: &ArmConfig,
+    t: &TrackingExperiment,
+    progress: &(dyn Fn(&str) + Sync),
+) -> SuiteResult<ExperimentResult> {
+    let scenario = Scenario::load(&t.scenario)?;
+    let object = rod(&t.object).ok_or_else(|| anyhow::anyhow!("unknown rod {:?}", t.object))?;
+    let skip = (t.skip_secs / 0.01).round() as usize;
+    let (alpha, max_delay) = (t.alpha, t.max_delay);
+    let measure = move |trace: &Trace| {
+        trace
+            .tracking_error(skip, alpha, max_delay)
+            .map(|(rho, s)| (rho, Some(s)))
+    };
+    let elbow = joint_index(config, "elbow_flexion")?;
+    let pid = || -> SuiteResult<Box<dyn FeedForward>> { Ok(Box::new(PidOnly)) };
+    let dnn = || -> SuiteResult<Box<dyn FeedForward>> {
+        Ok(Box::new(DnnComputedTorque::new(CandleExpert::load(
+            &t.expert,
+        )?)?))
+    };
+    let mut controllers = Vec::new();
+    for (kind, make, seed_figure) in [
+        (ControllerKind::Pid, &pid as &MakeController, t.seed_pid),
+        (ControllerKind::DnnCt, &dnn as &MakeController, t.seed_dnn),
+    ] {
+        progress(&format!(
+            "{}: {} trials of {}",
+            t.name,
+            t.trials,
+            kind.label()
+        ));
+        let plan = TrialPlan {
+            config,
+            scenario: &scenario,
+            object: &object,
+            trials: t.trials,
+            seed: suite.seed,
+            joint: elbow,
+            measure: &measure,
+        };
+        let trials = run_trials(&plan, kind, make)?;
+        controllers.push(summarise(kind, trials, seed_figure, None));
+    }
+    Ok(ExperimentResult {
+        name: t.name.clone(),
+        table: t.table.clone(),
+        object: t.object.clone(),
+        features: Vec::new(),
+        measure: format!("ρ (5.14): mean squared tracking error over the joints (V²) plus {alpha} per period of delay"),
+        target_volts: None,
+        learned_vs_pid: learned_vs_pid(&controllers),
+        controllers,
+        gate_weights: None,
+    })
+}
