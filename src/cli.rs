@@ -31,4 +31,7 @@ pub enum Command {
     /// Measure the rod's radius and length from RGBD: simulated frames of the arm holding it,
     /// a PCD file, or a colour + depth PNG pair (OpenCV segmentation, PCL cylinder fit).
     MeasureRod(crate::commands::measure_rod::MeasureRodArgs),
+    /// Tune the PID gains by grid search on the tracking error (5.14), joint by joint, with
+    /// rods 1-3 (seed 5.2.3).
+    Tune(crate::commands::tune::TuneArgs),
 }

@@ -26,6 +26,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::Sim(args) => commands::sim::run(args),
         cli::Command::Record(args) => commands::record::run(args),
         cli::Command::MeasureRod(args) => commands::measure_rod::run(args),
+        cli::Command::Tune(args) => commands::tune::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

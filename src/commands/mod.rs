@@ -5,3 +5,4 @@ pub mod inspect;
 pub mod measure_rod;
 pub mod record;
 pub mod sim;
+pub mod tune;

@@ -501,19 +501,34 @@ impl Trace {
         alpha: f64,
         max_delay: usize,
     ) -> Option<(f64, usize)> {
+        let all: Vec<usize> = (0..self.joints.len()).collect();
+        self.tracking_error_of(&all, from, alpha, max_delay)
+    }
+
+    /// [`Trace::tracking_error`] over the joints `joints` only (gain tuning's per-joint
+    /// objective, seed 5.2.3).
+    pub fn tracking_error_of(
+        &self,
+        joints: &[usize],
+        from: usize,
+        alpha: f64,
+        max_delay: usize,
+    ) -> Option<(f64, usize)> {
         let n = self.q_volts.len();
-        let joints = self.joints.len().max(1);
+        if joints.is_empty() {
+            return None;
+        }
         (0..=max_delay)
             .filter(|&s| from + s < n)
             .map(|s| {
                 let mut sum = 0.0;
                 for t in from + s..n {
-                    for j in 0..joints {
+                    for &j in joints {
                         let e = self.q_volts[t][j] - self.q_desired_volts[t - s][j];
                         sum += e * e;
                     }
                 }
-                let mean = sum / ((n - from - s) * joints) as f64;
+                let mean = sum / ((n - from - s) * joints.len()) as f64;
                 (alpha * s as f64 + mean, s)
             })
             .min_by(|a, b| a.0.total_cmp(&b.0))

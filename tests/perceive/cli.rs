@@ -106,3 +106,62 @@ fn identify_writes_the_same_report_twice() {
         "nothing written on bad input"
     );
 }
+
+#[test]
+fn tune_writes_a_loadable_arm_with_gains_from_its_grid_and_refuses_held_out_rods() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = perceive()
+        .args([
+            "tune",
+            "--objects",
+            "2",
+            "--kp",
+            "4,8",
+            "--ki",
+            "3",
+            "--kd",
+            "0.3",
+            "-o",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let tuned = perceive::sim::ArmConfig::load(&dir.path().join("arm.toml")).unwrap();
+    let original = perceive::sim::ArmConfig::load(&repo_path("robots/pneumatic_arm.toml")).unwrap();
+    assert_eq!(tuned.joint.len(), original.joint.len());
+    let gains: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("gains.json")).unwrap()).unwrap();
+    for (j, r) in tuned.joint.iter().zip(gains.as_array().unwrap()) {
+        // Either a grid point or the starting gains, whichever tracked better.
+        let kp = j.pid.kp;
+        let start = original
+            .joint
+            .iter()
+            .find(|o| o.name == j.name)
+            .unwrap()
+            .pid;
+        assert!(
+            kp == 4.0 || kp == 8.0 || j.pid == start,
+            "{}: {:?}",
+            j.name,
+            j.pid
+        );
+        assert!(r["rho_after"].as_f64().unwrap() <= r["rho_before"].as_f64().unwrap());
+    }
+    perceive::sim::PneumaticArm::new(tuned, 0).expect("the tuned arm builds");
+    let held_out = perceive()
+        .args(["tune", "--objects", "decoy", "-o"])
+        .arg(dir.path().join("x"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&held_out.stderr);
+    assert!(
+        !held_out.status.success() && err.contains("held out"),
+        "{err}"
+    );
+}
