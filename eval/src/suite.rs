@@ -516,9 +516,13 @@ pub fn run_tracking(
     let object = rod(&t.object).ok_or_else(|| anyhow::anyhow!("unknown rod {:?}", t.object))?;
     let skip = (t.skip_secs / 0.01).round() as usize;
     let (alpha, max_delay) = (t.alpha, t.max_delay);
+    // The arm's joints: the hand, closed on the rod, cannot reach its target and would only
+    // add the same constant error to both controllers.
+    let hand = joint_index(config, &config.hand_joint)?;
+    let joints: Vec<usize> = (0..config.joint.len()).filter(|&j| j != hand).collect();
     let measure = move |trace: &Trace| {
         trace
-            .tracking_error(skip, alpha, max_delay)
+            .tracking_error_of(&joints, skip, alpha, max_delay)
             .map(|(rho, s)| (rho, Some(s)))
     };
     let elbow = joint_index(config, "elbow_flexion")?;
@@ -556,7 +560,7 @@ pub fn run_tracking(
         table: t.table.clone(),
         object: t.object.clone(),
         features: Vec::new(),
-        measure: format!("ρ (5.14): mean squared tracking error over the joints (V²) plus {alpha} per period of delay"),
+        measure: format!("ρ (5.14): mean squared tracking error over the arm's joints, the hand left out (V²), plus {alpha} per period of delay"),
         target_volts: None,
         learned_vs_pid: learned_vs_pid(&controllers),
         controllers,
