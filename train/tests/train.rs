@@ -3,38 +3,16 @@
 //! checkpoint, and the gate learns to pick the expert of the held rod.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use perceive::checkpoint::{CheckpointFile, WEIGHTS_FILE};
 use perceive::dataset::DatasetWriter;
-use perceive::sim::scenario::run_scenario_observed;
-use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
 use perceive_train::config::RunConfig;
 use perceive_train::fit::Session;
 
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
-}
-
-/// Records `seconds` of the free-holding scenario with `object` into `path`.
-fn record(path: &Path, object: &str, seconds: f64, seed: u64) {
-    let mut scenario = Scenario::load(&repo("scenarios/free_holding_120s.toml")).unwrap();
-    scenario.duration_secs = seconds;
-    let config = ArmConfig::load(&repo("robots/pneumatic_arm.toml")).unwrap();
-    let mut arm = PneumaticArm::new(config, seed).unwrap();
-    let names = arm.joint_names().to_vec();
-    let mut writer = DatasetWriter::create(path, BTreeMap::new()).unwrap();
-    run_scenario_observed::<anyhow::Error>(
-        &mut arm,
-        &scenario,
-        parse_object(object).unwrap(),
-        seed,
-        |_| {},
-        |step| Ok(writer.record_step(&names, step)?),
-    )
-    .unwrap();
-    writer.finish().unwrap();
-}
+#[path = "support/record.rs"]
+mod support;
+use support::{record, repo};
 
 fn small_config() -> RunConfig {
     let mut c: RunConfig = toml::from_str(

@@ -1,0 +1,33 @@
+//! Test recordings of the simulated arm, shared by perceive-train's and perceive-eval's tests.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use perceive::dataset::DatasetWriter;
+use perceive::sim::scenario::run_scenario_observed;
+use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
+
+/// A path in the repository.
+pub fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
+}
+
+/// Records `seconds` of the free-holding scenario with `object` into `path` (no camera).
+pub fn record(path: &Path, object: &str, seconds: f64, seed: u64) {
+    let mut scenario = Scenario::load(&repo("scenarios/free_holding_120s.toml")).expect("scenario");
+    scenario.duration_secs = seconds;
+    let config = ArmConfig::load(&repo("robots/pneumatic_arm.toml")).expect("arm");
+    let mut arm = PneumaticArm::new(config, seed).expect("arm");
+    let names = arm.joint_names().to_vec();
+    let mut writer = DatasetWriter::create(path, BTreeMap::new()).expect("writer");
+    run_scenario_observed::<anyhow::Error>(
+        &mut arm,
+        &scenario,
+        parse_object(object).expect("rod"),
+        seed,
+        |_| {},
+        |step| Ok(writer.record_step(&names, step)?),
+    )
+    .expect("record");
+    writer.finish().expect("finish");
+}
