@@ -6,7 +6,7 @@
 //! mixture at the grasp is its anticipatory force.
 
 use perceive::checkpoint::{InputForm, Manifest};
-use perceive::sim::scenario::{FeedForward, FeedForwardRequest};
+use perceive::control::{InverseModel, ModelRequest};
 
 use crate::{CandleExpert, CandleGating, EvalError};
 
@@ -36,12 +36,12 @@ impl DnnComputedTorque {
     }
 }
 
-impl FeedForward for DnnComputedTorque {
+impl InverseModel for DnnComputedTorque {
     fn window(&self) -> (usize, usize) {
         self.window
     }
 
-    fn feed_forward(&mut self, request: &FeedForwardRequest) -> Result<Option<Vec<f64>>, String> {
+    fn pressure_differences(&mut self, request: &ModelRequest) -> Result<Option<Vec<f64>>, String> {
         self.expert
             .predict(request.desired_window_volts, &[])
             .map(Some)
@@ -116,12 +116,12 @@ impl VisualComputedTorque {
     }
 }
 
-impl FeedForward for VisualComputedTorque {
+impl InverseModel for VisualComputedTorque {
     fn window(&self) -> (usize, usize) {
         self.window
     }
 
-    fn feed_forward(&mut self, request: &FeedForwardRequest) -> Result<Option<Vec<f64>>, String> {
+    fn pressure_differences(&mut self, request: &ModelRequest) -> Result<Option<Vec<f64>>, String> {
         let window = request.desired_window_volts;
         let out = match (request.holding, self.before_grasp, &self.empty_hand) {
             (true, _, _) | (false, BeforeGrasp::Mixture, _) => {

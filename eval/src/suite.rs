@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use perceive::sim::scenario::{run_scenario_with, FeedForward, PidOnly, Trace};
+use perceive::control::{InverseModel, PidOnly};
+use perceive::sim::scenario::{run_scenario_with, Trace};
 use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod, Scenario, SimError};
 use perceive::vision::capture::{measure_holding, CaptureSettings};
 use perceive::vision::RodSummary;
@@ -335,7 +336,7 @@ fn around_grasp(trace: &Trace, j: usize) -> Vec<f64> {
 }
 
 /// Builds a trial's controller; models are loaded per trial so trials run in parallel.
-type MakeController<'a> = dyn Fn() -> SuiteResult<Box<dyn FeedForward>> + Sync + 'a;
+type MakeController<'a> = dyn Fn() -> SuiteResult<Box<dyn InverseModel>> + Sync + 'a;
 
 /// A trial's dependent measure from its trace, and the delay where (5.14) has one.
 type MeasureFn<'a> = dyn Fn(&Trace) -> Option<(f64, Option<usize>)> + Sync + 'a;
@@ -448,8 +449,8 @@ pub fn run_grasp(
     let joint = joint_index(config, &g.joint)?;
     let window = g.window_secs;
     let measure = move |trace: &Trace| trace.delta_after_grasp(joint, window).map(|d| (d, None));
-    let pid = || -> SuiteResult<Box<dyn FeedForward>> { Ok(Box::new(PidOnly)) };
-    let vdnn = || -> SuiteResult<Box<dyn FeedForward>> {
+    let pid = || -> SuiteResult<Box<dyn InverseModel>> { Ok(Box::new(PidOnly)) };
+    let vdnn = || -> SuiteResult<Box<dyn InverseModel>> {
         let gating = CandleGating::load(&suite.gating)?;
         let empty = match &suite.empty_hand_expert {
             Some(p) => Some(CandleExpert::load(p)?),
@@ -526,8 +527,8 @@ pub fn run_tracking(
             .map(|(rho, s)| (rho, Some(s)))
     };
     let elbow = joint_index(config, "elbow_flexion")?;
-    let pid = || -> SuiteResult<Box<dyn FeedForward>> { Ok(Box::new(PidOnly)) };
-    let dnn = || -> SuiteResult<Box<dyn FeedForward>> {
+    let pid = || -> SuiteResult<Box<dyn InverseModel>> { Ok(Box::new(PidOnly)) };
+    let dnn = || -> SuiteResult<Box<dyn InverseModel>> {
         Ok(Box::new(DnnComputedTorque::new(CandleExpert::load(
             &t.expert,
         )?)?))

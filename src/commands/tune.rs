@@ -9,12 +9,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
-use serde::Serialize;
-
-use perceive::control::PidGains;
-use perceive::sim::scenario::run_scenario_observed;
-use perceive::sim::{rod, ArmConfig, PneumaticArm, Robot, Rod, Scenario, SimError};
+use perceive::control::{search_gains, GainGrid};
+use perceive::sim::{rod, ArmConfig, Rod, Scenario};
 
 /// Arguments of `perceive tune`.
 #[derive(Debug, Args)]
@@ -51,54 +47,6 @@ pub struct TuneArgs {
     pub out: PathBuf,
 }
 
-#[derive(Debug, Clone, Serialize)]
-struct JointResult {
-    joint: String,
-    before: PidGains,
-    after: PidGains,
-    rho_before: f64,
-    rho_after: f64,
-    delay_after: usize,
-}
-
-/// ρ of joint `j` averaged over `rods`, or infinity if a trial blows up.
-fn objective(
-    config: &ArmConfig,
-    scenario: &Scenario,
-    rods: &[Rod],
-    j: usize,
-    args: &TuneArgs,
-) -> (f64, usize) {
-    let mut total = 0.0;
-    let mut delay = 0;
-    for (k, r) in rods.iter().enumerate() {
-        let seed = args.seed + k as u64;
-        let Ok(mut arm) = PneumaticArm::new(config.clone(), seed) else {
-            return (f64::INFINITY, 0);
-        };
-        let trace = run_scenario_observed(
-            &mut arm,
-            scenario,
-            Some(r.clone()),
-            seed,
-            |_| {},
-            |_| Ok::<(), SimError>(()),
-        );
-        // From 1 s on: the first second is the arm leaving its rest pose.
-        match trace
-            .ok()
-            .and_then(|t| t.tracking_error_of(&[j], 100, args.alpha, args.max_delay))
-        {
-            Some((rho, s)) if rho.is_finite() => {
-                total += rho;
-                delay = delay.max(s);
-            }
-            _ => return (f64::INFINITY, 0),
-        }
-    }
-    (total / rods.len() as f64, delay)
-}
-
 /// Runs the subcommand.
 pub fn run(args: TuneArgs) -> Result<()> {
     for label in &args.objects {
@@ -111,75 +59,25 @@ pub fn run(args: TuneArgs) -> Result<()> {
         .iter()
         .map(|l| rod(l).with_context(|| format!("--objects {l:?}: not one of 1, 2, 3")))
         .collect::<Result<_>>()?;
-    for (name, grid) in [("--kp", &args.kp), ("--ki", &args.ki), ("--kd", &args.kd)] {
-        if grid.is_empty() || grid.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            bail!("{name} {grid:?}: the grid needs finite values of at least 0");
-        }
-    }
-    anyhow::ensure!(
-        args.alpha.is_finite() && args.alpha >= 0.0,
-        "--alpha {} must be at least 0",
-        args.alpha
-    );
     let scenario = Scenario::load(&args.scenario).context("loading the scenario")?;
-    let mut config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
-    let names = PneumaticArm::new(config.clone(), 0)?.joint_names().to_vec();
-    let mut grid: Vec<(f64, f64, f64)> = Vec::new();
-    for &kp in &args.kp {
-        for &ki in &args.ki {
-            for &kd in &args.kd {
-                grid.push((kp, ki, kd));
-            }
-        }
-    }
-    let bar = ProgressBar::new((names.len() * grid.len()) as u64);
+    let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
+    let grid = GainGrid {
+        kp: args.kp.clone(),
+        ki: args.ki.clone(),
+        kd: args.kd.clone(),
+        alpha: args.alpha,
+        max_delay: args.max_delay,
+        // From 1 s on: the first second is the arm leaving its rest pose.
+        skip_rows: 100,
+        seed: args.seed,
+    };
+    let joints = config.joint.len();
+    let bar = ProgressBar::new((joints * args.kp.len() * args.ki.len() * args.kd.len()) as u64);
     bar.set_style(
-        ProgressStyle::with_template("tune {msg} [{bar:40}] {pos}/{len} ETA {eta}")
+        ProgressStyle::with_template("tune [{bar:40}] {pos}/{len} grid points ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut results = Vec::new();
-    for (j, name) in names.iter().enumerate() {
-        bar.set_message(name.clone());
-        let entry = config
-            .joint
-            .iter()
-            .position(|c| &c.name == name)
-            .with_context(|| format!("joint {name:?} has no [[joint]] entry"))?;
-        let before = config.joint[entry].pid;
-        let (rho_before, _) = objective(&config, &scenario, &rods, j, &args);
-        let scored: Vec<((f64, usize), PidGains)> = grid
-            .par_iter()
-            .map(|&(kp, ki, kd)| {
-                let gains = PidGains {
-                    kp,
-                    ki,
-                    kd,
-                    ..before
-                };
-                let mut trial = config.clone();
-                trial.joint[entry].pid = gains;
-                let score = objective(&trial, &scenario, &rods, j, &args);
-                bar.inc(1);
-                (score, gains)
-            })
-            .collect();
-        // The best grid point; the current gains stay when nothing on the grid beats them.
-        let mut best = ((rho_before, 0), before);
-        for (score, gains) in scored {
-            if score.0 < best.0 .0 {
-                best = (score, gains);
-            }
-        }
-        config.joint[entry].pid = best.1;
-        results.push(JointResult {
-            joint: name.clone(),
-            before,
-            after: best.1,
-            rho_before,
-            rho_after: best.0 .0,
-            delay_after: best.0 .1,
-        });
-    }
+    let (mut config, results) = search_gains(&config, &scenario, &rods, &grid, &|| bar.inc(1))?;
     bar.finish_and_clear();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

@@ -18,6 +18,7 @@ use super::arm::PneumaticArm;
 use super::objects::Rod;
 use super::robot::{Robot, SensorFrame};
 use super::SimError;
+use crate::control::inverse_model::{InverseModel, ModelRequest, PidOnly};
 use crate::control::{CascadedPid, KeyframeTrajectory, SmoothRandomTrajectory};
 use crate::pneumatics::valve_voltages;
 
@@ -294,52 +295,16 @@ pub fn run_scenario_observed<E: From<SimError>>(
     run_scenario_with(arm, scenario, object, seed, &mut PidOnly, progress, on_step)
 }
 
-/// What a feed-forward model is given each control period (seed 5.13).
-#[derive(Debug)]
-pub struct FeedForwardRequest<'a> {
-    /// Time (s).
-    pub time_secs: f64,
-    /// Desired potentiometer readings (V) over the model's window, joint-major: per joint
-    /// `before + after + 1` samples one control period apart, centred on now.
-    pub desired_window_volts: &'a [f64],
-    /// Whether the hand holds the rod (the grasp signal).
-    pub holding: bool,
-}
-
-/// A feed-forward term for the cascaded PID: the desired pressure differences `p_j` of (5.13)
-/// (or `d^c` of (5.12)) added to the PID's.
-pub trait FeedForward {
-    /// Samples of the desired trajectory it needs before and after now.
-    fn window(&self) -> (usize, usize);
-    /// Desired pressure differences (V) per joint; `Ok(None)` for PID alone this period by
-    /// design, an error when the model failed (PID alone, counted).
-    fn feed_forward(&mut self, request: &FeedForwardRequest) -> Result<Option<Vec<f64>>, String>;
-}
-
-/// No feed-forward: the baseline PID.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PidOnly;
-
-impl FeedForward for PidOnly {
-    fn window(&self) -> (usize, usize) {
-        (0, 0)
-    }
-
-    fn feed_forward(&mut self, _: &FeedForwardRequest) -> Result<Option<Vec<f64>>, String> {
-        Ok(None)
-    }
-}
-
-/// [`run_scenario_observed`] with `feed_forward` added to the PID's desired pressure
-/// differences: computed torque (5.12), DNN computed torque (5.13) or VCT. A feed-forward
-/// output that is missing, of the wrong length or not finite falls back to PID alone for that
-/// period and is counted in [`Trace::feed_forward_fallbacks`].
+/// [`run_scenario_observed`] with an inverse model's pressure differences added to the PID's
+/// desired ones: computed torque (5.12), DNN computed torque (5.13) or VCT. A model that
+/// fails, or answers with the wrong length or a non-finite value, leaves PID alone for that
+/// period, counted in [`Trace::feed_forward_fallbacks`].
 pub fn run_scenario_with<E: From<SimError>>(
     arm: &mut PneumaticArm,
     scenario: &Scenario,
     object: Option<Rod>,
     seed: u64,
-    feed_forward: &mut dyn FeedForward,
+    feed_forward: &mut dyn InverseModel,
     mut progress: impl FnMut(f64),
     mut on_step: impl FnMut(&Step) -> Result<(), E>,
 ) -> Result<Trace, E> {
@@ -383,7 +348,7 @@ pub fn run_scenario_with<E: From<SimError>>(
                 window[j * width + k] = v;
             }
         }
-        let ff = match feed_forward.feed_forward(&FeedForwardRequest {
+        let ff = match feed_forward.pressure_differences(&ModelRequest {
             time_secs: t,
             desired_window_volts: &window,
             holding: arm.held().is_some(),

@@ -430,14 +430,14 @@ struct Faulty {
     calls: usize,
 }
 
-impl perceive::sim::scenario::FeedForward for Faulty {
+impl perceive::control::InverseModel for Faulty {
     fn window(&self) -> (usize, usize) {
         (2, 2)
     }
 
-    fn feed_forward(
+    fn pressure_differences(
         &mut self,
-        request: &perceive::sim::scenario::FeedForwardRequest,
+        request: &perceive::control::ModelRequest,
     ) -> Result<Option<Vec<f64>>, String> {
         self.calls += 1;
         assert_eq!(request.desired_window_volts.len(), 9 * 5);
@@ -454,14 +454,14 @@ struct ElbowLift {
     elbow: usize,
 }
 
-impl perceive::sim::scenario::FeedForward for ElbowLift {
+impl perceive::control::InverseModel for ElbowLift {
     fn window(&self) -> (usize, usize) {
         (0, 0)
     }
 
-    fn feed_forward(
+    fn pressure_differences(
         &mut self,
-        request: &perceive::sim::scenario::FeedForwardRequest,
+        request: &perceive::control::ModelRequest,
     ) -> Result<Option<Vec<f64>>, String> {
         let mut ff = vec![0.0; 9];
         if request.holding {
@@ -473,9 +473,10 @@ impl perceive::sim::scenario::FeedForward for ElbowLift {
 
 #[test]
 fn feed_forward_failures_fall_back_to_pid_and_are_counted() {
-    use perceive::sim::scenario::{run_scenario_with, PidOnly};
+    use perceive::control::PidOnly;
+    use perceive::sim::scenario::run_scenario_with;
     let s = scenario("mounoud_bower");
-    let run = |ff: &mut dyn perceive::sim::scenario::FeedForward| {
+    let run = |ff: &mut dyn perceive::control::InverseModel| {
         let mut arm = PneumaticArm::new(arm_config(), 3).unwrap();
         run_scenario_with(
             &mut arm,

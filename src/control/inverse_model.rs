@@ -1,0 +1,41 @@
+//! The inverse-model interface of computed-torque control (seed 5.2.2): each control period a
+//! model is shown the desired trajectory's window and answers with the pressure differences
+//! to feed forward. `sim::scenario::run_scenario_with` runs the cascaded PID with one;
+//! `perceive-eval` implements it with candle (DNN computed torque, VDNN).
+
+/// What a feed-forward model is given each control period (seed 5.13).
+#[derive(Debug)]
+pub struct ModelRequest<'a> {
+    /// Time (s).
+    pub time_secs: f64,
+    /// Desired potentiometer readings (V) over the model's window, joint-major: per joint
+    /// `before + after + 1` samples one control period apart, centred on now.
+    pub desired_window_volts: &'a [f64],
+    /// Whether the hand holds the rod (the grasp signal).
+    pub holding: bool,
+}
+
+/// An inverse model at control time, the feed-forward of computed torque: the desired
+/// pressure differences `p_j` of (5.13) (or `d^c` of (5.12)) the cascaded PID adds to its own.
+/// The core runs controllers against this trait; `perceive-eval` implements it with candle.
+pub trait InverseModel {
+    /// Samples of the desired trajectory it needs before and after now.
+    fn window(&self) -> (usize, usize);
+    /// Desired pressure differences (V) per joint; `Ok(None)` for PID alone this period by
+    /// design, an error when the model failed (PID alone, counted).
+    fn pressure_differences(&mut self, request: &ModelRequest) -> Result<Option<Vec<f64>>, String>;
+}
+
+/// No feed-forward: the baseline PID.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PidOnly;
+
+impl InverseModel for PidOnly {
+    fn window(&self) -> (usize, usize) {
+        (0, 0)
+    }
+
+    fn pressure_differences(&mut self, _: &ModelRequest) -> Result<Option<Vec<f64>>, String> {
+        Ok(None)
+    }
+}
