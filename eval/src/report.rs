@@ -154,6 +154,9 @@ pub fn write(dir: &Path, report: &SuiteReport) -> anyhow::Result<()> {
             let _ = writeln!(md, "- {} {}", if f.holds { "✓" } else { "✗" }, f.claim);
             all.push(f);
         }
+        if e.target_volts.is_none() && !e.joints.is_empty() {
+            md.push_str(&joint_error_table(e));
+        }
         if e.target_volts.is_some() {
             let name = format!("elbow_{}_{}.svg", i + 1, e.object);
             let svg = plot_around_grasp(e)?;
@@ -174,6 +177,31 @@ pub fn write(dir: &Path, report: &SuiteReport) -> anyhow::Result<()> {
         &serde_json::to_vec_pretty(report)?,
     )?;
     Ok(())
+}
+
+/// Per joint, each controller's mean squared tracking error over its trials (V²).
+fn joint_error_table(e: &ExperimentResult) -> String {
+    let mut md = String::from("\nMean squared tracking error per joint after the first second (V², no delay):\n\n| joint |");
+    for c in &e.controllers {
+        let _ = write!(md, " {} |", c.controller.label());
+    }
+    md.push_str("\n|---|");
+    md.push_str(&"---|".repeat(e.controllers.len()));
+    md.push('\n');
+    for (j, name) in e.joints.iter().enumerate() {
+        let _ = write!(md, "| {name} |");
+        for c in &e.controllers {
+            let v: Vec<f64> = c
+                .trials
+                .iter()
+                .filter_map(|t| t.joint_errors.get(j).copied())
+                .collect();
+            let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+            let _ = write!(md, " {mean:.5} |");
+        }
+        md.push('\n');
+    }
+    md
 }
 
 fn mean_sd_rows(rows: &[&Vec<f64>]) -> Vec<(f64, f64)> {

@@ -183,6 +183,8 @@ pub struct Trial {
     pub fallbacks: usize,
     /// The measured joint's readings from 1 s before to 2 s after the grasp (V), one per period.
     pub around_grasp: Vec<f64>,
+    /// Per joint, the mean squared tracking error (V²) after the first second, no delay.
+    pub joint_errors: Vec<f64>,
 }
 
 /// A controller's trials summarised.
@@ -221,6 +223,8 @@ pub struct ExperimentResult {
     pub learned_vs_pid: Option<TTest>,
     /// The gate's weights over its experts for these features (VDNN).
     pub gate_weights: Option<Vec<f64>>,
+    /// Joint names, in the order of each trial's `joint_errors`.
+    pub joints: Vec<String>,
 }
 
 /// Errors of a suite run.
@@ -313,10 +317,15 @@ pub fn recorded_features(path: &Path) -> SuiteResult<Vec<f64>> {
     })
 }
 
-fn joint_index(config: &ArmConfig, name: &str) -> SuiteResult<usize> {
+/// The arm's joint names, in the order of a trace's columns.
+fn joint_names(config: &ArmConfig) -> SuiteResult<Vec<String>> {
     use perceive::sim::Robot;
-    let arm = PneumaticArm::new(config.clone(), 0)?;
-    arm.joint_names()
+    Ok(PneumaticArm::new(config.clone(), 0)?.joint_names().to_vec())
+}
+
+/// The column of joint `name` in a trace.
+fn joint_index(config: &ArmConfig, name: &str) -> SuiteResult<usize> {
+    joint_names(config)?
         .iter()
         .position(|j| j == name)
         .ok_or_else(|| anyhow::anyhow!("the arm has no joint {name:?}"))
@@ -396,6 +405,13 @@ fn run_trials(
                 grasp_secs: trace.grasp_time_secs,
                 fallbacks: trace.feed_forward_fallbacks,
                 around_grasp: around_grasp(&trace, joint),
+                joint_errors: (0..trace.joints.len())
+                    .map(|j| {
+                        trace
+                            .tracking_error_of(&[j], 100, 0.0, 0)
+                            .map_or(f64::NAN, |(e, _)| e)
+                    })
+                    .collect(),
             })
         })
         .collect()
@@ -503,6 +519,7 @@ pub fn run_grasp(
         learned_vs_pid: learned_vs_pid(&controllers),
         controllers,
         gate_weights: Some(weights),
+        joints: joint_names(config)?,
     })
 }
 
@@ -566,5 +583,6 @@ pub fn run_tracking(
         learned_vs_pid: learned_vs_pid(&controllers),
         controllers,
         gate_weights: None,
+        joints: joint_names(config)?,
     })
 }
