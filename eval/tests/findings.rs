@@ -1,7 +1,7 @@
 //! The seed's findings on a reduced count (seed 5.4): experts of rods 1 and 3 trained on short
-//! simulated recordings, a gate over them, then the Mounoud & Bower trial: VDNN holds rod 3
-//! nearer the 1.4 V target than PID does, and lifts the decoy (rod 3's look, a quarter of its
-//! mass) higher than PID does.
+//! simulated recordings, a gate over them, then the Mounoud & Bower trial: VDNN holds rod 3 and
+//! the novel rod 4 nearer the 1.4 V target than PID does, and lifts the decoy (rod 3's look, a
+//! quarter of its mass) higher than PID does, which sags.
 
 use perceive::sim::ArmConfig;
 use perceive_eval::suite::{run_grasp, GraspExperiment, Suite};
@@ -35,7 +35,7 @@ robot = "ROBOT"
 }
 
 #[test]
-fn vdnn_anticipates_rod_3_and_over_lifts_the_decoy() {
+fn vdnn_anticipates_rods_3_and_4_and_over_lifts_the_decoy() {
     let dir = tempfile::tempdir().expect("temp dir");
     let config = config();
     let mut experts = Vec::new();
@@ -99,6 +99,13 @@ fn vdnn_anticipates_rod_3_and_over_lifts_the_decoy() {
     assert!(
         (vdnn - 1.4).abs() < (pid - 1.4).abs(),
         "rod 3: VDNN δ {vdnn} vs PID δ {pid}"
+    );
+    // Rod 4 was never seen: the gate's features extrapolate from rods 1 and 3.
+    let four = run_grasp(&suite, &arm, &grasp("4"), &|_| {}).expect("rod 4");
+    let (pid, vdnn) = (delta(&four, 0), delta(&four, 1));
+    assert!(
+        (vdnn - 1.4).abs() < (pid - 1.4).abs(),
+        "rod 4: VDNN δ {vdnn} vs PID δ {pid}"
     );
     let decoy = run_grasp(&suite, &arm, &grasp("decoy"), &|_| {}).expect("decoy");
     let (pid, vdnn) = (delta(&decoy, 0), delta(&decoy, 1));
