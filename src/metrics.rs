@@ -2,6 +2,21 @@
 //! seed's figure for the inverse models, 5.2.2) and the normalised mean squared error
 //! `nMSE = MSE / Var(target)` (1 for predicting the mean).
 
+/// Mean and sample standard deviation (n − 1; 0 for one value) of `values`; `None` when empty.
+pub fn mean_sd(values: &[f64]) -> Option<(f64, f64)> {
+    if values.is_empty() {
+        return None;
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let sd = if values.len() > 1 {
+        (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    Some((mean, sd))
+}
+
 /// Per-column and overall metrics of row-major `predicted` against `target` (rows × columns).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct FitMetrics {

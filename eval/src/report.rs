@@ -209,14 +209,7 @@ fn mean_sd_rows(rows: &[&Vec<f64>]) -> Vec<(f64, f64)> {
     (0..len)
         .map(|i| {
             let v: Vec<f64> = rows.iter().map(|r| r[i]).collect();
-            let n = v.len() as f64;
-            let m = v.iter().sum::<f64>() / n;
-            let sd = if v.len() > 1 {
-                (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-            } else {
-                0.0
-            };
-            (m, sd)
+            perceive::metrics::mean_sd(&v).unwrap_or((0.0, 0.0))
         })
         .collect()
 }

@@ -21,13 +21,11 @@ impl Sample {
         if values.len() < 2 || values.iter().any(|v| !v.is_finite()) {
             return None;
         }
-        let n = values.len() as f64;
-        let mean = values.iter().sum::<f64>() / n;
-        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        let (mean, sd) = perceive::metrics::mean_sd(values)?;
         Some(Self {
             n: values.len(),
             mean,
-            sd: var.sqrt(),
+            sd,
         })
     }
 }

@@ -298,23 +298,17 @@ pub fn measure_features(
 /// The camera's measurement of the rod a recording holds (its `/object` message with
 /// `measured` set): length and radius (m).
 pub fn recorded_features(path: &Path) -> SuiteResult<Vec<f64>> {
-    let mut found = None;
-    perceive::dataset::reader::visit_messages(path, |m| {
-        if m.topic == perceive::dataset::topics::OBJECT {
-            let o = perceive::dataset::messages::ObjectInfo::decode(&m.data)?;
-            if o.measured && found.is_none() {
-                found = Some(vec![o.length_m, o.radius_m]);
-            }
-        }
-        Ok(())
-    })
-    .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
-    found.ok_or_else(|| {
-        anyhow::anyhow!(
-            "{} has no camera measurement of its rod (an /object message with measured set)",
-            path.display()
-        )
-    })
+    perceive::dataset::reader::read_objects(path)
+        .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?
+        .into_iter()
+        .find(|(_, o)| o.measured)
+        .map(|(_, o)| vec![o.length_m, o.radius_m])
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "{} has no camera measurement of its rod (an /object message with measured set)",
+                path.display()
+            )
+        })
 }
 
 /// The arm's joint names, in the order of a trace's columns.
@@ -323,9 +317,9 @@ fn joint_names(config: &ArmConfig) -> SuiteResult<Vec<String>> {
     Ok(PneumaticArm::new(config.clone(), 0)?.joint_names().to_vec())
 }
 
-/// The column of joint `name` in a trace.
-fn joint_index(config: &ArmConfig, name: &str) -> SuiteResult<usize> {
-    joint_names(config)?
+/// The column of joint `name` among a trace's `names`.
+fn joint_index(names: &[String], name: &str) -> SuiteResult<usize> {
+    names
         .iter()
         .position(|j| j == name)
         .ok_or_else(|| anyhow::anyhow!("the arm has no joint {name:?}"))
@@ -462,7 +456,8 @@ pub fn run_grasp(
             measure_features(config, &scenario, &object, suite.camera_frames, suite.seed)?.0
         }
     };
-    let joint = joint_index(config, &g.joint)?;
+    let names = joint_names(config)?;
+    let joint = joint_index(&names, &g.joint)?;
     let window = g.window_secs;
     let measure = move |trace: &Trace| trace.delta_after_grasp(joint, window).map(|d| (d, None));
     let pid = || -> SuiteResult<Box<dyn InverseModel>> { Ok(Box::new(PidOnly)) };
@@ -519,7 +514,7 @@ pub fn run_grasp(
         learned_vs_pid: learned_vs_pid(&controllers),
         controllers,
         gate_weights: Some(weights),
-        joints: joint_names(config)?,
+        joints: names,
     })
 }
 
@@ -536,14 +531,15 @@ pub fn run_tracking(
     let (alpha, max_delay) = (t.alpha, t.max_delay);
     // The arm's joints: the hand, closed on the rod, cannot reach its target and would only
     // add the same constant error to both controllers.
-    let hand = joint_index(config, &config.hand_joint)?;
-    let joints: Vec<usize> = (0..config.joint.len()).filter(|&j| j != hand).collect();
+    let names = joint_names(config)?;
+    let hand = joint_index(&names, &config.hand_joint)?;
+    let joints: Vec<usize> = (0..names.len()).filter(|&j| j != hand).collect();
     let measure = move |trace: &Trace| {
         trace
             .tracking_error_of(&joints, skip, alpha, max_delay)
             .map(|(rho, s)| (rho, Some(s)))
     };
-    let elbow = joint_index(config, "elbow_flexion")?;
+    let elbow = joint_index(&names, "elbow_flexion")?;
     let pid = || -> SuiteResult<Box<dyn InverseModel>> { Ok(Box::new(PidOnly)) };
     let dnn = || -> SuiteResult<Box<dyn InverseModel>> {
         Ok(Box::new(DnnComputedTorque::new(CandleExpert::load(
@@ -583,6 +579,6 @@ pub fn run_tracking(
         learned_vs_pid: learned_vs_pid(&controllers),
         controllers,
         gate_weights: None,
-        joints: joint_names(config)?,
+        joints: names,
     })
 }

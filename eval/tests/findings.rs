@@ -10,7 +10,7 @@ use perceive_train::fit::Session;
 
 #[path = "../../train/tests/support/record.rs"]
 mod support;
-use support::{record, repo};
+use support::{experts_of, repo};
 
 fn config() -> RunConfig {
     let mut c: RunConfig = toml::from_str(
@@ -38,23 +38,7 @@ robot = "ROBOT"
 fn vdnn_anticipates_rods_3_and_4_and_over_lifts_the_decoy() {
     let dir = tempfile::tempdir().expect("temp dir");
     let config = config();
-    let mut experts = Vec::new();
-    let mut datasets = Vec::new();
-    for (k, rod) in ["1", "3"].iter().enumerate() {
-        let data = dir.path().join(format!("obj{rod}.mcap"));
-        record(&data, rod, 90.0, k as u64 + 1);
-        let out = dir.path().join(format!("expert{rod}"));
-        perceive_train::expert::train_expert(
-            &config,
-            std::slice::from_ref(&data),
-            &out,
-            Session::default(),
-            false,
-        )
-        .expect("expert");
-        experts.push(out);
-        datasets.push(data);
-    }
+    let (experts, datasets) = experts_of(dir.path(), &["1", "3"], 90.0, &config);
     let mut gate_config = config.clone();
     gate_config.training.learning_rate = 1e-2;
     let gate = dir.path().join("gate");

@@ -191,17 +191,11 @@ pub fn run(args: MeasureRodArgs) -> Result<()> {
 /// Every camera frame of a recording, measured; the truth is the presented rod named on its
 /// `/object` topic, when there is one.
 fn recorded(path: &Path, args: &MeasureRodArgs, settings: &MeasureSettings) -> Result<Measured> {
-    let mut truth = None;
-    perceive::dataset::reader::visit_messages(path, |m| {
-        if m.topic == perceive::dataset::topics::OBJECT {
-            let info = perceive::dataset::messages::ObjectInfo::decode(&m.data)?;
-            if !info.measured && truth.is_none() {
-                truth = rod(&info.label);
-            }
-        }
-        Ok(())
-    })
-    .with_context(|| format!("reading {}", path.display()))?;
+    let truth = perceive::dataset::reader::read_objects(path)
+        .with_context(|| format!("reading {}", path.display()))?
+        .into_iter()
+        .find(|(_, o)| !o.measured)
+        .and_then(|(_, o)| rod(&o.label));
     let mut frames = Vec::new();
     let mut first = None;
     let mut elapsed = Vec::new();

@@ -140,11 +140,11 @@ const MAX_RECORD_BYTES: usize = 1 << 30;
 /// Calls `visit` with each message of an MCAP stream `source` (a file or bytes), in file order,
 /// with chunk CRCs checked; `visit` gets the 1-based message number. Memory stays bounded by
 /// one chunk. A cut file is reported as unfinished, with how many messages came before the cut.
-fn for_each_message(
+fn for_each_message<E: From<DatasetError>>(
     path: &Path,
     source: impl std::io::Read,
-    mut visit: impl FnMut(usize, &mcap::Message) -> Result<(), DatasetError>,
-) -> Result<(), DatasetError> {
+    mut visit: impl FnMut(usize, &mcap::Message) -> Result<(), E>,
+) -> Result<(), E> {
     let mcap_err = |read: usize, e: mcap::McapError| {
         DatasetError::Mcap {
         path: path.display().to_string(),
@@ -376,12 +376,12 @@ pub fn read_messages(path: &Path) -> Result<Vec<RawMessage>, DatasetError> {
 }
 
 /// Streams every message of an MCAP file in file order to `visit`, with chunk CRCs checked;
-/// an error from `visit` stops the stream.
-pub fn visit_messages(
+/// an error from `visit` stops the stream and is returned as it is.
+pub fn visit_messages<E: From<DatasetError>>(
     path: &Path,
-    mut visit: impl FnMut(RawMessage) -> Result<(), DatasetError>,
-) -> Result<(), DatasetError> {
-    for_each_message(path, open_file(path)?, |_, m| {
+    mut visit: impl FnMut(RawMessage) -> Result<(), E>,
+) -> Result<(), E> {
+    for_each_message(path, open_file(path)?, |_, m: &mcap::Message| {
         visit(RawMessage {
             topic: m.channel.topic.clone(),
             sequence: m.sequence,
@@ -390,4 +390,19 @@ pub fn visit_messages(
             data: m.data.to_vec(),
         })
     })
+}
+
+/// The `/object` messages of a recording with their log times, streamed (nothing else is
+/// decoded): the rod as presented and, where the camera measured it, as measured.
+pub fn read_objects(path: &Path) -> Result<Vec<(u64, ObjectInfo)>, DatasetError> {
+    let mut objects = Vec::new();
+    visit_messages(path, |m| {
+        if m.topic == topics::OBJECT {
+            let o = ObjectInfo::decode(&m.data)
+                .map_err(|e| e.at(path, &m.topic, m.sequence as usize))?;
+            objects.push((m.log_time, o));
+        }
+        Ok::<(), DatasetError>(())
+    })?;
+    Ok(objects)
 }

@@ -343,8 +343,13 @@ pub fn run_scenario_with<E: From<SimError>>(
         let q_desired = volts(desired(t));
         let width = before + after + 1;
         for k in 0..width {
-            let at = (t + (k as f64 - before as f64) * period).max(0.0);
-            for (j, v) in volts(desired(at)).into_iter().enumerate() {
+            // The centre sample is now's desired reading; PID alone needs no other.
+            let sample = if k == before {
+                q_desired.clone()
+            } else {
+                volts(desired((t + (k as f64 - before as f64) * period).max(0.0)))
+            };
+            for (j, v) in sample.into_iter().enumerate() {
                 window[j * width + k] = v;
             }
         }
@@ -432,24 +437,28 @@ impl Trace {
     /// Largest fall of joint `j`'s reading below its target in the `window_secs` after the
     /// grasp (V); `None` without a grasp.
     pub fn drop_after_grasp(&self, j: usize, window_secs: f64) -> Option<f64> {
-        let t0 = self.grasp_time_secs?;
-        self.time_secs
-            .iter()
-            .enumerate()
-            .filter(|(_, &t)| t >= t0 && t <= t0 + window_secs)
-            .map(|(i, _)| self.q_desired_volts[i][j] - self.q_volts[i][j])
+        self.rows_after_grasp(window_secs)?
+            .map(|i| self.q_desired_volts[i][j] - self.q_volts[i][j])
             .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+    }
+
+    /// The rows of the `window_secs` after the grasp, if there was one.
+    fn rows_after_grasp(&self, window_secs: f64) -> Option<impl Iterator<Item = usize> + '_> {
+        let t0 = self.grasp_time_secs?;
+        Some(
+            self.time_secs
+                .iter()
+                .enumerate()
+                .filter(move |(_, &t)| t >= t0 && t <= t0 + window_secs)
+                .map(|(i, _)| i),
+        )
     }
 
     /// δ of (5.15) for joint `j`: the reading q_t with the largest |q^d − q_t| over the
     /// `window_secs` after the grasp (the seed's dependent measure, with 0.5 s).
     pub fn delta_after_grasp(&self, j: usize, window_secs: f64) -> Option<f64> {
-        let t0 = self.grasp_time_secs?;
-        self.time_secs
-            .iter()
-            .enumerate()
-            .filter(|(_, &t)| t >= t0 && t <= t0 + window_secs)
-            .map(|(i, _)| {
+        self.rows_after_grasp(window_secs)?
+            .map(|i| {
                 let q = self.q_volts[i][j];
                 ((self.q_desired_volts[i][j] - q).abs(), q)
             })

@@ -374,10 +374,16 @@ pub fn fit_cylinder(
     settings: &CylinderSettings,
 ) -> Result<Option<CylinderFit>, VisionError> {
     let params = settings.sac.raw()?;
-    let (all, _) = finite_points(points);
-    let all: Vec<[f32; 3]> = all.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let sampled = voxel_subsample(&all, settings.voxel_m);
-    let (xyz, _) = finite_points(&sampled);
+    let all: Vec<[f32; 3]> = points
+        .iter()
+        .filter(|p| p.iter().all(|c| c.is_finite()))
+        .copied()
+        .collect();
+    // Voxel centroids of finite points are finite: PCL gets them as they are.
+    let xyz: Vec<f32> = voxel_subsample(&all, settings.voxel_m)
+        .into_iter()
+        .flatten()
+        .collect();
     let n = xyz.len() / 3;
     if !settings.sac.enough(n) {
         return Ok(None);

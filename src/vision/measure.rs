@@ -298,17 +298,7 @@ pub struct MeanSd {
 impl MeanSd {
     /// Of `values` (not empty).
     pub fn of(values: &[f64]) -> Option<Self> {
-        if values.is_empty() {
-            return None;
-        }
-        let n = values.len() as f64;
-        let mean = values.iter().sum::<f64>() / n;
-        let sd = if values.len() > 1 {
-            (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-        } else {
-            0.0
-        };
-        Some(Self { mean, sd })
+        crate::metrics::mean_sd(values).map(|(mean, sd)| Self { mean, sd })
     }
 }
 

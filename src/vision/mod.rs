@@ -68,6 +68,9 @@ pub enum VisionError {
     /// PCL reported an error.
     #[error("PCL: {0}")]
     Pcl(String),
+    /// A recording could not be read.
+    #[error(transparent)]
+    Dataset(#[from] crate::dataset::DatasetError),
     /// The simulation failed.
     #[error(transparent)]
     Sim(#[from] crate::sim::SimError),

@@ -122,60 +122,48 @@ pub fn for_each_recorded_frame(
 ) -> Result<usize, VisionError> {
     let mut pending: BTreeMap<u64, Pending> = BTreeMap::new();
     let mut frames = 0;
-    let mut failure: Option<VisionError> = None;
     let decode = |e: DatasetError| VisionError::Format {
         path: path.to_path_buf(),
         reason: e.to_string(),
     };
-    let result = visit_messages(path, |m| {
-        let step = (|| -> Result<(), VisionError> {
-            let stamp = match m.topic.as_str() {
-                topics::CAMERA_COLOR => {
-                    let image = Image::decode(&m.data).map_err(decode)?;
-                    let t = image.stamp_ns;
-                    pending.entry(t).or_default().color = Some(color_of(path, image)?);
-                    t
-                }
-                topics::CAMERA_DEPTH => {
-                    let image = Image::decode(&m.data).map_err(decode)?;
-                    let t = image.stamp_ns;
-                    pending.entry(t).or_default().depth = Some(depth_of(path, image)?);
-                    t
-                }
-                topics::CAMERA_INFO => {
-                    let info = CameraInfo::decode(&m.data).map_err(decode)?;
-                    let t = info.stamp_ns;
-                    pending.entry(t).or_default().info = Some(intrinsics_of(path, &info)?);
-                    t
-                }
-                _ => return Ok(()),
-            };
-            let complete = pending
-                .get(&stamp)
-                .is_some_and(|p| p.color.is_some() && p.depth.is_some() && p.info.is_some());
-            if complete {
-                if let Some(Pending {
-                    color: Some(color),
-                    depth: Some(depth),
-                    info: Some(info),
-                }) = pending.remove(&stamp)
-                {
-                    let frame = RgbdFrame::new(color, depth)?;
-                    on_frame(stamp, frame, info)?;
-                    frames += 1;
-                }
+    visit_messages(path, |m| -> Result<(), VisionError> {
+        let stamp = match m.topic.as_str() {
+            topics::CAMERA_COLOR => {
+                let image = Image::decode(&m.data).map_err(decode)?;
+                let t = image.stamp_ns;
+                pending.entry(t).or_default().color = Some(color_of(path, image)?);
+                t
             }
-            Ok(())
-        })();
-        step.map_err(|e| {
-            let message = e.to_string();
-            failure = Some(e);
-            DatasetError::Decode { what: message }
-        })
-    });
-    if let Some(e) = failure {
-        return Err(e);
-    }
-    result.map_err(decode)?;
+            topics::CAMERA_DEPTH => {
+                let image = Image::decode(&m.data).map_err(decode)?;
+                let t = image.stamp_ns;
+                pending.entry(t).or_default().depth = Some(depth_of(path, image)?);
+                t
+            }
+            topics::CAMERA_INFO => {
+                let info = CameraInfo::decode(&m.data).map_err(decode)?;
+                let t = info.stamp_ns;
+                pending.entry(t).or_default().info = Some(intrinsics_of(path, &info)?);
+                t
+            }
+            _ => return Ok(()),
+        };
+        let complete = pending
+            .get(&stamp)
+            .is_some_and(|p| p.color.is_some() && p.depth.is_some() && p.info.is_some());
+        if !complete {
+            return Ok(());
+        }
+        if let Some(Pending {
+            color: Some(color),
+            depth: Some(depth),
+            info: Some(info),
+        }) = pending.remove(&stamp)
+        {
+            on_frame(stamp, RgbdFrame::new(color, depth)?, info)?;
+            frames += 1;
+        }
+        Ok(())
+    })?;
     Ok(frames)
 }

@@ -12,7 +12,7 @@ use perceive_train::fit::Session;
 
 #[path = "support/record.rs"]
 mod support;
-use support::{record, repo};
+use support::{experts_of, record, repo};
 
 fn small_config() -> RunConfig {
     let mut c: RunConfig = toml::from_str(
@@ -142,23 +142,7 @@ fn expert_runs_are_reproducible_and_resumable() {
 fn gate_picks_the_expert_of_the_held_rod() {
     let dir = tempfile::tempdir().unwrap();
     let config = small_config();
-    let mut experts = Vec::new();
-    let mut datasets = Vec::new();
-    for (k, rod) in ["1", "3"].iter().enumerate() {
-        let data = dir.path().join(format!("obj{rod}.mcap"));
-        record(&data, rod, 40.0, k as u64 + 1);
-        let out = dir.path().join(format!("expert{rod}"));
-        perceive_train::expert::train_expert(
-            &config,
-            std::slice::from_ref(&data),
-            &out,
-            Session::default(),
-            false,
-        )
-        .unwrap();
-        experts.push(out);
-        datasets.push(data);
-    }
+    let (experts, datasets) = experts_of(dir.path(), &["1", "3"], 40.0, &config);
     let mut gate_config = config.clone();
     gate_config.training.epochs = 6;
     gate_config.training.learning_rate = 1e-2;

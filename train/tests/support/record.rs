@@ -31,3 +31,31 @@ pub fn record(path: &Path, object: &str, seconds: f64, seed: u64) {
     .expect("record");
     writer.finish().expect("finish");
 }
+
+/// Records `seconds` with each of `rods` in `dir` and trains one expert per recording with
+/// `config`: (expert directories, recordings), in the order of `rods`.
+pub fn experts_of(
+    dir: &Path,
+    rods: &[&str],
+    seconds: f64,
+    config: &perceive_train::config::RunConfig,
+) -> (Vec<PathBuf>, Vec<PathBuf>) {
+    let mut experts = Vec::new();
+    let mut datasets = Vec::new();
+    for (k, rod) in rods.iter().enumerate() {
+        let data = dir.join(format!("obj{rod}.mcap"));
+        record(&data, rod, seconds, k as u64 + 1);
+        let out = dir.join(format!("expert{rod}"));
+        perceive_train::expert::train_expert(
+            config,
+            std::slice::from_ref(&data),
+            &out,
+            perceive_train::fit::Session::default(),
+            false,
+        )
+        .expect("expert");
+        experts.push(out);
+        datasets.push(data);
+    }
+    (experts, datasets)
+}
