@@ -9,6 +9,7 @@ VENV := $(TARGET_DIR)/venv
 PY_PIN := $(VENV)/pin/bin/python
 PY_CLIENTS := $(VENV)/clients/bin/python
 PY_TORCH := $(VENV)/torch/bin/python
+PY_CV := $(VENV)/cv/bin/python
 # Debian packages the build needs (OpenCV 4.6 with contrib, PCL 1.13, libclang for the
 # opencv crate's binding generator); installed when missing.
 APT_PACKAGES := pkg-config g++ clang libclang-dev libopencv-dev libpcl-dev libeigen3-dev
@@ -80,6 +81,11 @@ demo: deps
 	$(TARGET_DIR)/release/perceive-train gating --config train/configs/gating_linear.toml --expert checkpoints/expert_obj1 checkpoints/expert_obj2 checkpoints/expert_obj3 --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/gating_linear
 	$(TARGET_DIR)/release/perceive-train evaluate --checkpoint checkpoints/expert_obj3 checkpoints/gating checkpoints/gating_linear checkpoints/expert_with_features --dataset datasets/free_holding_obj3.mcap datasets/free_holding_obj4.mcap datasets/free_holding_objdecoy.mcap --out reports/training/held_out
 	$(TARGET_DIR)/release/perceive-eval run --suite eval/suites/mounoud_bower.toml -o eval/reports/mounoud_bower
+	$(TARGET_DIR)/release/perceive saliency fit-sun --images tests/fixtures/saliency-mit1003/stimuli -o checkpoints/sun_mit1003/sun.json
+	$(TARGET_DIR)/release/perceive saliency map tests/fixtures/saliency-nus-scene/stimuli/001.jpg --model emi --heat -o reports/saliency/emi_001.png
+	$(TARGET_DIR)/release/perceive saliency eval --dataset tests/fixtures/saliency-nus-scene --sun checkpoints/sun_mit1003/sun.json -o reports/saliency/nus_scene
+	$(TARGET_DIR)/release/perceive saliency eval --dataset tests/fixtures/saliency-mit1003 --sun checkpoints/sun_mit1003/sun.json -o reports/saliency/mit1003
+	$(TARGET_DIR)/release/perceive saliency movie --images tests/fixtures/saliency-nus-scene/stimuli --sun checkpoints/sun_mit1003/sun.json -o reports/saliency/movies
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):
@@ -90,12 +96,18 @@ golden: $(PY_PIN)
 	$(PY_PIN) tests/fixtures/pinocchio/generate.py > tests/fixtures/pinocchio/human_arm_7dof.json.tmp
 	mv tests/fixtures/pinocchio/human_arm_7dof.json.tmp tests/fixtures/pinocchio/human_arm_7dof.json
 
-peers: deps deps-bench $(PY_PIN) $(PY_TORCH)
+peers: deps deps-bench $(PY_PIN) $(PY_TORCH) $(PY_CV)
 	bash benches/peers/run_peers.sh $(PY_PIN) $(TARGET_DIR)/peers
 	$(CARGO) build --release -p perceive
 	bash benches/peers/run_vision_peer.sh $(TARGET_DIR)/release/perceive $(TARGET_DIR)/peers
 	$(PY_TORCH) benches/peers/torch_mlp.py --threads 1 --variants branched_bmm,plain_mlp > $(TARGET_DIR)/peers/torch_mlp.json.tmp
 	mv $(TARGET_DIR)/peers/torch_mlp.json.tmp $(TARGET_DIR)/peers/torch_mlp.json
+	$(PY_CV) benches/peers/opencv_saliency.py --sizes 640x480 --threads 1 > $(TARGET_DIR)/peers/opencv_saliency.json.tmp
+	mv $(TARGET_DIR)/peers/opencv_saliency.json.tmp $(TARGET_DIR)/peers/opencv_saliency.json
+
+$(PY_CV):
+	python3 -m venv $(VENV)/cv
+	$(VENV)/cv/bin/pip install -q -r benches/peers/requirements-saliency.txt
 
 $(PY_TORCH):
 	python3 -m venv $(VENV)/torch
@@ -103,6 +115,7 @@ $(PY_TORCH):
 
 bench: deps peers
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset --bench vision
+	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench --bench saliency
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 

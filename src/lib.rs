@@ -8,6 +8,7 @@ pub mod dynamics;
 pub mod io;
 pub mod metrics;
 pub mod pneumatics;
+pub mod saliency;
 pub mod sim;
 #[cfg(feature = "vision")]
 pub mod vision;

@@ -27,6 +27,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::Record(args) => commands::record::run(args),
         cli::Command::MeasureRod(args) => commands::measure_rod::run(args),
         cli::Command::Tune(args) => commands::tune::run(args),
+        cli::Command::Saliency(args) => commands::saliency::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

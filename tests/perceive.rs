@@ -11,6 +11,7 @@ mod perceive {
     mod pinocchio_golden;
     mod pneumatics;
     mod rapier_mirror;
+    mod saliency;
     mod sim;
     mod urdf_errors;
     mod vision;

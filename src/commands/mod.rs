@@ -4,5 +4,7 @@ pub mod identify;
 pub mod inspect;
 pub mod measure_rod;
 pub mod record;
+pub mod saliency;
+pub mod saliency_movie;
 pub mod sim;
 pub mod tune;

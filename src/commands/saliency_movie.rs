@@ -1,0 +1,533 @@
+//! `perceive saliency movie`: Figures 2.3(b) and 2.4 of the seed. Movies slide a field of
+//! view over background images; a camera with time constant τ (2.26) blurs them; Itti (with
+//! flicker), SUN (with temporal features) and EMI (dynamic, 2.22-2.25, and static per frame)
+//! rate each movie by its mean salience.
+//!
+//! - Figure 2.3(b): the standard path at speeds α ∈ {1, 4/3, 2, 4, 10, 20} for τ ∈ {1, 2}.
+//! - Figure 2.4: policies Fixed, Moving and Saccade-like with a sharp camera (τ → 0) and a
+//!   blurring one.
+//!
+//! Writes `report.md` (tables and whether each model rises or falls with speed, and which
+//! policy it prefers), `results.json`, `fig_2_3b.svg` and `fig_2_4.svg`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use perceive::saliency::dataset::list_images;
+use perceive::saliency::dynamic::DynamicSettings;
+use perceive::saliency::itti::{Itti, IttiSettings, ItttNormalization};
+use perceive::saliency::movie::{
+    policy_trajectory, render, standard_path, MovieRaters, MovieRating, MovieSettings, Policy,
+};
+use perceive::saliency::sun::SunModel;
+use perceive::saliency::{RgbImage, StaticEmi};
+
+/// Arguments of `perceive saliency movie`.
+#[derive(Debug, Args)]
+pub struct MovieArgs {
+    /// Folder of background images (JPEG or PNG); the first `--count` in name order are used.
+    #[arg(long)]
+    pub images: PathBuf,
+    /// Backgrounds to use (the seed uses 20).
+    #[arg(long, default_value_t = 20)]
+    pub count: usize,
+    /// Longest side the backgrounds are scaled to.
+    #[arg(long, default_value_t = 320)]
+    pub max_side: usize,
+    /// SUN's spatial statistics (JSON from `perceive saliency fit-sun`); the temporal ones are
+    /// fitted on the standard-speed movies of these backgrounds.
+    #[arg(long)]
+    pub sun: PathBuf,
+    /// Speeds α of Figure 2.3(b), comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,1.3333,2,4,10,20")]
+    pub alpha: Vec<f64>,
+    /// Camera time constants τ of Figure 2.3(b), in frames.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub tau: Vec<f64>,
+    /// τ of Figure 2.4's sharp (high temporal resolution) camera.
+    #[arg(long, default_value_t = 0.0)]
+    pub tau_sharp: f64,
+    /// τ of Figure 2.4's blurring camera.
+    #[arg(long, default_value_t = 2.0)]
+    pub tau_blur: f64,
+    /// Movie and dynamic-EMI settings (TOML with `[movie]` = `MovieSettings` and `[dynamic]`
+    /// = `DynamicSettings`); defaults otherwise.
+    #[arg(long)]
+    pub settings: Option<PathBuf>,
+    /// Output directory.
+    #[arg(short, long)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Default, serde::Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+struct MovieToml {
+    movie: MovieSettings,
+    dynamic: DynamicSettings,
+}
+
+#[derive(Debug, Serialize)]
+struct SpeedPoint {
+    tau: f64,
+    alpha: f64,
+    /// Mean over backgrounds.
+    mean: MovieRating,
+    per_background: Vec<MovieRating>,
+}
+
+#[derive(Debug, Serialize)]
+struct PolicyPoint {
+    condition: &'static str,
+    tau: f64,
+    policy: Policy,
+    mean: MovieRating,
+    per_background: Vec<MovieRating>,
+}
+
+#[derive(Debug, Serialize)]
+struct MovieResults {
+    backgrounds: Vec<String>,
+    settings: MovieToml,
+    speed: Vec<SpeedPoint>,
+    policies: Vec<PolicyPoint>,
+}
+
+const MODELS: [&str; 5] = ["emi", "emi_gain", "emi_static", "itti", "sun"];
+
+fn value(r: &MovieRating, model: &str) -> f64 {
+    match model {
+        "emi" => r.emi,
+        "emi_gain" => r.emi_gain,
+        "emi_static" => r.emi_static,
+        "itti" => r.itti,
+        _ => r.sun,
+    }
+}
+
+fn mean_rating(v: &[MovieRating]) -> MovieRating {
+    let n = v.len().max(1) as f64;
+    let sum = |f: fn(&MovieRating) -> f64| v.iter().map(f).sum::<f64>() / n;
+    MovieRating {
+        emi: sum(|r| r.emi),
+        emi_gain: sum(|r| r.emi_gain),
+        emi_static: sum(|r| r.emi_static),
+        itti: sum(|r| r.itti),
+        sun: sum(|r| r.sun),
+    }
+}
+
+/// Runs `perceive saliency movie`.
+pub fn run(args: MovieArgs) -> Result<()> {
+    let config: MovieToml = match &args.settings {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            toml::from_str(&text).with_context(|| format!("{}: movie settings", p.display()))?
+        }
+        None => MovieToml::default(),
+    };
+    if args.alpha.is_empty() || args.alpha.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
+        bail!("--alpha: positive speeds, got {:?}", args.alpha);
+    }
+    if config.movie.frames < 2 {
+        bail!("movie settings: frames must be at least 2");
+    }
+    let mut paths = list_images(&args.images)?;
+    paths.truncate(args.count);
+    let backgrounds: Vec<RgbImage> = paths
+        .iter()
+        .map(|p| Ok(RgbImage::read(p)?.fit_within(args.max_side)))
+        .collect::<Result<_>>()?;
+    let movie = &config.movie;
+    for (bg, p) in backgrounds.iter().zip(&paths) {
+        if bg.width < movie.fov_width + 16 || bg.height < movie.fov_height + 16 {
+            bail!(
+                "{}: a {}×{} background is too small for a {}×{} field of view",
+                p.display(),
+                bg.width,
+                bg.height,
+                movie.fov_width,
+                movie.fov_height
+            );
+        }
+    }
+    // SUN's temporal statistics: the standard-speed movies (α = 1, τ = 1)
+    let mut sun = SunModel::read(&args.sun)?;
+    let training: Vec<Vec<RgbImage>> = backgrounds
+        .par_iter()
+        .map(|bg| {
+            let frames = render(bg, &standard_path(bg, movie, 1.0), movie, 1.0)?;
+            Ok(frames.into_iter().map(|f| f.image).collect())
+        })
+        .collect::<Result<_>>()?;
+    sun.fit_temporal(&training)?;
+    let emi = StaticEmi::new(config.dynamic.emi.clone())?;
+    let itti = Itti::new(IttiSettings {
+        normalization: ItttNormalization::Amplitude,
+        ..IttiSettings::default()
+    });
+    let raters = MovieRaters {
+        dynamic: config.dynamic.clone(),
+        emi: &emi,
+        itti: &itti,
+        sun: &sun,
+    };
+    let per_bg = args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len();
+    let bar = ProgressBar::new((per_bg * backgrounds.len()) as u64);
+    bar.set_style(
+        ProgressStyle::with_template("movies [{bar:40}] {pos}/{len} ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let rate = |bg: &RgbImage, trajectory, tau| -> Result<MovieRating> {
+        let frames = render(bg, &trajectory, movie, tau)?;
+        let r = raters.rate(&frames, bg.width, bg.height)?;
+        bar.inc(1);
+        Ok(r)
+    };
+    let conditions = [("sharp", args.tau_sharp), ("blur", args.tau_blur)];
+    // per background: the speed grid, then the policies
+    let ratings: Vec<(Vec<MovieRating>, Vec<MovieRating>)> = backgrounds
+        .par_iter()
+        .map(|bg| {
+            let mut speed = Vec::new();
+            for &tau in &args.tau {
+                for &alpha in &args.alpha {
+                    speed.push(rate(bg, standard_path(bg, movie, alpha), tau)?);
+                }
+            }
+            let mut policies = Vec::new();
+            for (_, tau) in conditions {
+                for policy in Policy::ALL {
+                    policies.push(rate(bg, policy_trajectory(policy, bg, movie), tau)?);
+                }
+            }
+            Ok((speed, policies))
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    let mut speed = Vec::new();
+    for (ti, &tau) in args.tau.iter().enumerate() {
+        for (ai, &alpha) in args.alpha.iter().enumerate() {
+            let k = ti * args.alpha.len() + ai;
+            let per: Vec<MovieRating> = ratings.iter().map(|r| r.0[k]).collect();
+            speed.push(SpeedPoint {
+                tau,
+                alpha,
+                mean: mean_rating(&per),
+                per_background: per,
+            });
+        }
+    }
+    let mut policies = Vec::new();
+    for (ci, (name, tau)) in conditions.iter().enumerate() {
+        for (pi, &policy) in Policy::ALL.iter().enumerate() {
+            let k = ci * Policy::ALL.len() + pi;
+            let per: Vec<MovieRating> = ratings.iter().map(|r| r.1[k]).collect();
+            policies.push(PolicyPoint {
+                condition: name,
+                tau: *tau,
+                policy,
+                mean: mean_rating(&per),
+                per_background: per,
+            });
+        }
+    }
+    let results = MovieResults {
+        backgrounds: paths.iter().map(|p| p.display().to_string()).collect(),
+        settings: config,
+        speed,
+        policies,
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    perceive::io::write_atomic(
+        &args.out.join("results.json"),
+        &serde_json::to_vec_pretty(&results)?,
+    )?;
+    plot_speed(&args.out.join("fig_2_3b.svg"), &results, &args.tau)?;
+    plot_policies(&args.out.join("fig_2_4.svg"), &results)?;
+    let md = report(&results, &args);
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    eprintln!("wrote {}", args.out.join("report.md").display());
+    Ok(())
+}
+
+/// Each model's values over a set of conditions, divided by their largest.
+fn normalized(values: &[f64]) -> Vec<f64> {
+    let top = values.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    values
+        .iter()
+        .map(|v| if top > 0.0 { v / top } else { *v })
+        .collect()
+}
+
+fn report(r: &MovieResults, args: &MovieArgs) -> String {
+    let mut md = format!(
+        "# Salience of movies by camera speed and policy (seed Figures 2.3, 2.4)\n\n{} backgrounds \
+         (longest side {} px), field of view {}×{} px, {} frames per movie, standard speed {} px/frame, \
+         policy speed {} px/frame, dynamic EMI diffusion q = {} px²/frame, η_w = {}.\n\
+         Values are means over backgrounds of each movie's mean salience, normalised by the \
+         model's largest value in the table.\n",
+        r.backgrounds.len(),
+        args.max_side,
+        r.settings.movie.fov_width,
+        r.settings.movie.fov_height,
+        r.settings.movie.frames,
+        r.settings.movie.standard_speed,
+        r.settings.movie.policy_speed,
+        r.settings.dynamic.diffusion,
+        r.settings.dynamic.emi.eta_w,
+    );
+    md.push_str("\n## Figure 2.3(b): speed along the standard path\n\n| τ | α |");
+    for m in MODELS {
+        md.push_str(&format!(" {m} |"));
+    }
+    md.push_str("\n|---|---|");
+    md.push_str(&"---|".repeat(MODELS.len()));
+    md.push('\n');
+    let columns: Vec<Vec<f64>> = MODELS
+        .iter()
+        .map(|m| {
+            normalized(
+                &r.speed
+                    .iter()
+                    .map(|p| value(&p.mean, m))
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    for (i, p) in r.speed.iter().enumerate() {
+        md.push_str(&format!("| {} | {:.3} |", p.tau, p.alpha));
+        for c in &columns {
+            md.push_str(&format!(" {:.3} |", c[i]));
+        }
+        md.push('\n');
+    }
+    md.push_str(
+        "\nFrom the slowest to the fastest speed, per τ (Spearman's ρ of salience on α):\n\n| τ |",
+    );
+    for m in MODELS {
+        md.push_str(&format!(" {m} |"));
+    }
+    md.push_str("\n|---|");
+    md.push_str(&"---|".repeat(MODELS.len()));
+    md.push('\n');
+    for &tau in &args.tau {
+        md.push_str(&format!("| {tau} |"));
+        let pts: Vec<&SpeedPoint> = r.speed.iter().filter(|p| p.tau == tau).collect();
+        for m in MODELS {
+            let alphas: Vec<f64> = pts.iter().map(|p| p.alpha).collect();
+            let vals: Vec<f64> = pts.iter().map(|p| value(&p.mean, m)).collect();
+            let rho = spearman(&alphas, &vals);
+            let word = if rho > 0.5 {
+                "rises"
+            } else if rho < -0.5 {
+                "falls"
+            } else {
+                "flat"
+            };
+            md.push_str(&format!(" {word} ({rho:+.2}) |"));
+        }
+        md.push('\n');
+    }
+    md.push_str("\nThe seed: Itti's and SUN's salience rise with speed; EMI's falls under blur.\n");
+    md.push_str("\n## Figure 2.4: camera policies\n\n| camera | policy |");
+    for m in MODELS {
+        md.push_str(&format!(" {m} |"));
+    }
+    md.push_str("\n|---|---|");
+    md.push_str(&"---|".repeat(MODELS.len()));
+    md.push('\n');
+    for cond in ["sharp", "blur"] {
+        let pts: Vec<&PolicyPoint> = r.policies.iter().filter(|p| p.condition == cond).collect();
+        let cols: Vec<Vec<f64>> = MODELS
+            .iter()
+            .map(|m| normalized(&pts.iter().map(|p| value(&p.mean, m)).collect::<Vec<_>>()))
+            .collect();
+        for (i, p) in pts.iter().enumerate() {
+            md.push_str(&format!(
+                "| {} (τ {}) | {} |",
+                cond,
+                p.tau,
+                p.policy.letter()
+            ));
+            for c in &cols {
+                md.push_str(&format!(" {:.3} |", c[i]));
+            }
+            md.push('\n');
+        }
+    }
+    md.push_str("\nPreferred policy (highest salience):\n\n| camera |");
+    for m in MODELS {
+        md.push_str(&format!(" {m} |"));
+    }
+    md.push_str("\n|---|");
+    md.push_str(&"---|".repeat(MODELS.len()));
+    md.push('\n');
+    for cond in ["sharp", "blur"] {
+        md.push_str(&format!("| {cond} |"));
+        for m in MODELS {
+            let best = r
+                .policies
+                .iter()
+                .filter(|p| p.condition == cond)
+                .max_by(|a, b| value(&a.mean, m).total_cmp(&value(&b.mean, m)))
+                .map_or("—", |p| p.policy.letter());
+            md.push_str(&format!(" {best} |"));
+        }
+        md.push('\n');
+    }
+    md.push_str(
+        "\nThe seed: without blur all three models prefer M; with blur Itti and SUN still prefer M \
+         while EMI prefers S.\n\n![Figure 2.3(b)](fig_2_3b.svg)\n\n![Figure 2.4](fig_2_4.svg)\n",
+    );
+    md
+}
+
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..v.len()).collect();
+    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut r = vec![0.0; v.len()];
+    let mut i = 0;
+    while i < idx.len() {
+        let mut j = i;
+        while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
+            j += 1;
+        }
+        for k in i..=j {
+            r[idx[k]] = (i + j) as f64 / 2.0;
+        }
+        i = j + 1;
+    }
+    r
+}
+
+/// Spearman's rank correlation.
+fn spearman(a: &[f64], b: &[f64]) -> f64 {
+    let (ra, rb) = (ranks(a), ranks(b));
+    let m = perceive::metrics::fit_metrics(&ra, &rb, 1);
+    m.pearson_r[0]
+}
+
+fn plot_speed(path: &Path, r: &MovieResults, taus: &[f64]) -> Result<()> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 420)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((1, taus.len().max(1)));
+        let amax = r.speed.iter().map(|p| p.alpha).fold(1.0, f64::max);
+        for (panel, &tau) in panels.iter().zip(taus) {
+            let pts: Vec<&SpeedPoint> = r.speed.iter().filter(|p| p.tau == tau).collect();
+            let mut chart = ChartBuilder::on(panel)
+                .caption(format!("τ = {tau} frames"), ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(45)
+                .build_cartesian_2d((0.9f64..amax * 1.1).log_scale(), 0.0f64..1.05)?;
+            chart
+                .configure_mesh()
+                .x_desc("speed α")
+                .y_desc("normalised mean salience")
+                .draw()?;
+            for (j, m) in MODELS.iter().enumerate() {
+                let vals = normalized(&pts.iter().map(|p| value(&p.mean, m)).collect::<Vec<_>>());
+                let colour = Palette99::pick(j).to_rgba();
+                let series: Vec<(f64, f64)> =
+                    pts.iter().zip(&vals).map(|(p, &v)| (p.alpha, v)).collect();
+                chart
+                    .draw_series(LineSeries::new(series.clone(), colour.stroke_width(2)))?
+                    .label(*m)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+                    });
+                chart.draw_series(series.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerLeft)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        root.present()?;
+    }
+    perceive::io::write_atomic(path, svg.as_bytes())?;
+    Ok(())
+}
+
+fn plot_policies(path: &Path, r: &MovieResults) -> Result<()> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 420)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((1, 2));
+        for (panel, cond) in panels.iter().zip(["sharp", "blur"]) {
+            let pts: Vec<&PolicyPoint> =
+                r.policies.iter().filter(|p| p.condition == cond).collect();
+            let tau = pts.first().map_or(0.0, |p| p.tau);
+            let mut chart = ChartBuilder::on(panel)
+                .caption(
+                    format!(
+                        "({}) {cond} camera, τ = {tau}",
+                        if cond == "sharp" { "a" } else { "b" }
+                    ),
+                    ("sans-serif", 18),
+                )
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(45)
+                .build_cartesian_2d(-0.5f64..MODELS.len() as f64 - 0.5, 0.0f64..1.05)?;
+            chart
+                .configure_mesh()
+                .x_labels(MODELS.len())
+                .x_label_formatter(&|x| {
+                    let i = x.round();
+                    if (x - i).abs() < 1e-6 && i >= 0.0 {
+                        MODELS
+                            .get(i as usize)
+                            .map_or(String::new(), |s| s.to_string())
+                    } else {
+                        String::new()
+                    }
+                })
+                .disable_x_mesh()
+                .y_desc("normalised mean salience")
+                .draw()?;
+            for (pi, &policy) in Policy::ALL.iter().enumerate() {
+                let colour = Palette99::pick(pi + 4).to_rgba();
+                let mut bars = Vec::new();
+                for (mi, m) in MODELS.iter().enumerate() {
+                    let vals =
+                        normalized(&pts.iter().map(|p| value(&p.mean, m)).collect::<Vec<_>>());
+                    let x = mi as f64 + (pi as f64 - 1.0) * 0.25;
+                    bars.push(Rectangle::new(
+                        [(x - 0.11, 0.0), (x + 0.11, vals[pi])],
+                        colour.filled(),
+                    ));
+                }
+                chart
+                    .draw_series(bars)?
+                    .label(policy.letter())
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled())
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        root.present()?;
+    }
+    perceive::io::write_atomic(path, svg.as_bytes())?;
+    Ok(())
+}

@@ -1,0 +1,420 @@
+//! Movies seen by a moving, blurring camera (seed 2.5-2.6, Figures 2.3 and 2.4, equation
+//! 2.26): a field of view slides over a background image along a path; the camera's image
+//! `U` follows the scene `Y` with time constant τ, `dU_t = (Y_{αt} − U_t) dt / τ`, so a slow
+//! shutter smears the image along the motion. Speeds are in background pixels per frame, τ
+//! in frames; the camera is integrated exactly (exponential decay) over sub-frame steps of
+//! at most half a pixel of motion.
+//!
+//! Camera policies (Figure 2.4): **Fixed** stays at the centre; **Moving** circles the image
+//! without pausing; **Saccade-like** flies to the left, fixates, flies to the right and
+//! fixates, at the same speed as Moving during flight.
+
+use super::dynamic::{DynamicEmi, DynamicSettings};
+use super::emi::StaticEmi;
+use super::image::RgbImage;
+use super::itti::Itti;
+use super::sun::SunModel;
+use super::SaliencyError;
+
+/// A camera policy of Figure 2.4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Policy {
+    /// F: the camera stays put.
+    Fixed,
+    /// M: continuous motion around the image, no pauses.
+    Moving,
+    /// S: fly left, fixate, fly right, fixate.
+    Saccade,
+}
+
+impl Policy {
+    /// The three, in the figure's order.
+    pub const ALL: [Policy; 3] = [Policy::Fixed, Policy::Moving, Policy::Saccade];
+
+    /// One-letter name of the figure.
+    pub fn letter(self) -> &'static str {
+        match self {
+            Policy::Fixed => "F",
+            Policy::Moving => "M",
+            Policy::Saccade => "S",
+        }
+    }
+}
+
+/// A movie's geometry and camera.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MovieSettings {
+    /// Field-of-view width in background pixels.
+    pub fov_width: usize,
+    /// Field-of-view height.
+    pub fov_height: usize,
+    /// Frames per movie.
+    pub frames: usize,
+    /// Standard speed (α = 1) along the standard path, px per frame.
+    pub standard_speed: f64,
+    /// Speed of the Moving policy and of the Saccade policy's flights, px per frame.
+    pub policy_speed: f64,
+}
+
+impl Default for MovieSettings {
+    fn default() -> Self {
+        Self {
+            fov_width: 96,
+            fov_height: 72,
+            frames: 40,
+            standard_speed: 1.0,
+            policy_speed: 24.0,
+        }
+    }
+}
+
+/// A polyline path, walked at constant speed (closed paths loop).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    points: Vec<(f64, f64)>,
+    closed: bool,
+}
+
+impl Path {
+    /// A path through `points` (top-left corners of the field of view).
+    pub fn new(points: Vec<(f64, f64)>, closed: bool) -> Self {
+        Self { points, closed }
+    }
+
+    fn length(&self) -> f64 {
+        self.segments().map(|(a, b)| dist(a, b)).sum()
+    }
+
+    fn segments(&self) -> impl Iterator<Item = ((f64, f64), (f64, f64))> + '_ {
+        let n = self.points.len();
+        let count = if self.closed { n } else { n.saturating_sub(1) };
+        (0..count).map(move |i| (self.points[i], self.points[(i + 1) % n]))
+    }
+
+    /// The point at arc length `s` (looping when closed, stopping at the end otherwise).
+    pub fn at(&self, s: f64) -> (f64, f64) {
+        let total = self.length();
+        if total <= 0.0 || self.points.len() < 2 {
+            return self.points.first().copied().unwrap_or((0.0, 0.0));
+        }
+        let mut s = if self.closed {
+            s.rem_euclid(total)
+        } else {
+            s.clamp(0.0, total)
+        };
+        for (a, b) in self.segments() {
+            let l = dist(a, b);
+            if s <= l && l > 0.0 {
+                let f = s / l;
+                return (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1));
+            }
+            s -= l;
+        }
+        *self.points.last().expect("two points")
+    }
+}
+
+fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
+    ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
+}
+
+/// Where the field of view's top-left corner is, frame time → position.
+pub type Trajectory = Box<dyn Fn(f64) -> (f64, f64) + Send + Sync>;
+
+fn limits(bg: &RgbImage, s: &MovieSettings) -> (f64, f64) {
+    (
+        bg.width.saturating_sub(s.fov_width) as f64,
+        bg.height.saturating_sub(s.fov_height) as f64,
+    )
+}
+
+/// The standard path of Figure 2.3(a): a loop around a rectangle inset in the background,
+/// walked at `α · standard_speed`.
+pub fn standard_path(bg: &RgbImage, settings: &MovieSettings, alpha: f64) -> Trajectory {
+    let (mx, my) = limits(bg, settings);
+    let path = Path::new(
+        vec![
+            (0.15 * mx, 0.2 * my),
+            (0.85 * mx, 0.2 * my),
+            (0.85 * mx, 0.8 * my),
+            (0.15 * mx, 0.8 * my),
+        ],
+        true,
+    );
+    let speed = alpha * settings.standard_speed;
+    Box::new(move |t| path.at(speed * t))
+}
+
+/// A policy's trajectory over a movie of `settings.frames` frames.
+pub fn policy_trajectory(policy: Policy, bg: &RgbImage, settings: &MovieSettings) -> Trajectory {
+    let (mx, my) = limits(bg, settings);
+    let centre = (0.5 * mx, 0.5 * my);
+    let speed = settings.policy_speed;
+    match policy {
+        Policy::Fixed => Box::new(move |_| centre),
+        Policy::Moving => {
+            // an ellipse through most of the image, walked without pause
+            let (rx, ry) = (0.4 * mx, 0.4 * my);
+            let points: Vec<(f64, f64)> = (0..64)
+                .map(|k| {
+                    let a = k as f64 / 64.0 * std::f64::consts::TAU;
+                    (centre.0 + rx * a.cos(), centre.1 + ry * a.sin())
+                })
+                .collect();
+            let path = Path::new(points, true);
+            Box::new(move |t| path.at(speed * t))
+        }
+        Policy::Saccade => {
+            let (left, right) = ((0.05 * mx, 0.5 * my), (0.95 * mx, 0.5 * my));
+            let to_left = dist(centre, left) / speed;
+            let across = dist(left, right) / speed;
+            let flight_time = to_left + across;
+            // the fixations share what the flights leave of the movie
+            let pause = ((settings.frames as f64 - flight_time) / 2.0).max(0.0);
+            Box::new(move |t| {
+                let lerp = |a: (f64, f64), b: (f64, f64), f: f64| {
+                    let f = f.clamp(0.0, 1.0);
+                    (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))
+                };
+                if t < to_left {
+                    lerp(centre, left, t / to_left)
+                } else if t < to_left + pause {
+                    left
+                } else if t < to_left + pause + across {
+                    lerp(left, right, (t - to_left - pause) / across)
+                } else {
+                    right
+                }
+            })
+        }
+    }
+}
+
+/// One frame of a movie: the camera image and where its top-left pixel was.
+#[derive(Debug, Clone)]
+pub struct MovieFrame {
+    /// The camera image `U_t`.
+    pub image: RgbImage,
+    /// Background column of its top-left pixel (rounded).
+    pub x0: i64,
+    /// Background row.
+    pub y0: i64,
+}
+
+/// Renders the movie the camera of time constant `tau` (frames; 0 = no blur) sees along
+/// `trajectory`, per (2.26).
+pub fn render(
+    background: &RgbImage,
+    trajectory: &Trajectory,
+    settings: &MovieSettings,
+    tau: f64,
+) -> Result<Vec<MovieFrame>, SaliencyError> {
+    let (fw, fh) = (settings.fov_width, settings.fov_height);
+    if fw < 8 || fh < 8 || fw > background.width || fh > background.height {
+        return Err(SaliencyError::Settings(format!(
+            "movie: a {fw}×{fh} field of view on a {}×{} background (want at least 8×8, inside the background)",
+            background.width, background.height
+        )));
+    }
+    if !(tau.is_finite() && tau >= 0.0) {
+        return Err(SaliencyError::Settings(format!(
+            "movie: tau must be non-negative, got {tau}"
+        )));
+    }
+    let mut camera = sample(background, trajectory(0.0), fw, fh);
+    let mut frames = Vec::with_capacity(settings.frames);
+    let mut scene = vec![0.0f32; camera.len()];
+    for k in 0..settings.frames {
+        if k > 0 {
+            // sub-steps of at most half a pixel of motion
+            let (t0, t1) = ((k - 1) as f64, k as f64);
+            let moved = dist(trajectory(t0), trajectory(t1));
+            let steps = ((2.0 * moved).ceil() as usize).clamp(1, 400);
+            for j in 1..=steps {
+                let t = t0 + (t1 - t0) * j as f64 / steps as f64;
+                let y = sample(background, trajectory(t), fw, fh);
+                scene.copy_from_slice(&y);
+                let decay = if tau > 0.0 {
+                    (-(1.0 / steps as f64) / tau).exp() as f32
+                } else {
+                    0.0
+                };
+                for (u, y) in camera.iter_mut().zip(&scene) {
+                    *u = y + (*u - y) * decay;
+                }
+            }
+        }
+        let (x, y) = trajectory(k as f64);
+        let data = camera
+            .iter()
+            .map(|v| v.round().clamp(0.0, 255.0) as u8)
+            .collect();
+        frames.push(MovieFrame {
+            image: RgbImage::new(fw, fh, data)?,
+            x0: x.round() as i64,
+            y0: y.round() as i64,
+        });
+    }
+    Ok(frames)
+}
+
+/// The `fw × fh` window at sub-pixel top-left `(x, y)`, bilinear, as floats 0-255.
+fn sample(bg: &RgbImage, (x, y): (f64, f64), fw: usize, fh: usize) -> Vec<f32> {
+    let (mx, my) = ((bg.width - 1) as f64, (bg.height - 1) as f64);
+    let mut out = Vec::with_capacity(3 * fw * fh);
+    let (fx, fy) = (x - x.floor(), y - y.floor());
+    let (ix, iy) = (x.floor() as i64, y.floor() as i64);
+    let at = |cx: i64, cy: i64, c: usize| {
+        let cx = (cx as f64).clamp(0.0, mx) as usize;
+        let cy = (cy as f64).clamp(0.0, my) as usize;
+        bg.data[3 * (cy * bg.width + cx) + c] as f32
+    };
+    let (fx, fy) = (fx as f32, fy as f32);
+    for r in 0..fh as i64 {
+        for c in 0..fw as i64 {
+            for ch in 0..3 {
+                let a = at(ix + c, iy + r, ch);
+                let b = at(ix + c + 1, iy + r, ch);
+                let d = at(ix + c, iy + r + 1, ch);
+                let e = at(ix + c + 1, iy + r + 1, ch);
+                out.push((a * (1.0 - fx) + b * fx) * (1.0 - fy) + (d * (1.0 - fx) + e * fx) * fy);
+            }
+        }
+    }
+    out
+}
+
+/// How salient each model finds one movie: the mean over frames after the first.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct MovieRating {
+    /// Dynamic EMI: the information held about the whole motion field, averaged over frames,
+    /// per field-of-view pixel (nats; [`DynamicEmi::knowledge`]).
+    pub emi: f64,
+    /// Dynamic EMI: the information gained per frame (2.19), per field-of-view pixel (nats).
+    pub emi_gain: f64,
+    /// Static EMI of each camera frame (mean of the map).
+    pub emi_static: f64,
+    /// Itti with flicker, amplitude-preserving normalisation (mean of the map).
+    pub itti: f64,
+    /// SUN with temporal features (mean self-information).
+    pub sun: f64,
+}
+
+/// The models that rate movies.
+pub struct MovieRaters<'a> {
+    /// Dynamic EMI settings.
+    pub dynamic: DynamicSettings,
+    /// Static EMI.
+    pub emi: &'a StaticEmi,
+    /// Itti (amplitude normalisation).
+    pub itti: &'a Itti,
+    /// SUN with temporal statistics.
+    pub sun: &'a SunModel,
+}
+
+impl MovieRaters<'_> {
+    /// Rates one movie over a background of `width × height`.
+    pub fn rate(
+        &self,
+        frames: &[MovieFrame],
+        width: usize,
+        height: usize,
+    ) -> Result<MovieRating, SaliencyError> {
+        if frames.len() < 2 {
+            return Err(SaliencyError::Settings("movie: at least two frames".into()));
+        }
+        let mut dynamic = DynamicEmi::new(width, height, self.dynamic.clone())?;
+        dynamic.step(&frames[0].image, frames[0].x0, frames[0].y0);
+        let (mut emi, mut emi_gain, mut emi_static, mut itti, mut sun) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for pair in frames.windows(2) {
+            let (prev, f) = (&pair[0], &pair[1]);
+            let pixels = (f.image.width * f.image.height) as f64;
+            emi_gain += dynamic.step(&f.image, f.x0, f.y0) / pixels;
+            emi += dynamic.knowledge() / pixels;
+            emi_static += self.emi.map(&f.image).mean();
+            itti += self.itti.map_motion(&prev.image, &f.image).mean();
+            sun += self.sun.map_motion(&prev.image, &f.image).mean();
+        }
+        let n = (frames.len() - 1) as f64;
+        Ok(MovieRating {
+            emi: emi / n,
+            emi_gain: emi_gain / n,
+            emi_static: emi_static / n,
+            itti: itti / n,
+            sun: sun / n,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn checker(w: usize, h: usize) -> RgbImage {
+        let data = (0..3 * w * h)
+            .map(|i| {
+                let (x, y) = (i / 3 % w, i / 3 / w);
+                if (x / 6 + y / 6) % 2 == 0 {
+                    40
+                } else {
+                    210
+                }
+            })
+            .collect();
+        RgbImage::new(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn paths_walk_at_constant_speed_and_policies_stay_inside() {
+        let p = Path::new(vec![(0.0, 0.0), (10.0, 0.0), (10.0, 10.0)], false);
+        assert_eq!(p.at(5.0), (5.0, 0.0));
+        assert_eq!(p.at(15.0), (10.0, 5.0));
+        assert_eq!(p.at(99.0), (10.0, 10.0));
+        let bg = checker(200, 150);
+        let s = MovieSettings::default();
+        for policy in Policy::ALL {
+            let t = policy_trajectory(policy, &bg, &s);
+            for k in 0..s.frames {
+                let (x, y) = t(k as f64);
+                assert!(
+                    x >= 0.0 && y >= 0.0 && x <= 104.0 && y <= 78.0,
+                    "{policy:?} {x} {y}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_slow_shutter_blurs_along_the_motion_only() {
+        // vertical stripes plus horizontal stripes: horizontal motion smears only the former
+        let (w, h) = (240, 120);
+        let data = (0..3 * w * h)
+            .map(|i| {
+                let (x, y) = (i / 3 % w, i / 3 / w);
+                (40 + if x / 6 % 2 == 0 { 80 } else { 0 } + if y / 6 % 2 == 0 { 80 } else { 0 })
+                    as u8
+            })
+            .collect();
+        let bg = RgbImage::new(w, h, data).unwrap();
+        let s = MovieSettings {
+            frames: 6,
+            ..MovieSettings::default()
+        };
+        let sweep: Trajectory = Box::new(|t| (8.0 * t, 20.0));
+        let sharp = render(&bg, &sweep, &s, 0.0).unwrap();
+        let blurred = render(&bg, &sweep, &s, 2.0).unwrap();
+        let emi = StaticEmi::new(Default::default()).unwrap();
+        let t_sharp = emi.structure_tensor(&sharp[5].image);
+        let t_blur = emi.structure_tensor(&blurred[5].image);
+        let (sx, sy) = (t_sharp.xx.mean(), t_sharp.yy.mean());
+        let (bx, by) = (t_blur.xx.mean(), t_blur.yy.mean());
+        // horizontal motion: the horizontal gradient collapses, the vertical one stays
+        assert!(bx < 0.3 * sx, "{bx} vs {sx}");
+        assert!(by > 0.7 * sy, "{by} vs {sy}");
+        // no blur: the frame is the background window itself
+        let direct = bg.crop(40, 20, 96, 72);
+        assert_eq!(sharp[5].image, direct);
+    }
+}

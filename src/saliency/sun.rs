@@ -1,0 +1,297 @@
+//! SUN, saliency using natural statistics (Zhang, Tong, Marks, Shan & Cottrell 2008), the
+//! seed's second baseline (2.3): bottom-up saliency is the self-information `−log p(F = f)`
+//! of local features under the statistics of natural images. Features are difference-of-
+//! Gaussian responses of the intensity and two colour-opponent channels at four scales; each
+//! response's distribution is a generalised Gaussian `p(f) ∝ exp(−|f/σ|^θ)` fitted to a
+//! training set of images by matching `E|f|` and `E f²`; the features are taken as independent
+//! so the saliency is `Σ_i |f_i/σ_i|^θ_i` (constants dropped).
+//!
+//! For movies (Figure 2.3) the model adds temporal features, the DoG response of the change
+//! between consecutive frames per channel (after SUNDAy, Zhang et al. 2009), with their
+//! statistics fitted on training movies.
+
+use statrs::function::gamma::ln_gamma;
+
+use super::image::{Plane, RgbImage};
+use super::SaliencyError;
+
+/// The DoG scales in pixels (σ; the surround is 1.6 σ).
+pub const SCALES: [f32; 4] = [1.0, 2.0, 4.0, 8.0];
+
+/// The fitted distribution of one feature.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FeatureStatistics {
+    /// Channel: 0 intensity, 1 red-green, 2 blue-yellow.
+    pub channel: usize,
+    /// DoG centre scale σ in pixels.
+    pub sigma: f32,
+    /// Whether the feature is temporal (of the frame difference).
+    pub temporal: bool,
+    /// Generalised-Gaussian scale.
+    pub scale: f64,
+    /// Generalised-Gaussian shape θ (2 Gaussian, 1 Laplacian).
+    pub shape: f64,
+}
+
+/// A fitted SUN model.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SunModel {
+    /// Longest side the images were scaled to when fitting (and are scaled to when rating).
+    pub max_side: usize,
+    /// The spatial features.
+    pub spatial: Vec<FeatureStatistics>,
+    /// The temporal features (empty unless fitted on movies).
+    #[serde(default)]
+    pub temporal: Vec<FeatureStatistics>,
+    /// Images (or frame pairs) the statistics came from.
+    pub training_images: usize,
+}
+
+/// Intensity, red-green and blue-yellow channels in [0, 1] units.
+fn sun_channels(image: &RgbImage) -> [Plane; 3] {
+    let n = image.width * image.height;
+    let mut c = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+    for (i, px) in image.data.chunks_exact(3).enumerate() {
+        let [r, g, b] = [px[0], px[1], px[2]].map(|v| v as f32 / 255.0);
+        c[0][i] = (r + g + b) / 3.0;
+        c[1][i] = r - g;
+        c[2][i] = b - (r + g) / 2.0;
+    }
+    c.map(|data| Plane {
+        width: image.width,
+        height: image.height,
+        data,
+    })
+}
+
+fn dog(plane: &Plane, sigma: f32) -> Plane {
+    let a = plane.gaussian_blurred(sigma);
+    let b = plane.gaussian_blurred(1.6 * sigma);
+    Plane {
+        data: a.data.iter().zip(&b.data).map(|(x, y)| x - y).collect(),
+        ..a
+    }
+}
+
+/// Fits a generalised Gaussian by the moment ratio `(E|f|)² / E f² = Γ(2/θ)² / (Γ(1/θ) Γ(3/θ))`,
+/// increasing in θ, solved by bisection on θ ∈ [0.05, 10].
+pub fn fit_generalized_gaussian(values: &[f32]) -> Result<(f64, f64), SaliencyError> {
+    let n = values.len() as f64;
+    let m1 = values.iter().map(|v| v.abs() as f64).sum::<f64>() / n;
+    let m2 = values.iter().map(|v| (*v as f64).powi(2)).sum::<f64>() / n;
+    if !(m2 > 0.0 && m2.is_finite()) {
+        return Err(SaliencyError::Mismatch(
+            "SUN: a feature is zero on every training pixel (use images with texture)".into(),
+        ));
+    }
+    let target = m1 * m1 / m2;
+    let ratio = |t: f64| (2.0 * ln_gamma(2.0 / t) - ln_gamma(1.0 / t) - ln_gamma(3.0 / t)).exp();
+    let (mut lo, mut hi) = (0.05f64, 10.0f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if ratio(mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let shape = 0.5 * (lo + hi);
+    let scale = (m2 * (ln_gamma(1.0 / shape) - ln_gamma(3.0 / shape)).exp()).sqrt();
+    Ok((scale, shape))
+}
+
+impl SunModel {
+    /// Fits the spatial statistics on `images` (each scaled to `max_side`), from every
+    /// `stride`-th pixel of every image.
+    pub fn fit(images: &[RgbImage], max_side: usize, stride: usize) -> Result<Self, SaliencyError> {
+        if images.is_empty() {
+            return Err(SaliencyError::Mismatch("SUN: no training images".into()));
+        }
+        let mut samples: Vec<Vec<f32>> = vec![Vec::new(); 3 * SCALES.len()];
+        for image in images {
+            let img = image.fit_within(max_side);
+            let channels = sun_channels(&img);
+            for (c, plane) in channels.iter().enumerate() {
+                for (s, &sigma) in SCALES.iter().enumerate() {
+                    let r = dog(plane, sigma);
+                    samples[c * SCALES.len() + s].extend(r.data.iter().step_by(stride.max(1)));
+                }
+            }
+        }
+        let mut spatial = Vec::new();
+        for c in 0..3 {
+            for (s, &sigma) in SCALES.iter().enumerate() {
+                let (scale, shape) = fit_generalized_gaussian(&samples[c * SCALES.len() + s])?;
+                spatial.push(FeatureStatistics {
+                    channel: c,
+                    sigma,
+                    temporal: false,
+                    scale,
+                    shape,
+                });
+            }
+        }
+        Ok(Self {
+            max_side,
+            spatial,
+            temporal: Vec::new(),
+            training_images: images.len(),
+        })
+    }
+
+    /// Fits the temporal statistics on consecutive frame pairs of training movies.
+    pub fn fit_temporal(&mut self, movies: &[Vec<RgbImage>]) -> Result<(), SaliencyError> {
+        let mut samples: Vec<Vec<f32>> = vec![Vec::new(); 3];
+        let mut pairs = 0;
+        for frames in movies {
+            for pair in frames.windows(2) {
+                for (c, d) in temporal_difference(&pair[0], &pair[1]).iter().enumerate() {
+                    samples[c].extend(dog(d, SCALES[0]).data.iter().step_by(3));
+                }
+                pairs += 1;
+            }
+        }
+        if pairs == 0 {
+            return Err(SaliencyError::Mismatch(
+                "SUN: no frame pairs to fit temporal statistics on".into(),
+            ));
+        }
+        self.temporal = (0..3)
+            .map(|c| {
+                let (scale, shape) = fit_generalized_gaussian(&samples[c])?;
+                Ok(FeatureStatistics {
+                    channel: c,
+                    sigma: SCALES[0],
+                    temporal: true,
+                    scale,
+                    shape,
+                })
+            })
+            .collect::<Result<_, SaliencyError>>()?;
+        Ok(())
+    }
+
+    /// The self-information map of `image` at its own size.
+    pub fn map(&self, image: &RgbImage) -> Plane {
+        let channels = sun_channels(image);
+        let mut out = Plane::zeros(image.width, image.height);
+        for f in &self.spatial {
+            add_information(&mut out, &dog(&channels[f.channel], f.sigma), f);
+        }
+        out
+    }
+
+    /// The spatio-temporal self-information of `frame` after `previous` (spatial features of
+    /// `frame` plus the temporal features of the change).
+    pub fn map_motion(&self, previous: &RgbImage, frame: &RgbImage) -> Plane {
+        let mut out = self.map(frame);
+        let diff = temporal_difference(previous, frame);
+        for f in &self.temporal {
+            add_information(&mut out, &dog(&diff[f.channel], f.sigma), f);
+        }
+        out
+    }
+
+    /// Reads a model written by [`SunModel::write`].
+    pub fn read(path: &std::path::Path) -> Result<Self, SaliencyError> {
+        let bytes = std::fs::read(path).map_err(|source| SaliencyError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let model: Self = serde_json::from_slice(&bytes).map_err(|e| SaliencyError::Format {
+            path: path.to_path_buf(),
+            reason: format!("not a SUN model: {e}"),
+        })?;
+        let bad = model.spatial.iter().chain(&model.temporal).any(|f| {
+            !(f.scale > 0.0 && f.scale.is_finite() && f.shape > 0.0 && f.shape.is_finite())
+        });
+        if model.spatial.is_empty() || bad {
+            return Err(SaliencyError::Format {
+                path: path.to_path_buf(),
+                reason: "a SUN model needs spatial features with positive finite scale and shape"
+                    .into(),
+            });
+        }
+        Ok(model)
+    }
+
+    /// Writes the model as JSON (atomically).
+    pub fn write(&self, path: &std::path::Path) -> Result<(), SaliencyError> {
+        let mut text = serde_json::to_vec_pretty(self).map_err(|e| SaliencyError::Format {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        text.push(b'\n');
+        crate::io::write_atomic(path, &text)?;
+        Ok(())
+    }
+}
+
+fn temporal_difference(previous: &RgbImage, frame: &RgbImage) -> [Plane; 3] {
+    let (a, b) = (sun_channels(previous), sun_channels(frame));
+    let mut out = b;
+    for (o, p) in out.iter_mut().zip(&a) {
+        o.data.iter_mut().zip(&p.data).for_each(|(x, y)| *x -= y);
+    }
+    out
+}
+
+fn add_information(out: &mut Plane, response: &Plane, f: &FeatureStatistics) {
+    let (scale, shape) = (f.scale as f32, f.shape as f32);
+    for (o, r) in out.data.iter_mut().zip(&response.data) {
+        *o += (r.abs() / scale).powf(shape);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn generalized_gaussian_fit_recovers_gaussian_and_laplacian_shapes() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let normal: Vec<f32> = (0..200_000)
+            .map(|_| rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng))
+            .map(|v: f64| (0.5 * v) as f32)
+            .collect();
+        let (scale, shape) = fit_generalized_gaussian(&normal).unwrap();
+        // a Gaussian of sd 0.5 is a generalised Gaussian with θ = 2, scale √2 · 0.5
+        assert!((shape - 2.0).abs() < 0.05, "{shape}");
+        assert!((scale - 0.5 * 2f64.sqrt()).abs() < 0.01, "{scale}");
+        let laplace: Vec<f32> = (0..200_000)
+            .map(|_| {
+                let u: f64 = rng.random_range(-0.5..0.5);
+                (-u.signum() * (1.0 - 2.0 * u.abs()).ln()) as f32
+            })
+            .collect();
+        let (scale, shape) = fit_generalized_gaussian(&laplace).unwrap();
+        assert!(
+            (shape - 1.0).abs() < 0.05 && (scale - 1.0).abs() < 0.03,
+            "{shape} {scale}"
+        );
+    }
+
+    #[test]
+    fn rare_features_are_salient() {
+        // textured training images; then one image with a single bright blob on grey
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let train: Vec<RgbImage> = (0..3)
+            .map(|_| {
+                let data = (0..3 * 64 * 64)
+                    .map(|_| rng.random_range(90..160u8))
+                    .collect();
+                RgbImage::new(64, 64, data).unwrap()
+            })
+            .collect();
+        let model = SunModel::fit(&train, 64, 2).unwrap();
+        let mut data = vec![128u8; 3 * 64 * 64];
+        for y in 30..34 {
+            for x in 30..34 {
+                data[3 * (y * 64 + x)..3 * (y * 64 + x) + 3].copy_from_slice(&[250, 40, 40]);
+            }
+        }
+        let map = model.map(&RgbImage::new(64, 64, data).unwrap());
+        assert!(map.at(32, 32) > 10.0 * map.at(5, 5).max(1e-3));
+    }
+}
