@@ -2,12 +2,14 @@
 //! inverse-dynamics experts (Figure 5.6, Table 5.2), the vision gating network over frozen
 //! experts (Figure 5.7) and the baseline that takes visual features as inputs; a training loop
 //! with validation by time blocks, early stopping and resuming; checkpoints as safetensors
-//! with the manifest of `perceive::checkpoint`, which `perceive-eval` runs on candle.
+//! with the manifest of `perceive::checkpoint`, which `perceive-eval` runs on candle. And the
+//! differentiable EMI layer of chapter 2, fitted to human fixations.
 
 pub mod checkpoint;
 pub mod config;
 pub mod data;
 pub mod device;
+pub mod emi;
 pub mod expert;
 pub mod fit;
 pub mod gating;

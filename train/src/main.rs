@@ -96,6 +96,22 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Fit EMI's parameters (η_w, η_θ, pooling σ, channel weights) to human fixations by
+    /// gradient descent through the differentiable EMI layer (seed chapter 2).
+    Emi {
+        /// Fixation dataset (stimuli/ with fixations.csv).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// A second dataset scored before and after (not fitted on).
+        #[arg(long)]
+        held_out: Option<PathBuf>,
+        /// Fit configuration (TOML, `EmiFitConfig`); defaults otherwise.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output directory (report.md, emi.toml, metrics.json, loss.svg).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -169,6 +185,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if let Some(dir) = out {
                 perceive_train::report::write_evaluation(&dir, &results, &table)?;
             }
+        }
+        Command::Emi {
+            dataset,
+            held_out,
+            config,
+            out,
+        } => {
+            let cfg = match &config {
+                Some(p) => perceive_train::emi::EmiFitConfig::load(p)?,
+                None => perceive_train::emi::EmiFitConfig::default(),
+            };
+            let r = perceive_train::emi::fit(&dataset, held_out.as_deref(), &cfg, &out)?;
+            for (k, b, a) in &r.metrics {
+                println!("{k:<10} {b:.4} → {a:.4}");
+            }
+            println!("wrote {}", out.join("report.md").display());
         }
     }
     Ok(())

@@ -109,6 +109,47 @@ pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<(
     Ok(())
 }
 
+/// One series against its index (1-based), linear axes: a loss that may be negative.
+pub fn plot_series(
+    path: &Path,
+    caption: &str,
+    x_desc: &str,
+    y_desc: &str,
+    values: &[f64],
+) -> anyhow::Result<()> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let finite = values.iter().copied().filter(|v| v.is_finite());
+        let lo = finite.clone().fold(f64::INFINITY, f64::min);
+        let hi = finite.fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+        } else {
+            (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
+        };
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(60)
+            .build_cartesian_2d(1.0..values.len().max(2) as f64, lo..hi)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            values.iter().enumerate().map(|(i, &v)| (i as f64 + 1.0, v)),
+            &BLUE,
+        ))?;
+        root.present()?;
+    }
+    perceive::io::write_atomic(path, svg.as_bytes())?;
+    Ok(())
+}
+
 /// `report.md`, `metrics.json` and `loss.svg` of an expert run.
 pub fn write_expert_report(
     dir: &Path,

@@ -309,3 +309,61 @@ fn resume_state_is_checked() {
     let e = run(&config, true, None).err().unwrap();
     assert!(e.contains("resume/model.safetensors"), "{e}");
 }
+
+/// `perceive-train emi`: the fit through the differentiable EMI layer lowers its surrogate
+/// loss on real fixations, writes settings the core reads, is repeatable, and refuses bad input.
+#[test]
+fn emi_fit_lowers_its_loss_and_writes_core_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = perceive_train::emi::EmiFitConfig {
+        epochs: 6,
+        max_side: 96,
+        ..Default::default()
+    };
+    let nus = repo("tests/fixtures/saliency-nus-scene");
+    let run = |out: &Path| perceive_train::emi::fit(&nus, None, &config, out).unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let report = run(&a);
+    run(&b);
+    assert_eq!(report.images, 8);
+    let (first, last) = (report.loss[0], *report.loss.last().unwrap());
+    assert!(last < first, "loss {first} → {last}");
+    for f in ["metrics.json", "emi.toml", "report.md", "loss.svg"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between runs"
+        );
+    }
+    let text = std::fs::read_to_string(a.join("emi.toml")).unwrap();
+    let settings: perceive::saliency::EmiSettings = toml::from_str(&text).unwrap();
+    settings.validate().unwrap();
+    assert_ne!(settings.eta_w, 100.0, "the fit moved η_w");
+    assert!(report.metrics.iter().any(|(k, _, _)| k == "2afc"));
+
+    // bad input: a config out of range names the field and the file; a dataset of maps only
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "eta_theta = 0.0\n").unwrap();
+    let e = perceive_train::emi::EmiFitConfig::load(&bad).unwrap_err();
+    let msg = format!("{e:#}");
+    assert!(
+        msg.contains("bad.toml") && msg.contains("eta_theta"),
+        "{msg}"
+    );
+    let maps_only = dir.path().join("maps");
+    std::fs::create_dir_all(maps_only.join("stimuli")).unwrap();
+    std::fs::create_dir_all(maps_only.join("fixation_maps")).unwrap();
+    let mit = repo("tests/fixtures/saliency-mit1003");
+    for sub in ["stimuli", "fixation_maps"] {
+        std::fs::copy(
+            mit.join(sub).join("i1000274881.jpg"),
+            maps_only.join(sub).join("i1000274881.jpg"),
+        )
+        .unwrap();
+    }
+    let e = perceive_train::emi::fit(&maps_only, None, &config, &dir.path().join("c")).unwrap_err();
+    assert!(
+        format!("{e:#}").contains("no stimulus has fixation points"),
+        "{e:#}"
+    );
+}
