@@ -50,6 +50,10 @@ pub struct MovieArgs {
     /// Camera time constants τ of Figure 2.3(b), in frames.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub tau: Vec<f64>,
+    /// Itti's normalisation operator for movies: range (the paper's: every map scaled to
+    /// [0, 1] first) or amplitude (each map keeps its units).
+    #[arg(long, default_value = "range")]
+    pub itti_normalization: ItttNormalization,
     /// τ of Figure 2.4's sharp (high temporal resolution) camera.
     #[arg(long, default_value_t = 0.0)]
     pub tau_sharp: f64,
@@ -169,7 +173,7 @@ pub fn run(args: MovieArgs) -> Result<()> {
     sun.fit_temporal(&training)?;
     let emi = StaticEmi::new(config.dynamic.emi.clone())?;
     let itti = Itti::new(IttiSettings {
-        normalization: ItttNormalization::Amplitude,
+        normalization: args.itti_normalization,
         ..IttiSettings::default()
     });
     let raters = MovieRaters {

@@ -40,6 +40,19 @@ pub struct IttiSettings {
     pub gabor_wavelength: f32,
 }
 
+impl std::str::FromStr for ItttNormalization {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "range" => Ok(Self::Range),
+            "amplitude" => Ok(Self::Amplitude),
+            other => Err(format!(
+                "unknown normalisation {other:?} (range, amplitude)"
+            )),
+        }
+    }
+}
+
 impl Default for IttiSettings {
     fn default() -> Self {
         Self {
