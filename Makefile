@@ -106,6 +106,8 @@ peers: deps deps-bench $(PY_PIN) $(PY_TORCH) $(PY_CV)
 	mv $(TARGET_DIR)/peers/torch_mlp.json.tmp $(TARGET_DIR)/peers/torch_mlp.json
 	$(PY_CV) benches/peers/opencv_saliency.py --sizes 640x480 --threads 1 > $(TARGET_DIR)/peers/opencv_saliency.json.tmp
 	mv $(TARGET_DIR)/peers/opencv_saliency.json.tmp $(TARGET_DIR)/peers/opencv_saliency.json
+	$(PY_CV) benches/peers/ilqr_eye_numpy.py > $(TARGET_DIR)/peers/ilqr_eye_numpy.json.tmp
+	mv $(TARGET_DIR)/peers/ilqr_eye_numpy.json.tmp $(TARGET_DIR)/peers/ilqr_eye_numpy.json
 
 $(PY_CV):
 	python3 -m venv $(VENV)/cv
@@ -117,7 +119,7 @@ $(PY_TORCH):
 
 bench: deps peers
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset --bench vision
-	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench --bench saliency
+	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench --bench saliency --bench ilqg
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 

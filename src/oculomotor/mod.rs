@@ -1,0 +1,11 @@
+//! The oculomotor plant of seed chapter 3 and the saccade problems solved with [`crate::ilqg`].
+//!
+//! The plant (3.1)-(3.2) is the second-order eye of Robinson as used by Harris & Wolpert
+//! (1998), the seed's [23, 28]: state `x = [θ, θ̇]`, `ẋ = A x + B u` with time constants
+//! τ1 = 224 ms and τ2 = 13 ms,
+//! `A = [[0, 1], [−1/(τ1τ2), −(τ1+τ2)/(τ1τ2)]]`, `B = [0, 1/(τ1τ2)]'` (unit static gain:
+//! a constant drive `u` holds the eye at `θ = u`), discretised by explicit Euler.
+
+pub mod plant;
+
+pub use plant::{EyePlant, SaccadeLq};
