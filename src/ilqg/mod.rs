@@ -231,6 +231,10 @@ pub enum Status {
     Stationary,
     /// Out of iterations.
     MaxIterations,
+    /// No line-search step lowered the cost even with the largest regularisation: the
+    /// expansion no longer predicts the cost (derivative noise or strong nonlinearity); the
+    /// last accepted trajectory is returned.
+    NoProgress,
 }
 
 /// A solution: the trajectory, the feedback policy and the iteration history.
@@ -397,9 +401,8 @@ fn backward(
         let mut qx = &l.lx + &fx_t * &vx;
         let mut qu = &l.lu + &fu_t * &vx;
         let mut qxx = &l.lxx + &fx_t * &vxx * fx;
-        let vxx_reg = &vxx + DMatrix::identity(vxx.nrows(), vxx.ncols()) * mu;
-        let mut quu = &l.luu + &fu_t * &vxx_reg * fu;
-        let mut qux = &l.lux + &fu_t * &vxx_reg * fx;
+        let mut quu = &l.luu + &fu_t * &vxx * fu;
+        let mut qux = &l.lux + &fu_t * &vxx * fx;
         for term in &e.noise[t] {
             let cu_t = term.cu.transpose();
             let cx_t = term.cx.transpose();
@@ -410,21 +413,26 @@ fn backward(
             qxx += &cx_t * &vxx * &term.cx;
         }
         let quu = (&quu + quu.transpose()) * 0.5;
+        // the gains come from the regularised terms (μ added to the next value Hessian,
+        // Tassa, Erez & Todorov 2012); the value update below uses the plain ones
+        let quu_reg = &quu + &fu_t * fu * mu;
+        let qux_reg = &qux + &fu_t * fx * mu;
         let (kt, kkt) = match limits {
             None => {
-                let chol = quu.clone().cholesky().ok_or(t)?;
-                (-chol.solve(&qu), -chol.solve(&qux))
+                let chol = quu_reg.clone().cholesky().ok_or(t)?;
+                (-chol.solve(&qu), -chol.solve(&qux_reg))
             }
             Some((lo, hi)) => {
                 let lower = lo - &controls[t];
                 let upper = hi - &controls[t];
                 let start = k.get(t + 1).filter(|v| v.len() == qu.len()).cloned();
-                let qp = boxqp::solve(&quu, &qu, &lower, &upper, start.as_ref()).ok_or(t)?;
+                let qp = boxqp::solve(&quu_reg, &qu, &lower, &upper, start.as_ref()).ok_or(t)?;
                 let mut kkt = DMatrix::zeros(qu.len(), qux.ncols());
                 if let Some(free) = &qp.free_cholesky {
                     // feedback only in the free dimensions
                     let rows: Vec<usize> = (0..qu.len()).filter(|&i| qp.free[i]).collect();
-                    let sub = DMatrix::from_fn(rows.len(), qux.ncols(), |r, c| qux[(rows[r], c)]);
+                    let sub =
+                        DMatrix::from_fn(rows.len(), qux.ncols(), |r, c| qux_reg[(rows[r], c)]);
                     let g = -free.solve(&sub);
                     for (r, &i) in rows.iter().enumerate() {
                         kkt.set_row(i, &g.row(r));
@@ -575,12 +583,8 @@ pub fn solve<P: Problem + ?Sized>(
                 }
                 mu = (mu * settings.mu_factor).max(settings.mu_min);
                 if mu > settings.mu_max {
-                    return Err(IlqgError::IllConditioned {
-                        step: 0,
-                        mu,
-                        last_cost: current.cost,
-                        history,
-                    });
+                    status = Status::NoProgress;
+                    break;
                 }
             }
         }

@@ -1,4 +1,5 @@
-//! The oculomotor plant of seed chapter 3 and the saccade problems solved with [`crate::ilqg`].
+//! The infomax eye of seed chapter 3: the oculomotor plant, the belief-space saccade problem
+//! (3.1)-(3.14) and the quadratic saccade of the benchmark, solved with [`crate::ilqg`].
 //!
 //! The plant (3.1)-(3.2) is the second-order eye of Robinson as used by Harris & Wolpert
 //! (1998), the seed's [23, 28]: state `x = [θ, θ̇]`, `ẋ = A x + B u` with time constants
@@ -6,6 +7,8 @@
 //! `A = [[0, 1], [−1/(τ1τ2), −(τ1+τ2)/(τ1τ2)]]`, `B = [0, 1/(τ1τ2)]'` (unit static gain:
 //! a constant drive `u` holds the eye at `θ = u`), discretised by explicit Euler.
 
+pub mod infomax;
 pub mod plant;
 
+pub use infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask};
 pub use plant::{EyePlant, SaccadeLq};

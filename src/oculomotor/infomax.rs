@@ -1,0 +1,341 @@
+//! The infomax eye (seed 3.2): planning in belief space over the eye's state and the belief
+//! about the target, `s = [θ, θ̇, Ẑ, σ_Z]`, solved with iLQG.
+//!
+//! - Eye (3.1): the plant of [`EyePlant`] with noise `(C + u) dB` on the drive.
+//! - Target (3.3): `dZ = η dt + n dV`.
+//! - Observation (3.4)-(3.5): `dY = (θ − Z) g dt + dW` with acuity
+//!   `g = exp(−[(β(θ − Z))^ρ / ρ + γ (θ̇ − Ż)² / 2])`, ρ even.
+//! - Belief (3.9)-(3.14), the extended Kalman-Bucy filter: `dẐ = η dt + K dI`,
+//!   `K = σ_Z ∂f/∂Ẑ`, `dσ_Z = (n² − K²/σ_Z ·σ_Z)…`; written as `dσ_Z = (n² − σ_Z² h²) dt` with
+//!   `h = ∂f/∂Ẑ`. The derivative of `f = (θ − Ẑ) g` is `h = −g (1 − (β(θ − Ẑ))^ρ)`; the seed's
+//!   (3.14) prints `g (1 − β(θ − Ẑ)^ρ)`, which drops the power of β (the sign does not matter,
+//!   `h` enters squared). Over one step the Riccati part is integrated exactly,
+//!   `σ ← σ / (1 + σ h² dt) + n² dt`, which keeps σ_Z positive.
+//! - Cost (3.8): `Q u²` throughout; `(θ − Ẑ)² + σ_Z` during the fixation `[T, T + F]`.
+//!
+//! The planner sees the innovation `K dI` as noise on Ẑ and the drive noise as noise on θ̇ (the
+//! iLQG noise terms); the noise-free rollout of the policy is the predicted movement.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::plant::EyePlant;
+use crate::ilqg::{solve, IlqgError, NoiseTerm, Problem, Settings, Solution};
+
+/// The parameters of the infomax eye.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InfomaxParams {
+    /// The plant.
+    pub plant: EyePlant,
+    /// Eccentricity fall-off shape ρ (even).
+    pub rho: u32,
+    /// Eccentricity fall-off rate β (1/deg).
+    pub beta: f64,
+    /// Retinal-slip fall-off γ ((deg/s)⁻²).
+    pub gamma: f64,
+    /// Control cost Q (per deg² of drive, per s).
+    pub q: f64,
+    /// Additive drive noise C (deg).
+    pub c_noise: f64,
+    /// Scale of the signal-dependent drive noise (the `U dB` of (3.1)).
+    pub motor_noise: f64,
+    /// Target diffusion n (deg/√s).
+    pub target_noise: f64,
+    /// Signal-to-noise scale of the observation at the fovea: `dY = snr (θ − Z) g dt + dW`
+    /// (the seed's (3.4) has `snr = 1` with the time unit left open; here time is in seconds).
+    pub snr: f64,
+}
+
+impl Default for InfomaxParams {
+    fn default() -> Self {
+        Self {
+            plant: EyePlant::default(),
+            rho: 2,
+            beta: 0.1,
+            gamma: 1e-5,
+            q: 1e-4,
+            c_noise: 0.0,
+            motor_noise: 0.05,
+            target_noise: 0.0,
+            snr: 10.0,
+        }
+    }
+}
+
+impl InfomaxParams {
+    /// Checks the values; the error names the parameter.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.rho == 0 || !self.rho.is_multiple_of(2) {
+            return Err(format!(
+                "rho must be a positive even number, got {}",
+                self.rho
+            ));
+        }
+        for (name, v) in [
+            ("beta", self.beta),
+            ("gamma", self.gamma),
+            ("q", self.q),
+            ("c_noise", self.c_noise),
+            ("motor_noise", self.motor_noise),
+            ("target_noise", self.target_noise),
+            ("snr", self.snr),
+            ("plant.tau1", self.plant.tau1),
+            ("plant.tau2", self.plant.tau2),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} must be finite and non-negative, got {v}"));
+            }
+        }
+        if self.q <= 0.0 || self.plant.tau1 <= 0.0 || self.plant.tau2 <= 0.0 {
+            return Err("q, plant.tau1 and plant.tau2 must be positive".into());
+        }
+        Ok(())
+    }
+
+    /// The acuity `g` (3.5) at eccentricity `e = θ − Z` (deg) and slip `v = θ̇ − Ż` (deg/s).
+    pub fn acuity(&self, e: f64, v: f64) -> f64 {
+        (-((self.beta * e).powi(self.rho as i32) / self.rho as f64 + 0.5 * self.gamma * v * v))
+            .exp()
+    }
+
+    /// `h = ∂f/∂Ẑ` of `f = snr (θ − Ẑ) g`.
+    pub fn observation_slope(&self, e: f64, v: f64) -> f64 {
+        -self.snr * self.acuity(e, v) * (1.0 - (self.beta * e).powi(self.rho as i32))
+    }
+}
+
+/// A target-directed saccade task (3.8): a target at `amplitude` deg moving at `velocity`
+/// deg/s, believed at first with variance `initial_variance`; the saccade segment lasts
+/// `duration` s, the fixation `fixation` s.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SaccadeTask {
+    /// Target eccentricity at onset (deg).
+    pub amplitude: f64,
+    /// Target velocity η (deg/s).
+    pub velocity: f64,
+    /// σ_Z at onset (deg²).
+    pub initial_variance: f64,
+    /// Saccade segment T (s).
+    pub duration: f64,
+    /// Fixation segment F (s).
+    pub fixation: f64,
+    /// Step (s).
+    pub dt: f64,
+}
+
+impl Default for SaccadeTask {
+    fn default() -> Self {
+        Self {
+            amplitude: 10.0,
+            velocity: 0.0,
+            initial_variance: 1.0,
+            duration: 0.05,
+            fixation: 0.05,
+            dt: 1e-3,
+        }
+    }
+}
+
+/// The belief-space problem of one task.
+pub struct InfomaxSaccade {
+    params: InfomaxParams,
+    task: SaccadeTask,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    steps: usize,
+    saccade_steps: usize,
+}
+
+impl InfomaxSaccade {
+    /// The problem of `task` under `params`.
+    pub fn new(params: InfomaxParams, task: SaccadeTask) -> Result<Self, String> {
+        params.validate()?;
+        if !(task.dt > 0.0 && task.duration > 0.0 && task.fixation > 0.0) {
+            return Err("dt, duration and fixation must be positive".into());
+        }
+        if !(task.initial_variance.is_finite() && task.initial_variance > 0.0) {
+            return Err(format!(
+                "initial_variance must be positive, got {}",
+                task.initial_variance
+            ));
+        }
+        let (a, b) = params.plant.discrete(task.dt);
+        let saccade_steps = (task.duration / task.dt).round() as usize;
+        let steps = saccade_steps + (task.fixation / task.dt).round() as usize;
+        Ok(Self {
+            params,
+            task,
+            a,
+            b,
+            steps,
+            saccade_steps,
+        })
+    }
+
+    /// The belief at onset: eye at 0 and still, target believed at the amplitude.
+    pub fn initial_state(&self) -> DVector<f64> {
+        DVector::from_vec(vec![
+            0.0,
+            0.0,
+            self.task.amplitude,
+            self.task.initial_variance,
+        ])
+    }
+
+    fn slope(&self, x: &DVector<f64>) -> f64 {
+        self.params
+            .observation_slope(x[0] - x[2], x[1] - self.task.velocity)
+    }
+
+    /// Solves the task from rest with iLQG.
+    pub fn solve(&self, settings: &Settings) -> Result<Solution, IlqgError> {
+        // warm start: the drive that holds the eye on the target
+        let u0 = vec![DVector::from_element(1, self.task.amplitude); self.steps];
+        solve(self, &self.initial_state(), &u0, settings)
+    }
+
+    /// Step index where the fixation starts.
+    pub fn saccade_steps(&self) -> usize {
+        self.saccade_steps
+    }
+}
+
+impl Problem for InfomaxSaccade {
+    fn state_dim(&self) -> usize {
+        4
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn horizon(&self) -> usize {
+        self.steps
+    }
+    fn dynamics(&self, _t: usize, x: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
+        let dt = self.task.dt;
+        let eye = &self.a * x.rows(0, 2) + &self.b * u;
+        let h = self.slope(x);
+        let sigma = x[3];
+        let n2 = self.params.target_noise.powi(2);
+        let next_sigma = sigma / (1.0 + sigma * h * h * dt) + n2 * dt;
+        DVector::from_vec(vec![
+            eye[0],
+            eye[1],
+            x[2] + self.task.velocity * dt,
+            next_sigma,
+        ])
+    }
+    fn cost(&self, t: usize, x: &DVector<f64>, u: &DVector<f64>) -> f64 {
+        let dt = self.task.dt;
+        let effort = self.params.q * u[0] * u[0] * dt;
+        if t >= self.saccade_steps {
+            effort + ((x[0] - x[2]).powi(2) + x[3]) * dt
+        } else {
+            effort
+        }
+    }
+    fn final_cost(&self, x: &DVector<f64>) -> f64 {
+        ((x[0] - x[2]).powi(2) + x[3]) * self.task.dt
+    }
+    fn noise(&self, _t: usize, x: &DVector<f64>, u: &DVector<f64>) -> Vec<NoiseTerm> {
+        let sq = self.task.dt.sqrt();
+        // drive noise (C + k u) dB entering like the drive
+        let k = self.params.motor_noise;
+        let b_col = self.b.column(0).into_owned() / self.task.dt * sq;
+        let mut drive_c = DVector::zeros(4);
+        let mut drive_cu = DMatrix::zeros(4, 1);
+        for i in 0..2 {
+            drive_c[i] = b_col[i] * (self.params.c_noise + k * u[0]);
+            drive_cu[(i, 0)] = b_col[i] * k;
+        }
+        // the innovation K dI moves the estimate: K = σ_Z h
+        let mut innovation = DVector::zeros(4);
+        innovation[2] = x[3] * self.slope(x) * sq;
+        vec![
+            NoiseTerm {
+                c: drive_c,
+                cx: DMatrix::zeros(4, 4),
+                cu: drive_cu,
+            },
+            NoiseTerm {
+                c: innovation,
+                cx: DMatrix::zeros(4, 4),
+                cu: DMatrix::zeros(4, 1),
+            },
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn acuity_and_slope() {
+        let p = InfomaxParams {
+            rho: 4,
+            beta: 0.2,
+            gamma: 0.01,
+            ..InfomaxParams::default()
+        };
+        assert!((p.acuity(0.0, 0.0) - 1.0).abs() < 1e-12);
+        // (βe)^ρ / ρ = (0.2·5)^4 / 4 = 0.25; γ v²/2 = 0.01·100/2 = 0.5
+        assert!((p.acuity(5.0, 10.0) - (-0.75f64).exp()).abs() < 1e-12);
+        assert!(
+            p.acuity(-5.0, 0.0) == p.acuity(5.0, 0.0),
+            "ρ even: symmetric"
+        );
+        // h against a finite difference of f = (θ − Ẑ) g in Ẑ
+        let (theta, z, v) = (2.0, 4.5, 3.0);
+        let f = |z: f64| p.snr * (theta - z) * p.acuity(theta - z, v);
+        let numeric = (f(z + 1e-6) - f(z - 1e-6)) / 2e-6;
+        assert!((p.observation_slope(theta - z, v) - numeric).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_planned_saccade_reaches_the_target_and_learns_where_it_is() {
+        let task = SaccadeTask::default();
+        let problem = InfomaxSaccade::new(InfomaxParams::default(), task.clone()).unwrap();
+        let s = problem.solve(&Settings::default()).unwrap();
+        let end = s.states.last().unwrap();
+        assert!(
+            (end[0] - task.amplitude).abs() < 0.5,
+            "eye ends at {}",
+            end[0]
+        );
+        assert!(end[3] < 0.5 * task.initial_variance, "σ_Z {}", end[3]);
+        let peak = s.states.iter().map(|x| x[1]).fold(0.0, f64::max);
+        assert!(peak > 50.0, "peak velocity {peak} deg/s");
+        // a target farther out is reached faster at the peak
+        let far = InfomaxSaccade::new(
+            InfomaxParams::default(),
+            SaccadeTask {
+                amplitude: 20.0,
+                ..task
+            },
+        )
+        .unwrap()
+        .solve(&Settings::default())
+        .unwrap();
+        let far_peak = far.states.iter().map(|x| x[1]).fold(0.0, f64::max);
+        assert!(far_peak > peak, "{far_peak} vs {peak}");
+    }
+
+    #[test]
+    fn invalid_parameters_are_named() {
+        let e = InfomaxParams {
+            rho: 3,
+            ..InfomaxParams::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.contains("rho") && e.contains("even"), "{e}");
+        let e = InfomaxParams {
+            motor_noise: -1.0,
+            ..InfomaxParams::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.contains("motor_noise"), "{e}");
+    }
+}
