@@ -37,4 +37,6 @@ pub enum Command {
     /// Saliency for active cameras (seed ch. 2): EMI and baseline maps, scores on fixation
     /// datasets, and the salience of movies by camera speed and policy.
     Saliency(crate::commands::saliency::SaliencyArgs),
+    /// The infomax eye (seed ch. 3): saccades planned in belief space with iLQG.
+    Oculomotor(crate::commands::oculomotor::OculomotorArgs),
 }

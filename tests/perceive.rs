@@ -7,6 +7,7 @@ mod perceive {
     mod density;
     mod dynamics_properties;
     mod mcap_conformance;
+    mod oculomotor;
     mod physics_model;
     mod pinocchio_golden;
     mod pneumatics;

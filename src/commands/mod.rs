@@ -3,6 +3,7 @@
 pub mod identify;
 pub mod inspect;
 pub mod measure_rod;
+pub mod oculomotor;
 pub mod record;
 pub mod saliency;
 pub mod saliency_movie;

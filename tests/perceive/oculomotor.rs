@@ -1,0 +1,82 @@
+//! `perceive oculomotor saccades`: the infomax eye's saccades are written repeatably, speed up
+//! with amplitude and saturate below the main sequence's ceiling; bad parameters are named.
+
+use std::process::Command;
+
+fn perceive(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_perceive"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("run perceive")
+}
+
+#[test]
+fn saccades_follow_the_main_sequence_and_repeat() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for out in [&a, &b] {
+        let o = perceive(&[
+            "oculomotor",
+            "saccades",
+            "--amplitudes",
+            "10,40",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["results.json", "report.md", "velocity.svg", "position.svg"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("results.json")).unwrap()).unwrap();
+    let peak = |i: usize| v[i]["peak_velocity"].as_f64().unwrap();
+    let duration = |i: usize| v[i]["duration_ms"].as_f64().unwrap();
+    assert!(peak(1) > peak(0), "{} {}", peak(0), peak(1));
+    assert!((peak(1) - 500.0).abs() < 100.0, "40°: {}", peak(1));
+    assert!(duration(1) > 1.5 * duration(0));
+    for i in 0..2 {
+        let amplitude = v[i]["amplitude"].as_f64().unwrap();
+        let end = v[i]["end_position"].as_f64().unwrap();
+        assert!(
+            (end - amplitude).abs() < 0.05 * amplitude,
+            "{amplitude}: {end}"
+        );
+    }
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let params = dir.path().join("eye.toml");
+    std::fs::write(&params, "rho = 3\n").unwrap();
+    let out = dir.path().join("out");
+    let o = perceive(&[
+        "oculomotor",
+        "saccades",
+        "--params",
+        params.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("eye.toml") && err.contains("rho"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let o = perceive(&[
+        "oculomotor",
+        "saccades",
+        "--amplitudes",
+        "-5",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+}
