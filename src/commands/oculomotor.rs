@@ -1,8 +1,11 @@
-//! `perceive oculomotor saccades`: the infomax eye's saccades (seed 3.4.1, Figure 3.3), one
-//! iLQG solve per amplitude in belief space, with the saccade segment T of each amplitude from
-//! the published duration relation D ≈ 2.2 ms/° · A + 21 ms. Writes `report.md` (peak velocity,
-//! duration, acceleration share, end point, the target variance left, beside the main-sequence
-//! references), `results.json`, `velocity.svg` and `position.svg` (Figure 3.3 b, c).
+//! `perceive oculomotor`: the infomax eye of seed chapter 3, planned in belief space with iLQG.
+//!
+//! - `saccades`: target-directed saccades (3.8) per amplitude (seed 3.4.1, Figure 3.3), the
+//!   saccade segment T of each from the published relation D ≈ 2.2 ms/° · A + 21 ms;
+//!   `report.md` (peak velocity, duration, acceleration share, end point, the target variance
+//!   left, beside the main-sequence references), `results.json`, `velocity.svg`, `position.svg`.
+//! - `pursuit`: the pursuit objective (3.15) from zero offset at 20 °/s and from 5° at 10 °/s,
+//!   catch-up saccades detected (Figure 3.5); the same files.
 
 use std::path::{Path, PathBuf};
 
@@ -28,6 +31,35 @@ pub struct OculomotorArgs {
 pub enum OculomotorCommand {
     /// Target-directed saccades over a range of amplitudes (Figure 3.3).
     Saccades(SaccadeArgs),
+    /// Smooth pursuit as information seeking (3.15), from zero and from a 5° offset (Figure 3.5).
+    Pursuit(PursuitArgs),
+}
+
+/// Arguments of `perceive oculomotor pursuit`.
+#[derive(Debug, Args)]
+pub struct PursuitArgs {
+    /// Model parameters (TOML, the fields of `InfomaxParams`); the pursuit defaults otherwise.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Output directory.
+    #[arg(short, long)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Serialize)]
+struct PursuitResult {
+    offset: f64,
+    target_velocity: f64,
+    peak_velocity: f64,
+    catch_up_saccade: bool,
+    catch_up_at_ms: Option<f64>,
+    matched_at_ms: Option<f64>,
+    iterations: usize,
+    status: Status,
+    time_ms: Vec<f64>,
+    position: Vec<f64>,
+    velocity: Vec<f64>,
+    target: Vec<f64>,
 }
 
 /// Arguments of `perceive oculomotor saccades`.
@@ -73,7 +105,110 @@ struct SaccadeResult {
 pub fn run(args: OculomotorArgs) -> Result<()> {
     match args.command {
         OculomotorCommand::Saccades(a) => saccades(a),
+        OculomotorCommand::Pursuit(a) => pursuit(a),
     }
+}
+
+fn read_params(path: Option<&Path>, default: InfomaxParams) -> Result<InfomaxParams> {
+    let params: InfomaxParams = match path {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            toml::from_str(&text).with_context(|| format!("{}: infomax parameters", p.display()))?
+        }
+        None => default,
+    };
+    params
+        .validate()
+        .map_err(anyhow::Error::msg)
+        .with_context(|| path.map_or("parameters".into(), |p| p.display().to_string()))?;
+    Ok(params)
+}
+
+fn pursuit(args: PursuitArgs) -> Result<()> {
+    let params = read_params(args.params.as_deref(), InfomaxParams::pursuit())?;
+    let runs: Vec<PursuitResult> = [(0.0, 20.0), (5.0, 10.0)]
+        .par_iter()
+        .map(|&(offset, speed)| {
+            let task = SaccadeTask::pursuit(offset, speed);
+            let dt = task.dt;
+            let problem = InfomaxSaccade::new(params.clone(), task).map_err(anyhow::Error::msg)?;
+            let s = problem
+                .solve(&Settings::default())
+                .with_context(|| format!("pursuit from {offset}° at {speed}°/s"))?;
+            let velocity: Vec<f64> = s.states.iter().map(|x| x[1]).collect();
+            let peak = velocity.iter().copied().fold(0.0, f64::max);
+            // a catch-up saccade: the eye at more than three times the target's speed
+            let catch_up = velocity.iter().position(|&v| v > 3.0 * speed);
+            let peak_at = velocity.iter().position(|&v| v == peak);
+            let matched = velocity
+                .iter()
+                .enumerate()
+                .skip(catch_up.and(peak_at).unwrap_or(0))
+                .find(|(_, v)| (**v - speed).abs() < 0.1 * speed)
+                .map(|(k, _)| k as f64 * dt * 1e3);
+            Ok(PursuitResult {
+                offset,
+                target_velocity: speed,
+                peak_velocity: peak,
+                catch_up_saccade: catch_up.is_some(),
+                catch_up_at_ms: catch_up.and(peak_at).map(|k| k as f64 * dt * 1e3),
+                matched_at_ms: matched,
+                iterations: s.history.len(),
+                status: s.status,
+                time_ms: (0..velocity.len()).map(|k| k as f64 * dt * 1e3).collect(),
+                position: s.states.iter().map(|x| x[0]).collect(),
+                target: (0..velocity.len())
+                    .map(|k| offset + speed * k as f64 * dt)
+                    .collect(),
+                velocity,
+            })
+        })
+        .collect::<Result<_>>()?;
+    let traces = |values: fn(&PursuitResult) -> &[f64]| -> Vec<Trace<'_>> {
+        runs.iter()
+            .map(|r| Trace {
+                label: format!("{}° at {} °/s", r.offset, r.target_velocity),
+                time_ms: &r.time_ms,
+                values: values(r),
+            })
+            .collect()
+    };
+    write_outputs(
+        &args.out,
+        &runs,
+        &traces(|r| &r.velocity),
+        &traces(|r| &r.position),
+    )?;
+    let mut md = format!(
+        "# Smooth pursuit as information seeking (seed 3.15, Figure 3.5)\n\nObjective: the target \
+         variance σ_Z and Q u² only. ρ = {}, β = {}, γ = {}, Q = {}, target diffusion n = {}, SNR {}.\n\n\
+         | start offset (°) | target (°/s) | peak eye velocity (°/s) | catch-up saccade | its peak (ms) | velocity matched (ms) | iterations | status |\n\
+         |---|---|---|---|---|---|---|---|\n",
+        params.rho, params.beta, params.gamma, params.q, params.target_noise, params.snr
+    );
+    let ms = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.0}"));
+    for r in &runs {
+        md.push_str(&format!(
+            "| {} | {} | {:.0} | {} | {} | {} | {} | {:?} |\n",
+            r.offset,
+            r.target_velocity,
+            r.peak_velocity,
+            if r.catch_up_saccade { "yes" } else { "no" },
+            ms(r.catch_up_at_ms),
+            ms(r.matched_at_ms),
+            r.iterations,
+            r.status
+        ));
+    }
+    md.push_str(
+        "\nThe seed: from zero offset the eye reaches the target's 20 °/s about 40 ms after onset and \
+         pursues; from 5° at 10 °/s it makes a catch-up saccade (about 150 ms) and then pursues. \
+         Curves are labelled by start offset.\n\n![velocity](velocity.svg)\n\n![position](position.svg)\n",
+    );
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    Ok(())
 }
 
 fn saccades(args: SaccadeArgs) -> Result<()> {
@@ -154,23 +289,21 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
                 })
             })
             .collect::<Result<_>>()?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    perceive::io::write_atomic(
-        &args.out.join("results.json"),
-        &serde_json::to_vec_pretty(&results)?,
-    )?;
-    plot(
-        &args.out.join("velocity.svg"),
+    let traces = |values: fn(&SaccadeResult) -> &[f64]| -> Vec<Trace<'_>> {
+        results
+            .iter()
+            .map(|r| Trace {
+                label: format!("{}°", r.amplitude),
+                time_ms: &r.time_ms,
+                values: values(r),
+            })
+            .collect()
+    };
+    write_outputs(
+        &args.out,
         &results,
-        "eye velocity (deg/s)",
-        |r| &r.velocity,
-    )?;
-    plot(
-        &args.out.join("position.svg"),
-        &results,
-        "eye position (deg)",
-        |r| &r.position,
+        &traces(|r| &r.velocity),
+        &traces(|r| &r.position),
     )?;
     let mut md = format!(
         "# Infomax saccades (seed Figure 3.3)\n\nρ = {}, β = {}, γ = {}, Q = {}, drive noise {} + {}·u, SNR {}; plant τ1 = {} s, τ2 = {} s; \
@@ -210,23 +343,42 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
     Ok(())
 }
 
-fn plot(
-    path: &Path,
-    results: &[SaccadeResult],
-    y_desc: &str,
-    series: impl Fn(&SaccadeResult) -> &Vec<f64>,
+/// One curve of a figure: its label, times (ms) and values.
+struct Trace<'a> {
+    label: String,
+    time_ms: &'a [f64],
+    values: &'a [f64],
+}
+
+/// Creates `out` and writes `results.json`, `velocity.svg` and `position.svg`.
+fn write_outputs(
+    out: &Path,
+    results: &impl Serialize,
+    velocity: &[Trace<'_>],
+    position: &[Trace<'_>],
 ) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    perceive::io::write_atomic(
+        &out.join("results.json"),
+        &serde_json::to_vec_pretty(results)?,
+    )?;
+    plot(&out.join("velocity.svg"), velocity, "eye velocity (deg/s)")?;
+    plot(&out.join("position.svg"), position, "eye position (deg)")?;
+    Ok(())
+}
+
+fn plot(path: &Path, traces: &[Trace<'_>], y_desc: &str) -> Result<()> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (800, 420)).into_drawing_area();
         root.fill(&WHITE)?;
-        let t_max = results
+        let t_max = traces
             .iter()
             .filter_map(|r| r.time_ms.last().copied())
             .fold(1.0, f64::max);
-        let (lo, hi) = results
+        let (lo, hi) = traces
             .iter()
-            .flat_map(|r| series(r).iter().copied())
+            .flat_map(|r| r.values.iter().copied())
             .fold((0.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
         let mut chart = ChartBuilder::on(&root)
             .margin(12)
@@ -238,14 +390,14 @@ fn plot(
             .x_desc("time (ms)")
             .y_desc(y_desc)
             .draw()?;
-        for (i, r) in results.iter().enumerate() {
+        for (i, r) in traces.iter().enumerate() {
             let colour = Palette99::pick(i).to_rgba();
             chart
                 .draw_series(LineSeries::new(
-                    r.time_ms.iter().copied().zip(series(r).iter().copied()),
+                    r.time_ms.iter().copied().zip(r.values.iter().copied()),
                     colour.stroke_width(2),
                 ))?
-                .label(format!("{}°", r.amplitude))
+                .label(r.label.clone())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
                 });

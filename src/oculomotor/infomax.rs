@@ -63,6 +63,18 @@ impl Default for InfomaxParams {
 }
 
 impl InfomaxParams {
+    /// The parameters of the pursuit runs (Figure 3.5): a fovea (β = 0.3/°) and a slip
+    /// tolerance (γ = 0.002 (°/s)⁻²) narrow enough that looking away costs information, and a
+    /// target that diffuses (n = 3 °/√s), so the uncertainty comes back when the eye lags.
+    pub fn pursuit() -> Self {
+        Self {
+            beta: 0.3,
+            gamma: 0.002,
+            target_noise: 3.0,
+            ..Self::default()
+        }
+    }
+
     /// Checks the values; the error names the parameter.
     pub fn validate(&self) -> Result<(), String> {
         if self.rho == 0 || !self.rho.is_multiple_of(2) {
@@ -104,9 +116,20 @@ impl InfomaxParams {
     }
 }
 
-/// A target-directed saccade task (3.8): a target at `amplitude` deg moving at `velocity`
-/// deg/s, believed at first with variance `initial_variance`; the saccade segment lasts
-/// `duration` s, the fixation `fixation` s.
+/// What the task rewards after the first segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskObjective {
+    /// (3.8): the eye on the target estimate, `(θ − Ẑ)² + σ_Z`.
+    #[default]
+    Saccade,
+    /// (3.15): only the target's uncertainty, `σ_Z` (smooth pursuit as information seeking).
+    Pursuit,
+}
+
+/// A task (3.8), (3.15): a target at `amplitude` deg moving at `velocity` deg/s, believed at
+/// first with variance `initial_variance`; the first segment lasts `duration` s, the second
+/// (fixation, or tracking) `fixation` s.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SaccadeTask {
@@ -122,6 +145,8 @@ pub struct SaccadeTask {
     pub fixation: f64,
     /// Step (s).
     pub dt: f64,
+    /// What the second segment rewards.
+    pub objective: TaskObjective,
 }
 
 impl Default for SaccadeTask {
@@ -133,6 +158,23 @@ impl Default for SaccadeTask {
             duration: 0.05,
             fixation: 0.05,
             dt: 1e-3,
+            objective: TaskObjective::Saccade,
+        }
+    }
+}
+
+impl SaccadeTask {
+    /// Smooth pursuit (3.15) for 400 ms of a target starting `offset` deg away and moving at
+    /// `velocity` deg/s, its position believed at first with a variance of 0.5 deg².
+    pub fn pursuit(offset: f64, velocity: f64) -> Self {
+        Self {
+            amplitude: offset,
+            velocity,
+            initial_variance: 0.5,
+            duration: 0.001,
+            fixation: 0.4,
+            objective: TaskObjective::Pursuit,
+            ..Self::default()
         }
     }
 }
@@ -190,9 +232,23 @@ impl InfomaxSaccade {
 
     /// Solves the task from rest with iLQG.
     pub fn solve(&self, settings: &Settings) -> Result<Solution, IlqgError> {
-        // warm start: the drive that holds the eye on the target
-        let u0 = vec![DVector::from_element(1, self.task.amplitude); self.steps];
+        // warm start: the drive that would hold the eye on the target's path
+        let u0 = (0..self.steps)
+            .map(|t| {
+                let z = self.task.amplitude + self.task.velocity * t as f64 * self.task.dt;
+                // steady drive of the plant for a ramp: θ + (τ1 + τ2) θ̇
+                let lead = (self.params.plant.tau1 + self.params.plant.tau2) * self.task.velocity;
+                DVector::from_element(1, z + lead)
+            })
+            .collect::<Vec<_>>();
         solve(self, &self.initial_state(), &u0, settings)
+    }
+
+    fn state_cost(&self, x: &DVector<f64>) -> f64 {
+        match self.task.objective {
+            TaskObjective::Saccade => (x[0] - x[2]).powi(2) + x[3],
+            TaskObjective::Pursuit => x[3],
+        }
     }
 
     /// Step index where the fixation starts.
@@ -229,13 +285,13 @@ impl Problem for InfomaxSaccade {
         let dt = self.task.dt;
         let effort = self.params.q * u[0] * u[0] * dt;
         if t >= self.saccade_steps {
-            effort + ((x[0] - x[2]).powi(2) + x[3]) * dt
+            effort + self.state_cost(x) * dt
         } else {
             effort
         }
     }
     fn final_cost(&self, x: &DVector<f64>) -> f64 {
-        ((x[0] - x[2]).powi(2) + x[3]) * self.task.dt
+        self.state_cost(x) * self.task.dt
     }
     fn noise(&self, _t: usize, x: &DVector<f64>, u: &DVector<f64>) -> Vec<NoiseTerm> {
         let sq = self.task.dt.sqrt();
@@ -319,6 +375,41 @@ mod tests {
         .unwrap();
         let far_peak = far.states.iter().map(|x| x[1]).fold(0.0, f64::max);
         assert!(far_peak > peak, "{far_peak} vs {peak}");
+    }
+
+    /// Smooth pursuit (3.15) of a target moving at `velocity` from `offset`: the eye's peak
+    /// velocity and its mean velocity over the last 100 ms.
+    fn pursuit(offset: f64, velocity: f64) -> (f64, f64) {
+        let s = InfomaxSaccade::new(
+            InfomaxParams::pursuit(),
+            SaccadeTask::pursuit(offset, velocity),
+        )
+        .unwrap()
+        .solve(&Settings::default())
+        .unwrap();
+        let v: Vec<f64> = s.states.iter().map(|x| x[1]).collect();
+        let peak = v.iter().copied().fold(0.0, f64::max);
+        let tail = &v[v.len() - 100..];
+        (peak, tail.iter().sum::<f64>() / tail.len() as f64)
+    }
+
+    #[test]
+    fn pursuit_tracks_and_catches_up_with_a_saccade_only_from_an_offset() {
+        let (peak, tracking) = pursuit(0.0, 20.0);
+        assert!(
+            (tracking - 20.0).abs() < 4.0,
+            "tracking at {tracking} deg/s"
+        );
+        assert!(
+            peak < 1.6 * 20.0,
+            "no catch-up saccade from zero offset: peak {peak}"
+        );
+        let (peak, tracking) = pursuit(5.0, 10.0);
+        assert!(
+            (tracking - 10.0).abs() < 3.0,
+            "tracking at {tracking} deg/s"
+        );
+        assert!(peak > 5.0 * 10.0, "a catch-up saccade from 5°: peak {peak}");
     }
 
     #[test]

@@ -10,5 +10,5 @@
 pub mod infomax;
 pub mod plant;
 
-pub use infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask};
+pub use infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask, TaskObjective};
 pub use plant::{EyePlant, SaccadeLq};

@@ -51,6 +51,33 @@ fn saccades_follow_the_main_sequence_and_repeat() {
 }
 
 #[test]
+fn pursuit_catches_up_only_from_an_offset() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p");
+    let o = perceive(&["oculomotor", "pursuit", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(v[0]["offset"], 0.0);
+    assert_eq!(v[0]["catch_up_saccade"], false);
+    assert_eq!(v[1]["offset"], 5.0);
+    assert_eq!(v[1]["catch_up_saccade"], true);
+    // both end up pursuing at the target's speed
+    for run in v.as_array().unwrap() {
+        let speed = run["target_velocity"].as_f64().unwrap();
+        let vel: Vec<f64> = run["velocity"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let mid = &vel[200..350];
+        let mean = mid.iter().sum::<f64>() / mid.len() as f64;
+        assert!((mean - speed).abs() < 0.15 * speed, "{speed}: {mean}");
+    }
+}
+
+#[test]
 fn bad_parameters_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let params = dir.path().join("eye.toml");
