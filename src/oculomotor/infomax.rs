@@ -19,7 +19,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::plant::EyePlant;
-use crate::ilqg::{solve, IlqgError, NoiseTerm, Problem, Settings, Solution};
+use crate::ilqg::{solve, CostDerivatives, IlqgError, NoiseTerm, Problem, Settings, Solution};
 
 /// The parameters of the infomax eye.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -108,6 +108,18 @@ impl InfomaxParams {
     pub fn acuity(&self, e: f64, v: f64) -> f64 {
         (-((self.beta * e).powi(self.rho as i32) / self.rho as f64 + 0.5 * self.gamma * v * v))
             .exp()
+    }
+
+    /// `(∂h/∂e, ∂h/∂v)` of [`InfomaxParams::observation_slope`]:
+    /// `∂h/∂e = snr g β^ρ e^{ρ−1} (1 + ρ − (βe)^ρ)`, `∂h/∂v = −h γ v`.
+    pub fn observation_slope_derivatives(&self, e: f64, v: f64) -> (f64, f64) {
+        let rho = self.rho as i32;
+        let g = self.acuity(e, v);
+        let be = (self.beta * e).powi(rho);
+        let de =
+            self.snr * g * self.beta.powi(rho) * e.powi(rho - 1) * (1.0 + self.rho as f64 - be);
+        let h = self.observation_slope(e, v);
+        (de, -h * self.gamma * v)
     }
 
     /// `h = ∂f/∂Ẑ` of `f = snr (θ − Ẑ) g`.
@@ -251,6 +263,23 @@ impl InfomaxSaccade {
         }
     }
 
+    /// Gradient and Hessian of [`InfomaxSaccade::state_cost`].
+    fn state_cost_derivatives(&self, x: &DVector<f64>) -> (DVector<f64>, DMatrix<f64>) {
+        let mut g = DVector::zeros(4);
+        let mut hess = DMatrix::zeros(4, 4);
+        g[3] = 1.0;
+        if self.task.objective == TaskObjective::Saccade {
+            let e = x[0] - x[2];
+            g[0] = 2.0 * e;
+            g[2] = -2.0 * e;
+            hess[(0, 0)] = 2.0;
+            hess[(2, 2)] = 2.0;
+            hess[(0, 2)] = -2.0;
+            hess[(2, 0)] = -2.0;
+        }
+        (g, hess)
+    }
+
     /// Step index where the fixation starts.
     pub fn saccade_steps(&self) -> usize {
         self.saccade_steps
@@ -280,6 +309,51 @@ impl Problem for InfomaxSaccade {
             x[2] + self.task.velocity * dt,
             next_sigma,
         ])
+    }
+    fn dynamics_jacobians(
+        &self,
+        _t: usize,
+        x: &DVector<f64>,
+        _u: &DVector<f64>,
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        let dt = self.task.dt;
+        let mut fx = DMatrix::zeros(4, 4);
+        fx.view_mut((0, 0), (2, 2)).copy_from(&self.a);
+        fx[(2, 2)] = 1.0;
+        let (e, v) = (x[0] - x[2], x[1] - self.task.velocity);
+        let h = self.params.observation_slope(e, v);
+        let (he, hv) = self.params.observation_slope_derivatives(e, v);
+        let sigma = x[3];
+        let d = 1.0 + sigma * h * h * dt;
+        // σ' = σ / (1 + σ h² dt) + n² dt
+        fx[(3, 3)] = 1.0 / (d * d);
+        let dh = -2.0 * sigma * sigma * h * dt / (d * d);
+        fx[(3, 0)] = dh * he;
+        fx[(3, 1)] = dh * hv;
+        fx[(3, 2)] = -dh * he;
+        let mut fu = DMatrix::zeros(4, 1);
+        fu.view_mut((0, 0), (2, 1)).copy_from(&self.b);
+        (fx, fu)
+    }
+    fn cost_derivatives(&self, t: usize, x: &DVector<f64>, u: &DVector<f64>) -> CostDerivatives {
+        let dt = self.task.dt;
+        let (mut lx, mut lxx) = (DVector::zeros(4), DMatrix::zeros(4, 4));
+        if t >= self.saccade_steps {
+            let (gx, gxx) = self.state_cost_derivatives(x);
+            lx = gx * dt;
+            lxx = gxx * dt;
+        }
+        CostDerivatives {
+            lx,
+            lu: DVector::from_element(1, 2.0 * self.params.q * u[0] * dt),
+            lxx,
+            luu: DMatrix::from_element(1, 1, 2.0 * self.params.q * dt),
+            lux: DMatrix::zeros(1, 4),
+        }
+    }
+    fn final_cost_derivatives(&self, x: &DVector<f64>) -> (DVector<f64>, DMatrix<f64>) {
+        let (gx, gxx) = self.state_cost_derivatives(x);
+        (gx * self.task.dt, gxx * self.task.dt)
     }
     fn cost(&self, t: usize, x: &DVector<f64>, u: &DVector<f64>) -> f64 {
         let dt = self.task.dt;
@@ -410,6 +484,45 @@ mod tests {
             "tracking at {tracking} deg/s"
         );
         assert!(peak > 5.0 * 10.0, "a catch-up saccade from 5°: peak {peak}");
+    }
+
+    #[test]
+    fn analytic_derivatives_match_finite_differences() {
+        use crate::ilqg::{finite_cost_derivatives, finite_jacobian};
+        for (objective, rho) in [(TaskObjective::Saccade, 2), (TaskObjective::Pursuit, 4)] {
+            let params = InfomaxParams {
+                rho,
+                gamma: 0.002,
+                target_noise: 1.0,
+                ..InfomaxParams::default()
+            };
+            let task = SaccadeTask {
+                velocity: 7.0,
+                objective,
+                ..SaccadeTask::default()
+            };
+            let p = InfomaxSaccade::new(params, task).unwrap();
+            for (x, u) in [
+                (vec![1.0, 30.0, 4.0, 0.6], 3.0),
+                (vec![-2.0, -5.0, 1.5, 0.2], -1.0),
+                (vec![9.0, 200.0, 10.0, 1.3], 12.0),
+            ] {
+                let (x, u) = (DVector::from_vec(x), DVector::from_element(1, u));
+                let (fx, fu) = p.dynamics_jacobians(0, &x, &u);
+                let nfx = finite_jacobian(|x| p.dynamics(0, x, &u), &x);
+                let nfu = finite_jacobian(|u| p.dynamics(0, &x, u), &u);
+                assert!(
+                    (&fx - &nfx).amax() < 1e-6 * nfx.amax().max(1.0),
+                    "{fx} {nfx}"
+                );
+                assert!((&fu - &nfu).amax() < 1e-8, "{fu} {nfu}");
+                let t = p.saccade_steps() + 1;
+                let d = p.cost_derivatives(t, &x, &u);
+                let n = finite_cost_derivatives(|x, u| p.cost(t, x, u), &x, &u);
+                assert!((&d.lx - &n.lx).amax() < 1e-7 && (&d.lu - &n.lu).amax() < 1e-8);
+                assert!((&d.lxx - &n.lxx).amax() < 1e-4 && (&d.luu - &n.luu).amax() < 1e-6);
+            }
+        }
     }
 
     #[test]
