@@ -90,6 +90,7 @@ demo: deps
 	$(TARGET_DIR)/release/perceive saliency eval --dataset tests/fixtures/saliency-mit1003 --model emi --emi checkpoints/emi_nus_scene/emi.toml -o reports/saliency/mit1003_fitted_emi
 	$(TARGET_DIR)/release/perceive oculomotor saccades -o reports/oculomotor/saccades
 	$(TARGET_DIR)/release/perceive oculomotor pursuit -o reports/oculomotor/pursuit
+	$(TARGET_DIR)/release/perceive oculomotor eye-hand -o reports/oculomotor/eye_hand
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):

@@ -6,6 +6,8 @@
 //!   left, beside the main-sequence references), `results.json`, `velocity.svg`, `position.svg`.
 //! - `pursuit`: the pursuit objective (3.15) from zero offset at 20 °/s and from 5° at 10 °/s,
 //!   catch-up saccades detected (Figure 3.5); the same files.
+//! - `eye-hand`: a 25° reach within 600 ms with the hand or the eye rewarded (3.16, 3.8): the
+//!   eye's endpoints (Figure 3.6); the same files.
 
 use std::path::{Path, PathBuf};
 
@@ -16,7 +18,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use perceive::ilqg::{Settings, Status};
-use perceive::oculomotor::{InfomaxParams, InfomaxSaccade, SaccadeTask};
+use perceive::oculomotor::{
+    reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, SaccadeTask,
+};
 
 /// Arguments of `perceive oculomotor`.
 #[derive(Debug, Args)]
@@ -33,6 +37,22 @@ pub enum OculomotorCommand {
     Saccades(SaccadeArgs),
     /// Smooth pursuit as information seeking (3.15), from zero and from a 5° offset (Figure 3.5).
     Pursuit(PursuitArgs),
+    /// Eye-hand coordination (3.16): eye endpoints when the hand or the eye is rewarded (Figure 3.6).
+    EyeHand(PursuitArgs),
+}
+
+#[derive(Debug, Serialize)]
+struct EyeHandResult {
+    condition: Condition,
+    eye_end: f64,
+    eye_undershoot: f64,
+    hand_end: Option<f64>,
+    end_variance: f64,
+    iterations: usize,
+    status: Status,
+    time_ms: Vec<f64>,
+    eye: Vec<f64>,
+    hand: Vec<f64>,
 }
 
 /// Arguments of `perceive oculomotor pursuit`.
@@ -106,7 +126,100 @@ pub fn run(args: OculomotorArgs) -> Result<()> {
     match args.command {
         OculomotorCommand::Saccades(a) => saccades(a),
         OculomotorCommand::Pursuit(a) => pursuit(a),
+        OculomotorCommand::EyeHand(a) => eye_hand(a),
     }
+}
+
+fn eye_hand(args: PursuitArgs) -> Result<()> {
+    let params = read_params(args.params.as_deref(), InfomaxParams::default())?;
+    let task = reach_task();
+    let runs: Vec<EyeHandResult> = [Condition::EyeAndHand, Condition::EyesOnly]
+        .par_iter()
+        .map(|&condition| {
+            let problem = EyeHand::new(params.clone(), Hand::default(), task.clone(), condition)
+                .map_err(anyhow::Error::msg)?;
+            let s = problem
+                .solve(&Settings::default())
+                .with_context(|| format!("the {condition:?} reach"))?;
+            let end = s
+                .states
+                .last()
+                .cloned()
+                .unwrap_or_else(|| problem.initial_state());
+            Ok(EyeHandResult {
+                condition,
+                eye_end: end[0],
+                eye_undershoot: task.amplitude - end[0],
+                hand_end: (condition == Condition::EyeAndHand).then_some(end[4]),
+                end_variance: end[3],
+                iterations: s.history.len(),
+                status: s.status,
+                time_ms: (0..s.states.len())
+                    .map(|k| k as f64 * task.dt * 1e3)
+                    .collect(),
+                eye: s.states.iter().map(|x| x[0]).collect(),
+                hand: s.states.iter().map(|x| x[4]).collect(),
+            })
+        })
+        .collect::<Result<_>>()?;
+    let mut position = Vec::new();
+    for r in &runs {
+        position.push(Trace {
+            label: format!("eye, {:?}", r.condition),
+            time_ms: &r.time_ms,
+            values: &r.eye,
+        });
+        if r.condition == Condition::EyeAndHand {
+            position.push(Trace {
+                label: "hand, EyeAndHand".into(),
+                time_ms: &r.time_ms,
+                values: &r.hand,
+            });
+        }
+    }
+    let velocity: Vec<Vec<f64>> = runs
+        .iter()
+        .map(|r| r.eye.windows(2).map(|w| (w[1] - w[0]) / task.dt).collect())
+        .collect();
+    let velocity_traces: Vec<Trace<'_>> = runs
+        .iter()
+        .zip(&velocity)
+        .map(|(r, v)| Trace {
+            label: format!("eye, {:?}", r.condition),
+            time_ms: &r.time_ms[..v.len()],
+            values: v,
+        })
+        .collect();
+    write_outputs(&args.out, &runs, &velocity_traces, &position)?;
+    let mut md = format!(
+        "# Eye-hand coordination (seed 3.16, Figure 3.6)\n\nA reach to {}° within {} ms (the first {} ms \
+         moving). Eye + hand: the hand's endpoint is rewarded, (p − Ẑ)² + σ_Z (3.16); eyes only: the eye's, \
+         (3.8). Hand: point mass 1 kg, muscle filter τ1 = τ2 = 40 ms.\n\n\
+         | condition | eye end (°) | eye undershoot (°) | hand end (°) | σ_Z end (deg²) | iterations | status |\n\
+         |---|---|---|---|---|---|---|\n",
+        task.amplitude,
+        (task.duration + task.fixation) * 1e3,
+        task.duration * 1e3
+    );
+    for r in &runs {
+        md.push_str(&format!(
+            "| {:?} | {:.2} | {:.2} | {} | {:.3} | {} | {:?} |\n",
+            r.condition,
+            r.eye_end,
+            r.eye_undershoot,
+            r.hand_end.map_or("—".into(), |h| format!("{h:.2}")),
+            r.end_variance,
+            r.iterations,
+            r.status
+        ));
+    }
+    md.push_str(
+        "\nThe seed: the eyes undershoot the target more when only the hand is rewarded than when \
+         the eye's endpoint is.\n\n![position](position.svg)\n\n![velocity](velocity.svg)\n",
+    );
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    Ok(())
 }
 
 fn read_params(path: Option<&Path>, default: InfomaxParams) -> Result<InfomaxParams> {

@@ -284,6 +284,11 @@ impl InfomaxSaccade {
     pub fn saccade_steps(&self) -> usize {
         self.saccade_steps
     }
+
+    /// The parameters.
+    pub fn params(&self) -> &InfomaxParams {
+        &self.params
+    }
 }
 
 impl Problem for InfomaxSaccade {

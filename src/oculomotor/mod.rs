@@ -7,8 +7,10 @@
 //! `A = [[0, 1], [−1/(τ1τ2), −(τ1+τ2)/(τ1τ2)]]`, `B = [0, 1/(τ1τ2)]'` (unit static gain:
 //! a constant drive `u` holds the eye at `θ = u`), discretised by explicit Euler.
 
+pub mod eye_hand;
 pub mod infomax;
 pub mod plant;
 
+pub use eye_hand::{reach_task, Condition, EyeHand, Hand};
 pub use infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask, TaskObjective};
 pub use plant::{EyePlant, SaccadeLq};

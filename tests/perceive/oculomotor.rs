@@ -78,6 +78,28 @@ fn pursuit_catches_up_only_from_an_offset() {
 }
 
 #[test]
+fn the_eye_undershoots_more_when_the_hand_is_rewarded() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eh");
+    let o = perceive(&["oculomotor", "eye-hand", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(v[0]["condition"], "eye_and_hand");
+    let hand = v[0]["hand_end"].as_f64().unwrap();
+    assert!((hand - 25.0).abs() < 1.0, "{hand}");
+    let (with_hand, alone) = (
+        v[0]["eye_undershoot"].as_f64().unwrap(),
+        v[1]["eye_undershoot"].as_f64().unwrap(),
+    );
+    assert!(
+        with_hand > alone && alone.abs() < 1.0,
+        "{with_hand} vs {alone}"
+    );
+    assert!(out.join("position.svg").exists() && out.join("report.md").exists());
+}
+
+#[test]
 fn bad_parameters_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let params = dir.path().join("eye.toml");
