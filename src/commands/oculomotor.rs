@@ -97,6 +97,11 @@ pub struct SaccadeArgs {
     /// Initial variance of the target's position (deg²).
     #[arg(long, default_value_t = 1.0)]
     pub initial_variance: f64,
+    /// Measured saccades (CSV: trial, time_s, position_deg): the model solves each trial's
+    /// amplitude and the report gives the root squared error of the velocity profiles, aligned at
+    /// movement onset (replaces --amplitudes).
+    #[arg(long)]
+    pub recordings: Option<PathBuf>,
     /// Output directory.
     #[arg(short, long)]
     pub out: PathBuf,
@@ -119,6 +124,44 @@ struct SaccadeResult {
     time_ms: Vec<f64>,
     position: Vec<f64>,
     velocity: Vec<f64>,
+    /// Against a measured trial, when recordings were given: its name and the RSE (deg/s).
+    measured: Option<(String, f64)>,
+}
+
+/// Index of the first sample above 5 % of the peak.
+fn onset(velocity: &[f64]) -> usize {
+    let peak = velocity.iter().copied().fold(0.0, f64::max);
+    velocity.iter().position(|&v| v > 0.05 * peak).unwrap_or(0)
+}
+
+/// `sqrt(Σ (v_model − v_measured)²)` over the measured samples after onset, the model
+/// interpolated at the measured times (both aligned at their onsets; beyond the model's end
+/// its last value).
+fn velocity_rse(
+    model_ms: &[f64],
+    model: &[f64],
+    trial: &perceive::oculomotor::recordings::Trial,
+) -> f64 {
+    let (m0, r0) = (onset(model), onset(&trial.velocity));
+    let (tm0, tr0) = (model_ms[m0] / 1e3, trial.time[r0]);
+    let at = |t: f64| {
+        let x = (t - tr0 + tm0) * 1e3;
+        let k = model_ms.partition_point(|&m| m < x);
+        if k == 0 {
+            model[0]
+        } else if k >= model.len() {
+            *model.last().unwrap_or(&0.0)
+        } else {
+            let f = (x - model_ms[k - 1]) / (model_ms[k] - model_ms[k - 1]);
+            model[k - 1] * (1.0 - f) + model[k] * f
+        }
+    };
+    trial.time[r0..]
+        .iter()
+        .zip(&trial.velocity[r0..])
+        .map(|(&t, &v)| (at(t) - v).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// Runs `perceive oculomotor`.
@@ -325,37 +368,28 @@ fn pursuit(args: PursuitArgs) -> Result<()> {
 }
 
 fn saccades(args: SaccadeArgs) -> Result<()> {
-    let params: InfomaxParams = match &args.params {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            toml::from_str(&text).with_context(|| format!("{}: infomax parameters", p.display()))?
-        }
-        None => InfomaxParams::default(),
+    let params = read_params(args.params.as_deref(), InfomaxParams::default())?;
+    let trials = match &args.recordings {
+        Some(p) => perceive::oculomotor::recordings::read_trials(p)?,
+        None => Vec::new(),
     };
-    params
-        .validate()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| {
-            args.params
-                .as_ref()
-                .map_or("parameters".into(), |p| p.display().to_string())
-        })?;
-    if args.amplitudes.is_empty()
-        || args
-            .amplitudes
+    let amplitudes: Vec<f64> = if trials.is_empty() {
+        args.amplitudes.clone()
+    } else {
+        trials.iter().map(|t| t.amplitude().abs()).collect()
+    };
+    if amplitudes.is_empty()
+        || amplitudes
             .iter()
             .any(|a| !(a.is_finite() && *a > 0.0 && *a <= 90.0))
     {
-        anyhow::bail!(
-            "--amplitudes: degrees in (0, 90], got {:?}",
-            args.amplitudes
-        );
+        anyhow::bail!("amplitudes: degrees in (0, 90], got {amplitudes:?}");
     }
     let results: Vec<SaccadeResult> =
-        args.amplitudes
+        amplitudes
             .par_iter()
-            .map(|&amplitude| {
+            .enumerate()
+            .map(|(index, &amplitude)| {
                 let task = SaccadeTask {
                     amplitude,
                     duration: (2.2 * amplitude + 21.0) / 1000.0,
@@ -383,6 +417,21 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
                     .position(|&v| v < threshold)
                     .map_or(velocity.len() - 1, |k| peak_at + k);
                 let duration = (stop - start) as f64 * task.dt;
+                let time_ms: Vec<f64> = (0..position.len())
+                    .map(|k| k as f64 * task.dt * 1e3)
+                    .collect();
+                let measured = trials.get(index).map(|trial| {
+                    // a leftward trial is compared mirrored
+                    let sign = trial.amplitude().signum();
+                    let mirrored = perceive::oculomotor::recordings::Trial {
+                        velocity: trial.velocity.iter().map(|v| v * sign).collect(),
+                        ..trial.clone()
+                    };
+                    (
+                        trial.name.clone(),
+                        velocity_rse(&time_ms, &velocity, &mirrored),
+                    )
+                });
                 Ok(SaccadeResult {
                     amplitude,
                     segment_ms: task.duration * 1e3,
@@ -394,11 +443,10 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
                     iterations: s.history.len(),
                     status: s.status,
                     solve_ms,
-                    time_ms: (0..position.len())
-                        .map(|k| k as f64 * task.dt * 1e3)
-                        .collect(),
+                    time_ms,
                     position,
                     velocity,
+                    measured,
                 })
             })
             .collect::<Result<_>>()?;
@@ -441,6 +489,14 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             600.0 * (1.0 - (-r.amplitude / 6.0).exp()),
             2.2 * r.amplitude + 21.0
         ));
+    }
+    if results.iter().any(|r| r.measured.is_some()) {
+        md.push_str("\n| trial | amplitude (°) | velocity RSE (°/s) |\n|---|---|---|\n");
+        for r in &results {
+            if let Some((name, rse)) = &r.measured {
+                md.push_str(&format!("| {name} | {:.2} | {rse:.1} |\n", r.amplitude));
+            }
+        }
     }
     md.push_str(
         "\nReferences: peak velocity saturating near 500 °/s for large saccades (Collewijn, Erkelens & \

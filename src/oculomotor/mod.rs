@@ -10,6 +10,7 @@
 pub mod eye_hand;
 pub mod infomax;
 pub mod plant;
+pub mod recordings;
 
 pub use eye_hand::{reach_task, Condition, EyeHand, Hand};
 pub use infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask, TaskObjective};

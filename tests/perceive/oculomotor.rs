@@ -11,12 +11,33 @@ fn perceive(args: &[&str]) -> std::process::Output {
         .expect("run perceive")
 }
 
+/// Runs `perceive` and asserts success, showing stderr otherwise.
+fn ok(args: &[&str]) {
+    let o = perceive(args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Runs `perceive`, asserts failure without a panic, and that stderr names every fragment.
+fn fails_naming(args: &[&str], fragments: &[&str]) {
+    let o = perceive(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && !err.contains("panicked"), "{err}");
+    for f in fragments {
+        assert!(err.contains(f), "missing {f:?} in {err}");
+    }
+}
+
+/// `results.json` of an output directory.
+fn results(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+}
+
 #[test]
 fn saccades_follow_the_main_sequence_and_repeat() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     for out in [&a, &b] {
-        let o = perceive(&[
+        ok(&[
             "oculomotor",
             "saccades",
             "--amplitudes",
@@ -24,7 +45,6 @@ fn saccades_follow_the_main_sequence_and_repeat() {
             "-o",
             out.to_str().unwrap(),
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     for f in ["results.json", "report.md", "velocity.svg", "position.svg"] {
         assert_eq!(
@@ -33,8 +53,7 @@ fn saccades_follow_the_main_sequence_and_repeat() {
             "{f}"
         );
     }
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(a.join("results.json")).unwrap()).unwrap();
+    let v = results(&a);
     let peak = |i: usize| v[i]["peak_velocity"].as_f64().unwrap();
     let duration = |i: usize| v[i]["duration_ms"].as_f64().unwrap();
     assert!(peak(1) > peak(0), "{} {}", peak(0), peak(1));
@@ -51,13 +70,73 @@ fn saccades_follow_the_main_sequence_and_repeat() {
 }
 
 #[test]
+fn recordings_are_compared_by_velocity_error() {
+    // the model's own 10° saccade, written as a recording, is matched by the model
+    let dir = tempfile::tempdir().unwrap();
+    let first = dir.path().join("model");
+    ok(&[
+        "oculomotor",
+        "saccades",
+        "--amplitudes",
+        "10",
+        "-o",
+        first.to_str().unwrap(),
+    ]);
+    let v = results(&first);
+    let mut csv = String::from("trial,time_s,position_deg\n");
+    let (t, p) = (
+        v[0]["time_ms"].as_array().unwrap(),
+        v[0]["position"].as_array().unwrap(),
+    );
+    for (t, p) in t.iter().zip(p) {
+        csv.push_str(&format!(
+            "m10,{},{}\n",
+            t.as_f64().unwrap() / 1e3,
+            p.as_f64().unwrap()
+        ));
+    }
+    let recording = dir.path().join("rec.csv");
+    std::fs::write(&recording, csv).unwrap();
+    let second = dir.path().join("compared");
+    ok(&[
+        "oculomotor",
+        "saccades",
+        "--recordings",
+        recording.to_str().unwrap(),
+        "-o",
+        second.to_str().unwrap(),
+    ]);
+    let v = results(&second);
+    assert_eq!(v[0]["measured"][0], "m10");
+    let rse = v[0]["measured"][1].as_f64().unwrap();
+    assert!(rse < 60.0, "RSE {rse} deg/s over ~100 samples");
+    let report = std::fs::read_to_string(second.join("report.md")).unwrap();
+    assert!(report.contains("velocity RSE"));
+    // a broken recording names its line
+    std::fs::write(
+        &recording,
+        "trial,time_s,position_deg\na,0,1\na,0.001,oops\n",
+    )
+    .unwrap();
+    fails_naming(
+        &[
+            "oculomotor",
+            "saccades",
+            "--recordings",
+            recording.to_str().unwrap(),
+            "-o",
+            second.to_str().unwrap(),
+        ],
+        &["rec.csv", "line 3"],
+    );
+}
+
+#[test]
 fn pursuit_catches_up_only_from_an_offset() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("p");
-    let o = perceive(&["oculomotor", "pursuit", "-o", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    ok(&["oculomotor", "pursuit", "-o", out.to_str().unwrap()]);
+    let v = results(&out);
     assert_eq!(v[0]["offset"], 0.0);
     assert_eq!(v[0]["catch_up_saccade"], false);
     assert_eq!(v[1]["offset"], 5.0);
@@ -81,10 +160,8 @@ fn pursuit_catches_up_only_from_an_offset() {
 fn the_eye_undershoots_more_when_the_hand_is_rewarded() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("eh");
-    let o = perceive(&["oculomotor", "eye-hand", "-o", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    ok(&["oculomotor", "eye-hand", "-o", out.to_str().unwrap()]);
+    let v = results(&out);
     assert_eq!(v[0]["condition"], "eye_and_hand");
     let hand = v[0]["hand_end"].as_f64().unwrap();
     assert!((hand - 25.0).abs() < 1.0, "{hand}");
@@ -105,18 +182,16 @@ fn bad_parameters_are_named() {
     let params = dir.path().join("eye.toml");
     std::fs::write(&params, "rho = 3\n").unwrap();
     let out = dir.path().join("out");
-    let o = perceive(&[
-        "oculomotor",
-        "saccades",
-        "--params",
-        params.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("eye.toml") && err.contains("rho"),
-        "{err}"
+    fails_naming(
+        &[
+            "oculomotor",
+            "saccades",
+            "--params",
+            params.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &["eye.toml", "rho"],
     );
     assert!(!out.exists());
     let o = perceive(&[
