@@ -18,6 +18,19 @@ pub enum OutputError {
     },
 }
 
+/// Restores the default action of SIGPIPE for a command-line binary. Rust ignores the signal,
+/// so printing into a closed pipe (`perceive inspect … | head`) would panic; like other
+/// command-line tools, the binaries are ended by the signal instead. Call it first thing in
+/// `main`, before any thread starts.
+pub fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to SIG_DFL is always valid; the callers do it
+    // before starting threads.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     let err = |source| OutputError::Write {

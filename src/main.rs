@@ -8,6 +8,7 @@ use clap::Parser;
 use tracing_subscriber::EnvFilter;
 
 fn main() -> std::process::ExitCode {
+    perceive::io::restore_sigpipe();
     let cli = cli::Cli::parse();
     let level = match cli.verbose {
         0 => "warn",

@@ -165,3 +165,22 @@ fn tune_writes_a_loadable_arm_with_gains_from_its_grid_and_refuses_held_out_rods
         "{err}"
     );
 }
+
+/// Printing into a closed pipe ends the process quietly (no panic message).
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_does_not_panic() {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_perceive"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["inspect", "robot", "robots/pneumatic_humanoid_38.urdf"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // close the reading end before the tree is printed
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+}
