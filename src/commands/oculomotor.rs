@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use perceive::ilqg::{Settings, Status};
+use perceive::oculomotor::fit::{fit, velocity_rse, FitSettings};
 use perceive::oculomotor::{
     reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, SaccadeTask,
 };
@@ -39,6 +40,25 @@ pub enum OculomotorCommand {
     Pursuit(PursuitArgs),
     /// Eye-hand coordination (3.16): eye endpoints when the hand or the eye is rewarded (Figure 3.6).
     EyeHand(PursuitArgs),
+    /// Fit β, γ, Q and the SNR to measured saccades by pattern search (seed 3.3.1).
+    Fit(FitArgs),
+}
+
+/// Arguments of `perceive oculomotor fit`.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// Measured saccades (CSV: trial, time_s, position_deg).
+    #[arg(long)]
+    pub recordings: PathBuf,
+    /// Starting parameters (TOML, `InfomaxParams`); defaults otherwise.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Most objective evaluations (each solves every trial).
+    #[arg(long, default_value_t = 200)]
+    pub max_evaluations: usize,
+    /// Output directory (report.md, fitted.toml for --params, results.json).
+    #[arg(short, long)]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Serialize)]
@@ -128,49 +148,59 @@ struct SaccadeResult {
     measured: Option<(String, f64)>,
 }
 
-/// Index of the first sample above 5 % of the peak.
-fn onset(velocity: &[f64]) -> usize {
-    let peak = velocity.iter().copied().fold(0.0, f64::max);
-    velocity.iter().position(|&v| v > 0.05 * peak).unwrap_or(0)
-}
-
-/// `sqrt(Σ (v_model − v_measured)²)` over the measured samples after onset, the model
-/// interpolated at the measured times (both aligned at their onsets; beyond the model's end
-/// its last value).
-fn velocity_rse(
-    model_ms: &[f64],
-    model: &[f64],
-    trial: &perceive::oculomotor::recordings::Trial,
-) -> f64 {
-    let (m0, r0) = (onset(model), onset(&trial.velocity));
-    let (tm0, tr0) = (model_ms[m0] / 1e3, trial.time[r0]);
-    let at = |t: f64| {
-        let x = (t - tr0 + tm0) * 1e3;
-        let k = model_ms.partition_point(|&m| m < x);
-        if k == 0 {
-            model[0]
-        } else if k >= model.len() {
-            *model.last().unwrap_or(&0.0)
-        } else {
-            let f = (x - model_ms[k - 1]) / (model_ms[k] - model_ms[k - 1]);
-            model[k - 1] * (1.0 - f) + model[k] * f
-        }
-    };
-    trial.time[r0..]
-        .iter()
-        .zip(&trial.velocity[r0..])
-        .map(|(&t, &v)| (at(t) - v).powi(2))
-        .sum::<f64>()
-        .sqrt()
-}
-
 /// Runs `perceive oculomotor`.
 pub fn run(args: OculomotorArgs) -> Result<()> {
     match args.command {
         OculomotorCommand::Saccades(a) => saccades(a),
         OculomotorCommand::Pursuit(a) => pursuit(a),
         OculomotorCommand::EyeHand(a) => eye_hand(a),
+        OculomotorCommand::Fit(a) => fit_command(a),
     }
+}
+
+fn fit_command(args: FitArgs) -> Result<()> {
+    let initial = read_params(args.params.as_deref(), InfomaxParams::default())?;
+    let trials = perceive::oculomotor::recordings::read_trials(&args.recordings)?;
+    let settings = FitSettings {
+        max_evaluations: args.max_evaluations,
+        ..FitSettings::default()
+    };
+    let r = fit(&initial, &trials, &settings).map_err(anyhow::Error::msg)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    perceive::io::write_atomic(
+        &args.out.join("results.json"),
+        &serde_json::to_vec_pretty(&r)?,
+    )?;
+    perceive::io::write_atomic(
+        &args.out.join("fitted.toml"),
+        toml::to_string(&r.fitted)?.as_bytes(),
+    )?;
+    let mut md = format!(
+        "# Infomax eye fitted to {} ({} trials)\n\nHooke-Jeeves pattern search in log space over β, γ, Q \
+         and the SNR, {} evaluations; error: the velocity RSE summed over trials (°/s).\n\n\
+         | | β | γ | Q | SNR | error |\n|---|---|---|---|---|---|\n",
+        args.recordings.display(),
+        trials.len(),
+        r.evaluations
+    );
+    for (name, p, e) in [
+        ("start", &r.initial, r.initial_error),
+        ("fitted", &r.fitted, r.fitted_error),
+    ] {
+        md.push_str(&format!(
+            "| {name} | {:.4} | {:.3e} | {:.3e} | {:.3} | {e:.1} |\n",
+            p.beta, p.gamma, p.q, p.snr
+        ));
+    }
+    md.push_str("\n| trial | RSE after the fit (°/s) |\n|---|---|\n");
+    for (name, e) in &r.per_trial {
+        md.push_str(&format!("| {name} | {e:.1} |\n"));
+    }
+    md.push_str("\n`fitted.toml` feeds `perceive oculomotor saccades --params`.\n");
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    Ok(())
 }
 
 fn eye_hand(args: PursuitArgs) -> Result<()> {
@@ -420,18 +450,9 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
                 let time_ms: Vec<f64> = (0..position.len())
                     .map(|k| k as f64 * task.dt * 1e3)
                     .collect();
-                let measured = trials.get(index).map(|trial| {
-                    // a leftward trial is compared mirrored
-                    let sign = trial.amplitude().signum();
-                    let mirrored = perceive::oculomotor::recordings::Trial {
-                        velocity: trial.velocity.iter().map(|v| v * sign).collect(),
-                        ..trial.clone()
-                    };
-                    (
-                        trial.name.clone(),
-                        velocity_rse(&time_ms, &velocity, &mirrored),
-                    )
-                });
+                let measured = trials
+                    .get(index)
+                    .map(|trial| (trial.name.clone(), velocity_rse(&velocity, task.dt, trial)));
                 Ok(SaccadeResult {
                     amplitude,
                     segment_ms: task.duration * 1e3,

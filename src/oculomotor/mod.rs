@@ -8,6 +8,7 @@
 //! a constant drive `u` holds the eye at `θ = u`), discretised by explicit Euler.
 
 pub mod eye_hand;
+pub mod fit;
 pub mod infomax;
 pub mod plant;
 pub mod recordings;

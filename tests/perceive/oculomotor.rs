@@ -27,6 +27,24 @@ fn fails_naming(args: &[&str], fragments: &[&str]) {
     }
 }
 
+/// Writes the first saccade of `model_dir`'s results as a recording (trial `name`) to `path`.
+fn write_recording(model_dir: &std::path::Path, name: &str, path: &std::path::Path) {
+    let v = results(model_dir);
+    let mut csv = String::from("trial,time_s,position_deg\n");
+    let (t, p) = (
+        v[0]["time_ms"].as_array().unwrap(),
+        v[0]["position"].as_array().unwrap(),
+    );
+    for (t, p) in t.iter().zip(p) {
+        csv.push_str(&format!(
+            "{name},{},{}\n",
+            t.as_f64().unwrap() / 1e3,
+            p.as_f64().unwrap()
+        ));
+    }
+    std::fs::write(path, csv).unwrap();
+}
+
 /// `results.json` of an output directory.
 fn results(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
@@ -82,21 +100,8 @@ fn recordings_are_compared_by_velocity_error() {
         "-o",
         first.to_str().unwrap(),
     ]);
-    let v = results(&first);
-    let mut csv = String::from("trial,time_s,position_deg\n");
-    let (t, p) = (
-        v[0]["time_ms"].as_array().unwrap(),
-        v[0]["position"].as_array().unwrap(),
-    );
-    for (t, p) in t.iter().zip(p) {
-        csv.push_str(&format!(
-            "m10,{},{}\n",
-            t.as_f64().unwrap() / 1e3,
-            p.as_f64().unwrap()
-        ));
-    }
     let recording = dir.path().join("rec.csv");
-    std::fs::write(&recording, csv).unwrap();
+    write_recording(&first, "m10", &recording);
     let second = dir.path().join("compared");
     ok(&[
         "oculomotor",
@@ -129,6 +134,55 @@ fn recordings_are_compared_by_velocity_error() {
         ],
         &["rec.csv", "line 3"],
     );
+}
+
+#[test]
+fn fit_lowers_the_error_on_recordings_and_writes_usable_parameters() {
+    // recordings made by the model with a larger control cost, fitted from the defaults
+    let dir = tempfile::tempdir().unwrap();
+    let truth = dir.path().join("truth.toml");
+    std::fs::write(&truth, "q = 0.0004\n").unwrap();
+    let made = dir.path().join("made");
+    ok(&[
+        "oculomotor",
+        "saccades",
+        "--amplitudes",
+        "20",
+        "--params",
+        truth.to_str().unwrap(),
+        "-o",
+        made.to_str().unwrap(),
+    ]);
+    let recording = dir.path().join("rec.csv");
+    write_recording(&made, "s20", &recording);
+    let out = dir.path().join("fit");
+    ok(&[
+        "oculomotor",
+        "fit",
+        "--recordings",
+        recording.to_str().unwrap(),
+        "--max-evaluations",
+        "40",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let r = results(&out);
+    let (before, after) = (
+        r["initial_error"].as_f64().unwrap(),
+        r["fitted_error"].as_f64().unwrap(),
+    );
+    assert!(after < 0.5 * before, "{before} → {after}");
+    let fitted = out.join("fitted.toml");
+    ok(&[
+        "oculomotor",
+        "saccades",
+        "--amplitudes",
+        "20",
+        "--params",
+        fitted.to_str().unwrap(),
+        "-o",
+        dir.path().join("again").to_str().unwrap(),
+    ]);
 }
 
 #[test]

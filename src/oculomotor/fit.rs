@@ -1,0 +1,269 @@
+//! Fitting the infomax eye to measured saccades by pattern search (seed 3.3.1: "we perform a
+//! pattern search to minimize the root squared error between the velocity profiles … generated
+//! by the optimal controller … and the behavioral data"), Hooke & Jeeves (1961): exploratory
+//! moves of each parameter by a step in log space, a pattern move along the improvement, the
+//! step halved when nothing improves. The parameters fitted are β, γ, Q and the SNR (positive,
+//! searched as logarithms); ρ and the plant stay fixed; each trial's saccade segment T comes
+//! from the published duration relation as elsewhere.
+
+use rayon::prelude::*;
+
+use super::infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask};
+use super::recordings::Trial;
+use crate::ilqg::Settings;
+
+/// Search settings.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FitSettings {
+    /// Initial step in natural-log units.
+    pub initial_step: f64,
+    /// Stop when the step falls below this.
+    pub final_step: f64,
+    /// Most objective evaluations.
+    pub max_evaluations: usize,
+    /// Fixation segment after each saccade (s).
+    pub fixation: f64,
+    /// Initial target variance (deg²).
+    pub initial_variance: f64,
+}
+
+impl Default for FitSettings {
+    fn default() -> Self {
+        Self {
+            initial_step: 0.5,
+            final_step: 0.02,
+            max_evaluations: 200,
+            fixation: 0.05,
+            initial_variance: 1.0,
+        }
+    }
+}
+
+/// The outcome of a fit.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FitResult {
+    /// The starting parameters.
+    pub initial: InfomaxParams,
+    /// The fitted parameters.
+    pub fitted: InfomaxParams,
+    /// Summed velocity RSE over trials before (deg/s).
+    pub initial_error: f64,
+    /// After.
+    pub fitted_error: f64,
+    /// Per trial after the fit: name and RSE.
+    pub per_trial: Vec<(String, f64)>,
+    /// Objective evaluations used.
+    pub evaluations: usize,
+    /// Error after each accepted move.
+    pub history: Vec<f64>,
+}
+
+/// Index of the first sample above 5 % of the peak.
+fn onset(velocity: &[f64]) -> usize {
+    let peak = velocity.iter().copied().fold(0.0, f64::max);
+    velocity.iter().position(|&v| v > 0.05 * peak).unwrap_or(0)
+}
+
+/// `sqrt(Σ (v_model − v_measured)²)` over the measured samples after onset, the model (sampled
+/// every `dt` s) interpolated at the measured times, both aligned at their onsets; a leftward
+/// trial is compared mirrored.
+pub fn velocity_rse(model: &[f64], dt: f64, trial: &Trial) -> f64 {
+    let sign = if trial.amplitude() < 0.0 { -1.0 } else { 1.0 };
+    let measured: Vec<f64> = trial.velocity.iter().map(|v| v * sign).collect();
+    let (m0, r0) = (onset(model), onset(&measured));
+    let at = |t: f64| {
+        let x = (t - trial.time[r0]) / dt + m0 as f64;
+        if x <= 0.0 {
+            return model[0];
+        }
+        let k = x.floor() as usize;
+        if k + 1 >= model.len() {
+            return *model.last().unwrap_or(&0.0);
+        }
+        let f = x - k as f64;
+        model[k] * (1.0 - f) + model[k + 1] * f
+    };
+    trial.time[r0..]
+        .iter()
+        .zip(&measured[r0..])
+        .map(|(&t, &v)| (at(t) - v).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The model's velocity profile for one trial's amplitude, or `None` when the solve fails.
+pub fn model_velocity(
+    params: &InfomaxParams,
+    amplitude: f64,
+    settings: &FitSettings,
+) -> Option<(Vec<f64>, f64)> {
+    let amplitude = amplitude.abs();
+    let task = SaccadeTask {
+        amplitude,
+        duration: (2.2 * amplitude + 21.0) / 1000.0,
+        fixation: settings.fixation,
+        initial_variance: settings.initial_variance,
+        ..SaccadeTask::default()
+    };
+    let dt = task.dt;
+    let problem = InfomaxSaccade::new(params.clone(), task).ok()?;
+    let s = problem.solve(&Settings::default()).ok()?;
+    Some((s.states.iter().map(|x| x[1]).collect(), dt))
+}
+
+/// Summed RSE over `trials` (infinite when a solve fails), and the per-trial values.
+pub fn total_error(
+    params: &InfomaxParams,
+    trials: &[Trial],
+    settings: &FitSettings,
+) -> (f64, Vec<f64>) {
+    let per: Vec<f64> = trials
+        .par_iter()
+        .map(|t| match model_velocity(params, t.amplitude(), settings) {
+            Some((v, dt)) => velocity_rse(&v, dt, t),
+            None => f64::INFINITY,
+        })
+        .collect();
+    (per.iter().sum(), per)
+}
+
+fn with_logs(base: &InfomaxParams, logs: &[f64; 4]) -> InfomaxParams {
+    InfomaxParams {
+        beta: logs[0].exp(),
+        gamma: logs[1].exp(),
+        q: logs[2].exp(),
+        snr: logs[3].exp(),
+        ..base.clone()
+    }
+}
+
+/// Fits β, γ, Q and the SNR of `initial` to `trials` by Hooke-Jeeves pattern search.
+pub fn fit(
+    initial: &InfomaxParams,
+    trials: &[Trial],
+    settings: &FitSettings,
+) -> Result<FitResult, String> {
+    initial.validate()?;
+    if trials.is_empty() {
+        return Err("no trials to fit".into());
+    }
+    if initial.gamma <= 0.0 || initial.beta <= 0.0 || initial.snr <= 0.0 {
+        return Err("beta, gamma and snr must be positive to be fitted".into());
+    }
+    let evaluations = std::cell::Cell::new(0usize);
+    let mut eval = |logs: &[f64; 4]| {
+        evaluations.set(evaluations.get() + 1);
+        total_error(&with_logs(initial, logs), trials, settings).0
+    };
+    let mut base = [
+        initial.beta.ln(),
+        initial.gamma.ln(),
+        initial.q.ln(),
+        initial.snr.ln(),
+    ];
+    let initial_error = eval(&base);
+    let mut best = initial_error;
+    let mut history = vec![best];
+    let mut step = settings.initial_step;
+    let explore =
+        |point: [f64; 4], value: f64, step: f64, eval: &mut dyn FnMut(&[f64; 4]) -> f64| {
+            let (mut p, mut v) = (point, value);
+            for i in 0..4 {
+                for dir in [1.0, -1.0] {
+                    let mut trial = p;
+                    trial[i] += dir * step;
+                    let e = eval(&trial);
+                    if e < v {
+                        p = trial;
+                        v = e;
+                        break;
+                    }
+                }
+            }
+            (p, v)
+        };
+    while step >= settings.final_step && evaluations.get() < settings.max_evaluations {
+        let (moved, value) = explore(base, best, step, &mut eval);
+        if value < best {
+            // pattern move: keep going the way that worked
+            let mut pattern = moved;
+            for i in 0..4 {
+                pattern[i] += moved[i] - base[i];
+            }
+            let pv = eval(&pattern);
+            let (next, nv) = explore(pattern, pv, step, &mut eval);
+            if nv < value {
+                base = next;
+                best = nv;
+            } else {
+                base = moved;
+                best = value;
+            }
+            history.push(best);
+        } else {
+            step /= 2.0;
+        }
+    }
+    let fitted = with_logs(initial, &base);
+    let (fitted_error, per) = total_error(&fitted, trials, settings);
+    Ok(FitResult {
+        initial: initial.clone(),
+        fitted,
+        initial_error,
+        fitted_error,
+        per_trial: trials.iter().map(|t| t.name.clone()).zip(per).collect(),
+        evaluations: evaluations.get(),
+        history,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Recordings made by the model itself with `params`.
+    fn synthetic(params: &InfomaxParams, amplitudes: &[f64]) -> Vec<Trial> {
+        let settings = FitSettings::default();
+        amplitudes
+            .iter()
+            .map(|&a| {
+                let (v, dt) = model_velocity(params, a, &settings).unwrap();
+                let mut position = vec![0.0];
+                for w in v.windows(2) {
+                    position.push(position.last().unwrap() + 0.5 * (w[0] + w[1]) * dt);
+                }
+                Trial {
+                    name: format!("{a}"),
+                    time: (0..v.len()).map(|k| k as f64 * dt).collect(),
+                    position,
+                    velocity: v,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_fit_recovers_saccades_made_with_other_parameters() {
+        let truth = InfomaxParams {
+            q: 4e-4,
+            ..InfomaxParams::default()
+        };
+        let trials = synthetic(&truth, &[10.0, 30.0]);
+        let settings = FitSettings {
+            max_evaluations: 60,
+            ..FitSettings::default()
+        };
+        let r = fit(&InfomaxParams::default(), &trials, &settings).unwrap();
+        assert!(
+            r.fitted_error < 0.3 * r.initial_error,
+            "error {} → {}",
+            r.initial_error,
+            r.fitted_error
+        );
+        assert!(r.history.windows(2).all(|w| w[1] <= w[0]));
+        // the same trials, the same fit
+        let again = fit(&InfomaxParams::default(), &trials, &settings).unwrap();
+        assert_eq!(r.fitted, again.fitted);
+    }
+}
