@@ -298,13 +298,8 @@ fn write_eval_report(
             result.dropped_fixations
         ));
     }
-    md.push_str("\n## Mean (sd) over images\n\n| model |");
-    for k in &metrics {
-        md.push_str(&format!(" {k} |"));
-    }
-    md.push_str("\n|---|");
-    md.push_str(&"---|".repeat(metrics.len()));
-    md.push('\n');
+    md.push_str("\n## Mean (sd) over images\n\n");
+    md.push_str(&table_header("model", &metrics));
     for m in &result.models {
         md.push_str(&format!("| {} |", m.model));
         for k in &metrics {
@@ -329,10 +324,37 @@ fn write_eval_report(
         }
     }
     md.push_str("\n![scores](scores.svg)\n\n![example](example.png)\n\nThe example is the first stimulus: the image, the top 20 % of EMI, then each model's map and the human fixation map (Figure 2.2's layout).\n");
+    // per model, the score of every image
+    for m in &result.models {
+        md.push_str(&format!("\n## {} per image\n\n", m.model));
+        md.push_str(&table_header("image", &metrics));
+        for s in &m.per_image {
+            md.push_str(&format!("| {} |", s.image));
+            for k in &metrics {
+                match s.scores.get(*k) {
+                    Some(v) => md.push_str(&format!(" {v:.3} |")),
+                    None => md.push_str(" — |"),
+                }
+            }
+            md.push('\n');
+        }
+    }
     perceive::io::write_atomic(&out.join("report.md"), md.as_bytes())?;
     plot_scores(&out.join("scores.svg"), result)?;
     write_example(&out.join("example.png"), dataset, models, result)?;
     Ok(())
+}
+
+/// `| first | m1 | m2 | … |` and its rule.
+fn table_header(first: &str, metrics: &[&str]) -> String {
+    let mut h = format!("| {first} |");
+    for k in metrics {
+        h.push_str(&format!(" {k} |"));
+    }
+    h.push_str("\n|---|");
+    h.push_str(&"---|".repeat(metrics.len()));
+    h.push('\n');
+    h
 }
 
 fn plot_scores(path: &Path, result: &Evaluation) -> Result<()> {

@@ -119,6 +119,8 @@ fn eval_on_nus_fixations_scores_every_model_deterministically() {
     assert!(tests.iter().all(|t| t["df"] == 7));
     let report = std::fs::read_to_string(a.join("report.md")).unwrap();
     assert!(report.contains("Paired t-tests") && report.contains("| emi |"));
+    // a table per model with every image's scores
+    assert!(report.contains("## itti per image") && report.contains("| 007 |"));
 }
 
 #[test]
