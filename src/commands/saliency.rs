@@ -17,7 +17,7 @@ use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 
-use perceive::saliency::dataset::{list_images, FixationDataset};
+use perceive::saliency::dataset::{list_images, read_images_within, FixationDataset};
 use perceive::saliency::evaluate::{
     evaluate, prepare, EvalSettings, Evaluation, MAP_METRICS, POINT_METRICS,
 };
@@ -196,10 +196,7 @@ fn map(args: MapArgs) -> Result<()> {
 
 fn fit_sun(args: FitSunArgs) -> Result<()> {
     let paths = list_images(&args.images)?;
-    let images: Vec<RgbImage> = paths
-        .iter()
-        .map(|p| Ok(RgbImage::read(p)?.fit_within(args.max_side)))
-        .collect::<Result<_>>()?;
+    let images = read_images_within(&paths, args.max_side)?;
     let model = SunModel::fit(&images, args.max_side, 4)?;
     model.write(&args.out)?;
     eprintln!(

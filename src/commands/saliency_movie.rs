@@ -19,7 +19,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use perceive::saliency::dataset::list_images;
+use perceive::saliency::dataset::{list_images, read_images_within};
 use perceive::saliency::dynamic::DynamicSettings;
 use perceive::saliency::itti::{Itti, IttiSettings, ItttNormalization};
 use perceive::saliency::movie::{
@@ -144,10 +144,7 @@ pub fn run(args: MovieArgs) -> Result<()> {
     }
     let mut paths = list_images(&args.images)?;
     paths.truncate(args.count);
-    let backgrounds: Vec<RgbImage> = paths
-        .iter()
-        .map(|p| Ok(RgbImage::read(p)?.fit_within(args.max_side)))
-        .collect::<Result<_>>()?;
+    let backgrounds = read_images_within(&paths, args.max_side)?;
     let movie = &config.movie;
     for (bg, p) in backgrounds.iter().zip(&paths) {
         if bg.width < movie.fov_width + 16 || bg.height < movie.fov_height + 16 {

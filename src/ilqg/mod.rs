@@ -398,19 +398,22 @@ fn backward(
         let (fx, fu, l) = (&e.fx[t], &e.fu[t], &e.l[t]);
         let fx_t = fx.transpose();
         let fu_t = fu.transpose();
+        // f_x'V' and f_u'V' once each (the products associate left to right, as before)
+        let fx_v = &fx_t * &vxx;
+        let fu_v = &fu_t * &vxx;
         let mut qx = &l.lx + &fx_t * &vx;
         let mut qu = &l.lu + &fu_t * &vx;
-        let mut qxx = &l.lxx + &fx_t * &vxx * fx;
-        let mut quu = &l.luu + &fu_t * &vxx * fu;
-        let mut qux = &l.lux + &fu_t * &vxx * fx;
+        let mut qxx = &l.lxx + &fx_v * fx;
+        let mut quu = &l.luu + &fu_v * fu;
+        let mut qux = &l.lux + &fu_v * fx;
         for term in &e.noise[t] {
-            let cu_t = term.cu.transpose();
-            let cx_t = term.cx.transpose();
-            qu += &cu_t * &vxx * &term.c;
-            quu += &cu_t * &vxx * &term.cu;
-            qux += &cu_t * &vxx * &term.cx;
-            qx += &cx_t * &vxx * &term.c;
-            qxx += &cx_t * &vxx * &term.cx;
+            let cu_v = term.cu.transpose() * &vxx;
+            let cx_v = term.cx.transpose() * &vxx;
+            qu += &cu_v * &term.c;
+            quu += &cu_v * &term.cu;
+            qux += &cu_v * &term.cx;
+            qx += &cx_v * &term.c;
+            qxx += &cx_v * &term.cx;
         }
         let quu = (&quu + quu.transpose()) * 0.5;
         // the gains come from the regularised terms (μ added to the next value Hessian,

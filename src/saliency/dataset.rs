@@ -100,6 +100,17 @@ pub fn list_images(dir: &Path) -> Result<Vec<PathBuf>, SaliencyError> {
     Ok(images)
 }
 
+/// The images at `paths`, each read and scaled to a longest side of `max_side`.
+pub fn read_images_within(
+    paths: &[PathBuf],
+    max_side: usize,
+) -> Result<Vec<super::RgbImage>, SaliencyError> {
+    paths
+        .iter()
+        .map(|p| Ok(super::RgbImage::read(p)?.fit_within(max_side)))
+        .collect()
+}
+
 /// The size of an image file from its header.
 pub fn image_size(path: &Path) -> Result<(usize, usize), SaliencyError> {
     let (w, h) = image::image_dimensions(path)

@@ -225,7 +225,6 @@ pub fn render(
     }
     let mut camera = sample(background, trajectory(0.0), fw, fh);
     let mut frames = Vec::with_capacity(settings.frames);
-    let mut scene = vec![0.0f32; camera.len()];
     for k in 0..settings.frames {
         if k > 0 {
             // sub-steps of at most half a pixel of motion
@@ -234,8 +233,7 @@ pub fn render(
             let steps = ((2.0 * moved).ceil() as usize).clamp(1, 400);
             for j in 1..=steps {
                 let t = t0 + (t1 - t0) * j as f64 / steps as f64;
-                let y = sample(background, trajectory(t), fw, fh);
-                scene.copy_from_slice(&y);
+                let scene = sample(background, trajectory(t), fw, fh);
                 let decay = if tau > 0.0 {
                     (-(1.0 / steps as f64) / tau).exp() as f32
                 } else {
