@@ -58,6 +58,7 @@ demo: deps
 	$(CARGO) build --release --workspace
 	$(TARGET_DIR)/release/perceive inspect robot robots/human_arm_7dof.urdf
 	$(TARGET_DIR)/release/perceive identify --urdf robots/human_arm_7dof.urdf --trials 6 --seed 1 -o reports/identify
+	$(TARGET_DIR)/release/perceive affordance all --seed 1 -o reports/affordance
 	$(TARGET_DIR)/release/perceive inspect robot robots/pneumatic_arm.urdf
 	for rod in 1 3 decoy 4; do \
 	  $(TARGET_DIR)/release/perceive sim --scenario scenarios/mounoud_bower.toml --object $$rod --trials 8 -o reports/sim/mounoud_bower_rod_$$rod || exit 1; \
@@ -122,7 +123,7 @@ $(PY_TORCH):
 
 bench: deps peers
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset --bench vision
-	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench --bench saliency --bench ilqg
+	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench --bench saliency --bench ilqg --bench affordance
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 

@@ -39,4 +39,7 @@ pub enum Command {
     Saliency(crate::commands::saliency::SaliencyArgs),
     /// The infomax eye (seed ch. 3): saccades planned in belief space with iLQG.
     Oculomotor(crate::commands::oculomotor::OculomotorArgs),
+    /// Inertial affordances (seed ch. 4): the 7-DoF arm learns material densities from holding
+    /// objects and uses them to hold new ones and to choose grasps (Simulations I-IV).
+    Affordance(crate::commands::affordance::AffordanceArgs),
 }

@@ -1,6 +1,7 @@
 //! perceive: robots that learn to perceive and act, after Talbott (2015), *Learning to
 //! Perceive*. See the README for the map of modules to chapters of the dissertation.
 
+pub mod affordance;
 pub mod checkpoint;
 pub mod control;
 pub mod dataset;

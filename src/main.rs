@@ -30,6 +30,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::Tune(args) => commands::tune::run(args),
         cli::Command::Saliency(args) => commands::saliency::run(args),
         cli::Command::Oculomotor(args) => commands::oculomotor::run(args),
+        cli::Command::Affordance(args) => commands::affordance::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! Integration tests of the root package, one binary (see tests/perceive/ for the modules).
 
 mod perceive {
+    mod affordance;
     mod cli;
     pub mod common;
     mod dataset;

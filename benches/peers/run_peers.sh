@@ -31,3 +31,7 @@ done
 "$PY" "$here/mujoco_step.py" > "$OUT/mujoco_step.json.tmp"
 mv "$OUT/mujoco_step.json.tmp" "$OUT/mujoco_step.json"
 cat "$OUT/mujoco_step.json"
+# The same arm under MuJoCo's RK4, beside the affordance simulations' RK4 step (benches/affordance.rs).
+"$PY" "$here/mujoco_step.py" --integrator RK4 > "$OUT/mujoco_step_rk4.json.tmp"
+mv "$OUT/mujoco_step_rk4.json.tmp" "$OUT/mujoco_step_rk4.json"
+cat "$OUT/mujoco_step_rk4.json"

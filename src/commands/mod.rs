@@ -1,5 +1,6 @@
 //! One module per `perceive` subcommand.
 
+pub mod affordance;
 pub mod identify;
 pub mod inspect;
 pub mod measure_rod;

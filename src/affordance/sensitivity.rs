@@ -1,0 +1,221 @@
+//! The sensitivity analysis of seed 4.4.5 (Figure 4.12): Simulation I repeated with Gaussian noise
+//! on one signal at a time (the measured joint accelerations, the measured torques, or the seen
+//! geometry), over noise levels and seeds, in parallel.
+//!
+//! Levels are noise-to-signal power ratios: for accelerations and torques the signal power is the
+//! mean square of that signal over a noiseless run of Simulation I; for geometry a level `ρ` is a
+//! relative error of standard deviation `√ρ` on each semi-axis. The learning index adds the
+//! reduction of the displacement from the first training rod to the last and the increase from the
+//! last to the decoy, divided by the same sum without noise and clipped to [0, 1].
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::arm::SensorNoise;
+use super::experiments::{Lab, Sequence, Simulation1};
+use super::AffordanceError;
+
+/// The signal that gets the noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoisySignal {
+    /// Measured joint accelerations (they enter `K_t`, 4.6).
+    Acceleration,
+    /// Measured joint torques.
+    Torque,
+    /// Seen semi-axes of the object.
+    Geometry,
+}
+
+/// Levels and seeds of the analysis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Sensitivity {
+    /// Noise-to-signal power ratios.
+    pub levels: Vec<f64>,
+    /// Repetitions per level, each with its own seed.
+    pub seeds: usize,
+}
+
+impl Default for Sensitivity {
+    fn default() -> Self {
+        Self {
+            levels: vec![0.0, 0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0],
+            seeds: 8,
+        }
+    }
+}
+
+/// One signal's curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IndexCurve {
+    /// The noisy signal.
+    pub signal: NoisySignal,
+    /// Noise standard deviation at each level (rad/s², N·m, or relative).
+    pub noise_sd: Vec<f64>,
+    /// Learning index per level and seed.
+    pub index: Vec<Vec<f64>>,
+    /// Mean index per level.
+    pub mean: Vec<f64>,
+    /// Standard deviation of the index per level.
+    pub sd: Vec<f64>,
+}
+
+/// The analysis' results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensitivityResult {
+    /// Noise-to-signal power ratios.
+    pub levels: Vec<f64>,
+    /// RMS joint acceleration of the noiseless run (rad/s²).
+    pub acceleration_rms: f64,
+    /// RMS joint torque of the noiseless run (N·m).
+    pub torque_rms: f64,
+    /// The noiseless run's raw learning evidence (m).
+    pub reference_evidence: f64,
+    /// One curve per signal.
+    pub curves: Vec<IndexCurve>,
+}
+
+/// The raw learning evidence of a Simulation I sequence (m): `(|d₁| − |d_K|) + (|d_decoy| − |d_K|)`.
+pub fn learning_evidence(sequence: &Sequence) -> f64 {
+    let d: Vec<f64> = sequence
+        .trials
+        .iter()
+        .map(|t| t.displacement.abs())
+        .collect();
+    match d.as_slice() {
+        [first, .., last, decoy] => (first - last) + (decoy - last),
+        _ => 0.0,
+    }
+}
+
+impl Sensitivity {
+    /// Number of Simulation I runs [`Sensitivity::run`] makes besides the noiseless one.
+    pub fn runs(&self) -> usize {
+        3 * self.levels.len() * self.seeds
+    }
+
+    /// Runs the analysis on `sim` with `lab`'s arm; `seed` seeds every run; `tick` is called
+    /// after each run (from worker threads).
+    pub fn run(
+        &self,
+        lab: &Lab,
+        sim: &Simulation1,
+        seed: u64,
+        tick: &(dyn Fn() + Sync),
+    ) -> Result<SensitivityResult, AffordanceError> {
+        if self.seeds == 0 || self.levels.is_empty() {
+            return Err(AffordanceError::config(
+                "sensitivity",
+                "needs at least one level and one seed",
+            ));
+        }
+        if let Some(l) = self.levels.iter().find(|l| !(l.is_finite() && **l >= 0.0)) {
+            return Err(AffordanceError::config(
+                "sensitivity.levels",
+                format!("{l} must be ≥ 0"),
+            ));
+        }
+        let quiet = Lab {
+            noise: SensorNoise::none(),
+            ..lab.clone()
+        };
+        let reference = sim.run(&quiet, &mut ChaCha8Rng::seed_from_u64(seed))?;
+        let reference_evidence = learning_evidence(&reference);
+        if reference_evidence <= 0.0 {
+            return Err(AffordanceError::config(
+                "sim1",
+                format!(
+                    "the noiseless run shows no learning (evidence {reference_evidence:.4} m); the index needs it"
+                ),
+            ));
+        }
+        let rms = |f: fn(&super::experiments::TrialOutcome) -> f64| {
+            let n = reference.trials.len().max(1) as f64;
+            (reference.trials.iter().map(|t| f(t).powi(2)).sum::<f64>() / n).sqrt()
+        };
+        let acceleration_rms = rms(|t| t.acceleration_rms);
+        let torque_rms = rms(|t| t.torque_rms);
+        let signals = [
+            NoisySignal::Acceleration,
+            NoisySignal::Torque,
+            NoisySignal::Geometry,
+        ];
+        let noise_for = |signal: NoisySignal, level: f64| {
+            let mut n = SensorNoise::none();
+            match signal {
+                NoisySignal::Acceleration => n.acceleration = (level).sqrt() * acceleration_rms,
+                NoisySignal::Torque => n.torque = (level).sqrt() * torque_rms,
+                NoisySignal::Geometry => n.geometry = level.sqrt(),
+            }
+            n
+        };
+        let jobs: Vec<(usize, usize, usize)> = (0..signals.len())
+            .flat_map(|s| {
+                (0..self.levels.len()).flat_map(move |l| (0..self.seeds).map(move |k| (s, l, k)))
+            })
+            .collect();
+        let indices = jobs
+            .par_iter()
+            .map(|&(s, l, k)| {
+                let lab = Lab {
+                    noise: noise_for(signals[s], self.levels[l]),
+                    ..quiet.clone()
+                };
+                let job_seed = seed
+                    .wrapping_mul(1_000_003)
+                    .wrapping_add((s * 10_007 + l * 101 + k) as u64);
+                let run = sim
+                    .run(&lab, &mut ChaCha8Rng::seed_from_u64(job_seed))
+                    .map_err(|e| {
+                        AffordanceError::config(
+                            format!(
+                                "sensitivity ({:?} noise at level {}, seed {k})",
+                                signals[s], self.levels[l]
+                            ),
+                            e.to_string(),
+                        )
+                    })?;
+                tick();
+                Ok((learning_evidence(&run) / reference_evidence).clamp(0.0, 1.0))
+            })
+            .collect::<Result<Vec<f64>, AffordanceError>>()?;
+        let mut curves = Vec::with_capacity(signals.len());
+        for (s, &signal) in signals.iter().enumerate() {
+            let index: Vec<Vec<f64>> = (0..self.levels.len())
+                .map(|l| {
+                    let base = (s * self.levels.len() + l) * self.seeds;
+                    indices[base..base + self.seeds].to_vec()
+                })
+                .collect();
+            let (mean, sd) = index
+                .iter()
+                .map(|v| crate::metrics::mean_sd(v).unwrap_or((0.0, 0.0)))
+                .unzip();
+            let noise_sd = self
+                .levels
+                .iter()
+                .map(|&l| {
+                    let n = noise_for(signal, l);
+                    n.acceleration + n.torque + n.geometry
+                })
+                .collect();
+            curves.push(IndexCurve {
+                signal,
+                noise_sd,
+                index,
+                mean,
+                sd,
+            });
+        }
+        Ok(SensitivityResult {
+            levels: self.levels.clone(),
+            acceleration_rms,
+            torque_rms,
+            reference_evidence,
+            curves,
+        })
+    }
+}
