@@ -124,6 +124,20 @@ pub struct SensorNoise {
     pub acceleration: f64,
     /// Relative standard deviation of each seen semi-axis.
     pub geometry: f64,
+    /// Where the seen geometry's error goes.
+    pub geometry_scope: GeometryScope,
+}
+
+/// Which parts of the robot see the noisy geometry (seed 4.4.5 does not say).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum GeometryScope {
+    /// Vision's one estimate feeds both the controller's internal model and the density
+    /// regression (`H`, `A` of 4.18).
+    #[default]
+    Everywhere,
+    /// Only the density regression sees the noisy geometry; the internal model gets it exact.
+    Estimator,
 }
 
 impl Default for SensorNoise {
@@ -132,6 +146,7 @@ impl Default for SensorNoise {
             torque: 0.05,
             acceleration: 0.05,
             geometry: 0.01,
+            geometry_scope: GeometryScope::Everywhere,
         }
     }
 }
@@ -143,6 +158,7 @@ impl SensorNoise {
             torque: 0.0,
             acceleration: 0.0,
             geometry: 0.0,
+            geometry_scope: GeometryScope::Everywhere,
         }
     }
 

@@ -10,7 +10,8 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::arm::{
-    displacement, measured_trial, simulate_holding, Arm, SensorNoise, SimulationSettings,
+    displacement, measured_trial, simulate_holding, Arm, GeometryScope, SensorNoise,
+    SimulationSettings,
 };
 use super::objects::{HeldObject, Material};
 use super::perception::{DensityChoice, VisualMaterials};
@@ -96,10 +97,14 @@ impl Lab {
     ) -> Result<TrialOutcome, AffordanceError> {
         object.validate()?;
         let perceived = vision.perceive(object, self.noise.geometry, rng)?;
+        let controlled = match self.noise.geometry_scope {
+            GeometryScope::Everywhere => perceived.geometry.clone(),
+            GeometryScope::Estimator => vision.perceive(object, 0.0, rng)?.geometry,
+        };
         let densities = vision.densities(self.choice, rng);
         // A sampled density can fall below zero; a body cannot have negative mass.
         let usable: Vec<f64> = densities.iter().map(|d| d.max(0.0)).collect();
-        let believed = perceived.geometry.inertia(&usable)?;
+        let believed = controlled.inertia(&usable)?;
         let truth = object.true_inertia();
         let record = simulate_holding(
             &self.arm,

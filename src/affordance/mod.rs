@@ -24,7 +24,7 @@ pub mod objects;
 pub mod perception;
 pub mod sensitivity;
 
-pub use arm::{Arm, SensorNoise, SimulationSettings};
+pub use arm::{Arm, GeometryScope, SensorNoise, SimulationSettings};
 pub use config::AffordanceConfig;
 pub use experiments::{Lab, Sequence, TrialOutcome};
 pub use objects::{HeldObject, Material, ObjectPart};

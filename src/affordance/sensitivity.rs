@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::arm::SensorNoise;
+use super::arm::{GeometryScope, SensorNoise};
 use super::experiments::{Lab, Sequence, Simulation1};
 use super::AffordanceError;
 
@@ -25,9 +25,19 @@ pub enum NoisySignal {
     Acceleration,
     /// Measured joint torques.
     Torque,
-    /// Seen semi-axes of the object.
+    /// Seen semi-axes of the object, in the internal model and the regression alike.
     Geometry,
+    /// Seen semi-axes, in the density regression only (the internal model's are exact).
+    GeometryInEstimator,
 }
+
+/// The signals the analysis perturbs, one curve each.
+pub const SIGNALS: [NoisySignal; 4] = [
+    NoisySignal::Acceleration,
+    NoisySignal::Torque,
+    NoisySignal::Geometry,
+    NoisySignal::GeometryInEstimator,
+];
 
 /// Levels and seeds of the analysis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,7 +52,9 @@ pub struct Sensitivity {
 impl Default for Sensitivity {
     fn default() -> Self {
         Self {
-            levels: vec![0.0, 0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0],
+            levels: vec![
+                0.0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0,
+            ],
             seeds: 8,
         }
     }
@@ -94,7 +106,7 @@ pub fn learning_evidence(sequence: &Sequence) -> f64 {
 impl Sensitivity {
     /// Number of Simulation I runs [`Sensitivity::run`] makes besides the noiseless one.
     pub fn runs(&self) -> usize {
-        3 * self.levels.len() * self.seeds
+        SIGNALS.len() * self.levels.len() * self.seeds
     }
 
     /// Runs the analysis on `sim` with `lab`'s arm; `seed` seeds every run; `tick` is called
@@ -138,17 +150,17 @@ impl Sensitivity {
         };
         let acceleration_rms = rms(|t| t.acceleration_rms);
         let torque_rms = rms(|t| t.torque_rms);
-        let signals = [
-            NoisySignal::Acceleration,
-            NoisySignal::Torque,
-            NoisySignal::Geometry,
-        ];
+        let signals = SIGNALS;
         let noise_for = |signal: NoisySignal, level: f64| {
             let mut n = SensorNoise::none();
             match signal {
                 NoisySignal::Acceleration => n.acceleration = (level).sqrt() * acceleration_rms,
                 NoisySignal::Torque => n.torque = (level).sqrt() * torque_rms,
                 NoisySignal::Geometry => n.geometry = level.sqrt(),
+                NoisySignal::GeometryInEstimator => {
+                    n.geometry = level.sqrt();
+                    n.geometry_scope = GeometryScope::Estimator;
+                }
             }
             n
         };

@@ -532,6 +532,7 @@ fn signal_name(s: NoisySignal) -> &'static str {
         NoisySignal::Acceleration => "accelerations",
         NoisySignal::Torque => "torques",
         NoisySignal::Geometry => "geometry",
+        NoisySignal::GeometryInEstimator => "geometry, regression only",
     }
 }
 

@@ -127,6 +127,12 @@ fn acceleration_noise_erodes_learning_more_than_torque_noise() {
     assert!(acc.mean[1] < 0.3, "{acc:?}");
     assert!(tau.mean[1] > 0.8, "{tau:?}");
     assert!(r.reference_evidence > 0.1);
+    // every signal has a curve that starts at the noiseless run's index
+    assert_eq!(r.curves.len(), 4);
+    assert!(r
+        .curves
+        .iter()
+        .all(|c| c.mean[0] == 1.0 && c.index[1].len() == 2));
 }
 
 fn perceive(args: &[&str]) -> std::process::Output {
