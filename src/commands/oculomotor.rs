@@ -20,7 +20,7 @@ use serde::Serialize;
 use perceive::ilqg::{Settings, Status};
 use perceive::oculomotor::fit::{fit, velocity_rse, FitSettings};
 use perceive::oculomotor::{
-    reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, SaccadeTask,
+    reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, MainSequence, SaccadeTask,
 };
 
 /// Arguments of `perceive oculomotor`.
@@ -47,9 +47,13 @@ pub enum OculomotorCommand {
 /// Arguments of `perceive oculomotor fit`.
 #[derive(Debug, Args)]
 pub struct FitArgs {
-    /// Measured saccades (CSV: trial, time_s, position_deg).
+    /// Measured saccades (CSV: trial, time_s, position_deg); without it, the published
+    /// main-sequence profiles at `--amplitudes`.
     #[arg(long)]
-    pub recordings: PathBuf,
+    pub recordings: Option<PathBuf>,
+    /// Amplitudes of the main-sequence targets (°), when no recordings are given.
+    #[arg(long, value_delimiter = ',', default_value = "5,10,20,30,40,50")]
+    pub amplitudes: Vec<f64>,
     /// Starting parameters (TOML, `InfomaxParams`); defaults otherwise.
     #[arg(long)]
     pub params: Option<PathBuf>,
@@ -160,7 +164,21 @@ pub fn run(args: OculomotorArgs) -> Result<()> {
 
 fn fit_command(args: FitArgs) -> Result<()> {
     let initial = read_params(args.params.as_deref(), InfomaxParams::default())?;
-    let trials = perceive::oculomotor::recordings::read_trials(&args.recordings)?;
+    let (trials, source) = match &args.recordings {
+        Some(p) => (
+            perceive::oculomotor::recordings::read_trials(p)?,
+            p.display().to_string(),
+        ),
+        None => {
+            check_amplitudes(&args.amplitudes)?;
+            (
+                MainSequence::default()
+                    .trials(&args.amplitudes)
+                    .map_err(anyhow::Error::msg)?,
+                "the published main sequence (peak 500·(1 − e^(−A/8)) °/s, duration 2.2 ms/° · A + 21 ms, acceleration share 0.45 → 0.2)".into(),
+            )
+        }
+    };
     let settings = FitSettings {
         max_evaluations: args.max_evaluations,
         ..FitSettings::default()
@@ -180,7 +198,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
         "# Infomax eye fitted to {} ({} trials)\n\nHooke-Jeeves pattern search in log space over β, γ, Q \
          and the SNR, {} evaluations; error: the velocity RSE summed over trials (°/s).\n\n\
          | | β | γ | Q | SNR | error |\n|---|---|---|---|---|---|\n",
-        args.recordings.display(),
+        source,
         trials.len(),
         r.evaluations
     );
@@ -292,6 +310,18 @@ fn eye_hand(args: PursuitArgs) -> Result<()> {
     );
     perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
     println!("{md}");
+    Ok(())
+}
+
+/// Amplitudes must be degrees in (0, 90].
+fn check_amplitudes(amplitudes: &[f64]) -> Result<()> {
+    if amplitudes.is_empty()
+        || amplitudes
+            .iter()
+            .any(|a| !(a.is_finite() && *a > 0.0 && *a <= 90.0))
+    {
+        anyhow::bail!("amplitudes: degrees in (0, 90], got {amplitudes:?}");
+    }
     Ok(())
 }
 
@@ -408,13 +438,15 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
     } else {
         trials.iter().map(|t| t.amplitude().abs()).collect()
     };
-    if amplitudes.is_empty()
-        || amplitudes
-            .iter()
-            .any(|a| !(a.is_finite() && *a > 0.0 && *a <= 90.0))
-    {
-        anyhow::bail!("amplitudes: degrees in (0, 90], got {amplitudes:?}");
-    }
+    check_amplitudes(&amplitudes)?;
+    let main_sequence = MainSequence::default();
+    let trials = if trials.is_empty() {
+        main_sequence
+            .trials(&amplitudes)
+            .map_err(anyhow::Error::msg)?
+    } else {
+        trials
+    };
     let results: Vec<SaccadeResult> =
         amplitudes
             .par_iter()
@@ -490,14 +522,14 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
     let mut md = format!(
         "# Infomax saccades (seed Figure 3.3)\n\nρ = {}, β = {}, γ = {}, Q = {}, drive noise {} + {}·u, SNR {}; plant τ1 = {} s, τ2 = {} s; \
          saccade segment T = 2.2 ms/° · A + 21 ms, fixation {} s, initial target variance {} deg².\n\n\
-         | amplitude (°) | T (ms) | peak velocity (°/s) | duration (ms) | acceleration share | end (°) | σ_Z end (deg²) | iterations | status | Baloh peak (°/s) | 2.2A+21 (ms) |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+         | amplitude (°) | T (ms) | peak velocity (°/s) | duration (ms) | acceleration share | end (°) | σ_Z end (deg²) | iterations | status | main-sequence peak (°/s) | 2.2A+21 (ms) | main-sequence share |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         params.rho, params.beta, params.gamma, params.q, params.c_noise, params.motor_noise, params.snr,
         params.plant.tau1, params.plant.tau2, args.fixation, args.initial_variance
     );
     for r in &results {
         md.push_str(&format!(
-            "| {} | {:.0} | {:.0} | {:.0} | {:.2} | {:.2} | {:.3} | {} | {:?} | {:.0} | {:.0} |\n",
+            "| {} | {:.0} | {:.0} | {:.0} | {:.2} | {:.2} | {:.3} | {} | {:?} | {:.0} | {:.0} | {:.2} |\n",
             r.amplitude,
             r.segment_ms,
             r.peak_velocity,
@@ -507,8 +539,9 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             r.end_variance,
             r.iterations,
             r.status,
-            600.0 * (1.0 - (-r.amplitude / 6.0).exp()),
-            2.2 * r.amplitude + 21.0
+            main_sequence.peak_velocity(r.amplitude),
+            2.2 * r.amplitude + 21.0,
+            main_sequence.acceleration_share(r.amplitude)
         ));
     }
     if results.iter().any(|r| r.measured.is_some()) {
@@ -520,10 +553,11 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
         }
     }
     md.push_str(
-        "\nReferences: peak velocity saturating near 500 °/s for large saccades (Collewijn, Erkelens & \
-         Steinman 1988); the Baloh form 600·(1 − e^(−A/6)) °/s (Dai et al. 2016 defaults); duration \
-         ≈ 2.2 ms/° · A + 21 ms; the acceleration share falls from ≈ 0.45 at 10° to ≈ 0.2 at 50°. \
-         Duration here: velocity above 5 % of its peak.\n\n![velocity](velocity.svg)\n\n![position](position.svg)\n",
+        "\nReferences (the default targets, `oculomotor::MainSequence`): peak velocity in Baloh's form \
+         500·(1 − e^(−A/8)) °/s, saturating near 500 °/s for large saccades (Collewijn, Erkelens & \
+         Steinman 1988; C = 8° as in Dai et al. 2016's MATLAB code); duration ≈ 2.2 ms/° · A + 21 ms; \
+         the acceleration share falls from ≈ 0.45 at 10° to ≈ 0.2 at 50°. Without recordings the \
+         velocity RSE is against these profiles. Duration here: velocity above 5 % of its peak.\n\n![velocity](velocity.svg)\n\n![position](position.svg)\n",
     );
     perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
     println!("{md}");

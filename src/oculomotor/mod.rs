@@ -12,7 +12,9 @@ pub mod fit;
 pub mod infomax;
 pub mod plant;
 pub mod recordings;
+pub mod targets;
 
 pub use eye_hand::{reach_task, Condition, EyeHand, Hand};
 pub use infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask, TaskObjective};
 pub use plant::{EyePlant, SaccadeLq};
+pub use targets::MainSequence;

@@ -186,6 +186,56 @@ fn fit_lowers_the_error_on_recordings_and_writes_usable_parameters() {
 }
 
 #[test]
+fn without_recordings_the_fit_targets_the_published_main_sequence() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fit");
+    ok(&[
+        "oculomotor",
+        "fit",
+        "--amplitudes",
+        "10,40",
+        "--max-evaluations",
+        "30",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let r = results(&out);
+    let (before, after) = (
+        r["initial_error"].as_f64().unwrap(),
+        r["fitted_error"].as_f64().unwrap(),
+    );
+    assert!(after < 0.8 * before, "{before} → {after}");
+    let trials = r["per_trial"].as_array().unwrap();
+    assert_eq!(trials[0][0], "main sequence 10°");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("published main sequence"), "{report}");
+    // saccades without recordings are scored against the same profiles
+    let sac = dir.path().join("sac");
+    ok(&[
+        "oculomotor",
+        "saccades",
+        "--amplitudes",
+        "10",
+        "-o",
+        sac.to_str().unwrap(),
+    ]);
+    let v = results(&sac);
+    assert_eq!(v[0]["measured"][0], "main sequence 10°");
+    assert!(v[0]["measured"][1].as_f64().unwrap() > 0.0);
+    fails_naming(
+        &[
+            "oculomotor",
+            "fit",
+            "--amplitudes",
+            "0",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &["amplitudes"],
+    );
+}
+
+#[test]
 fn pursuit_catches_up_only_from_an_offset() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("p");
