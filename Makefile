@@ -93,6 +93,7 @@ demo: deps
 	$(TARGET_DIR)/release/perceive oculomotor pursuit -o reports/oculomotor/pursuit
 	$(TARGET_DIR)/release/perceive oculomotor eye-hand -o reports/oculomotor/eye_hand
 	$(TARGET_DIR)/release/perceive oculomotor fit -o reports/oculomotor/fit_main_sequence
+	$(TARGET_DIR)/release/perceive oculomotor compare -o reports/oculomotor/compare
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):

@@ -2,6 +2,37 @@
 //! seed's figure for the inverse models, 5.2.2) and the normalised mean squared error
 //! `nMSE = MSE / Var(target)` (1 for predicting the mean).
 
+/// A one-sample t-test of differences against zero (a paired test of two conditions).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TTest {
+    /// Mean difference.
+    pub mean: f64,
+    /// t statistic.
+    pub t: f64,
+    /// Degrees of freedom (n − 1).
+    pub df: usize,
+    /// Two-sided p.
+    pub p: f64,
+}
+
+/// The t-test of `differences` against 0 (None for fewer than two or no spread).
+pub fn one_sample_t(differences: &[f64]) -> Option<TTest> {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    let (mean, sd) = mean_sd(differences)?;
+    let n = differences.len();
+    if n < 2 || sd <= 0.0 {
+        return None;
+    }
+    let t = mean / (sd / (n as f64).sqrt());
+    let dist = StudentsT::new(0.0, 1.0, (n - 1) as f64).ok()?;
+    Some(TTest {
+        mean,
+        t,
+        df: n - 1,
+        p: 2.0 * (1.0 - dist.cdf(t.abs())),
+    })
+}
+
 /// Mean and sample standard deviation (n − 1; 0 for one value) of `values`; `None` when empty.
 pub fn mean_sd(values: &[f64]) -> Option<(f64, f64)> {
     if values.is_empty() {

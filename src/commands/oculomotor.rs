@@ -42,6 +42,9 @@ pub enum OculomotorCommand {
     EyeHand(PursuitArgs),
     /// Fit β, γ, Q and the SNR to measured saccades by pattern search (seed 3.3.1).
     Fit(FitArgs),
+    /// Compare infomax with minimum-variance and internal-model saccades by
+    /// leave-one-amplitude-out cross-validation (Figure 3.4).
+    Compare(FitArgs),
 }
 
 /// Arguments of `perceive oculomotor fit`.
@@ -159,12 +162,13 @@ pub fn run(args: OculomotorArgs) -> Result<()> {
         OculomotorCommand::Pursuit(a) => pursuit(a),
         OculomotorCommand::EyeHand(a) => eye_hand(a),
         OculomotorCommand::Fit(a) => fit_command(a),
+        OculomotorCommand::Compare(a) => compare_command(a),
     }
 }
 
-fn fit_command(args: FitArgs) -> Result<()> {
-    let initial = read_params(args.params.as_deref(), InfomaxParams::default())?;
-    let (trials, source) = match &args.recordings {
+/// The targets of `fit` and `compare`: the recordings, or the main sequence at the amplitudes.
+fn targets(args: &FitArgs) -> Result<(Vec<perceive::oculomotor::recordings::Trial>, String)> {
+    Ok(match &args.recordings {
         Some(p) => (
             perceive::oculomotor::recordings::read_trials(p)?,
             p.display().to_string(),
@@ -178,7 +182,126 @@ fn fit_command(args: FitArgs) -> Result<()> {
                 "the published main sequence (peak 500·(1 − e^(−A/8)) °/s, duration 2.2 ms/° · A + 21 ms, acceleration share 0.45 → 0.2)".into(),
             )
         }
+    })
+}
+
+fn compare_command(args: FitArgs) -> Result<()> {
+    use perceive::oculomotor::compare::{cross_validate, SaccadeModel};
+    let base = read_params(args.params.as_deref(), InfomaxParams::default())?;
+    let (trials, source) = targets(&args)?;
+    let settings = FitSettings {
+        max_evaluations: args.max_evaluations,
+        ..FitSettings::default()
     };
+    let cv = cross_validate(&trials, &base, &settings).map_err(anyhow::Error::msg)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    perceive::io::write_atomic(
+        &args.out.join("results.json"),
+        &serde_json::to_vec_pretty(&cv)?,
+    )?;
+    let name = |m: SaccadeModel| match m {
+        SaccadeModel::Infomax => "infomax",
+        SaccadeModel::MinimumVariance => "minimum variance",
+        SaccadeModel::InternalModel => "internal model",
+    };
+    // Figure 3.4 a, b (and infomax): each model's held-out predictions beside the targets
+    for (m, &model) in SaccadeModel::ALL.iter().enumerate() {
+        let times: Vec<Vec<f64>> = cv
+            .folds
+            .iter()
+            .map(|f| (0..f.models[m].velocity.len()).map(|k| k as f64).collect())
+            .collect();
+        // targets shifted so that their onsets meet the held-out predictions' (as the RSE aligns)
+        let onset_ms = |v: &[f64], time_ms: &dyn Fn(usize) -> f64| {
+            let peak = v.iter().copied().fold(0.0, f64::max);
+            time_ms(v.iter().position(|&x| x > 0.05 * peak).unwrap_or(0))
+        };
+        let target_times: Vec<Vec<f64>> = trials
+            .iter()
+            .zip(&cv.folds)
+            .map(|(t, f)| {
+                let shift = onset_ms(&t.velocity, &|k| t.time[k] * 1e3)
+                    - onset_ms(&f.models[m].velocity, &|k| k as f64);
+                t.time.iter().map(|s| s * 1e3 - shift).collect()
+            })
+            .collect();
+        let mut traces: Vec<Trace<'_>> = cv
+            .folds
+            .iter()
+            .zip(&times)
+            .map(|(f, t)| Trace {
+                label: format!("{:.0}° held out", f.amplitude),
+                time_ms: t,
+                values: &f.models[m].velocity,
+            })
+            .collect();
+        traces.extend(trials.iter().zip(&target_times).map(|(t, tt)| Trace {
+            label: format!("target {:.0}°", t.amplitude().abs()),
+            time_ms: tt,
+            values: &t.velocity,
+        }));
+        let file = format!("{}.svg", name(model).replace(' ', "_"));
+        plot(
+            &args.out.join(file),
+            &traces,
+            &format!("{} velocity (deg/s)", name(model)),
+        )?;
+    }
+    let mut md = format!(
+        "# Infomax against earlier saccade models (seed Figure 3.4)\n\nLeave-one-amplitude-out \
+         cross-validation on {source} ({} trials): each model's parameters are fitted by pattern \
+         search (at most {} evaluations) on the other trials and it predicts the one left out; the \
+         score is the velocity RSE (°/s) aligned at onset. Minimum variance: Harris & Wolpert's \
+         signal-dependent noise σ = k|u| and the expected squared error over the fixation (fitted k, \
+         w_v); internal model: deterministic optimal control through the plant model with effort \
+         r u² (fitted r, w_v); infomax: β, γ, Q, SNR.\n\n| held out |",
+        trials.len(),
+        args.max_evaluations
+    );
+    for m in SaccadeModel::ALL {
+        md.push_str(&format!(" {} |", name(m)));
+    }
+    md.push_str(&format!("\n|---|{}\n", "---|".repeat(3)));
+    for f in &cv.folds {
+        md.push_str(&format!("| {} |", f.trial));
+        for h in &f.models {
+            md.push_str(&format!(" {:.1} |", h.rse));
+        }
+        md.push('\n');
+    }
+    md.push_str(
+        "\n| model | mean RSE (°/s) | SEM | infomax − model | t | p |\n|---|---|---|---|---|---|\n",
+    );
+    for s in &cv.summaries {
+        let (d, t, p) = match &s.against_infomax {
+            Some(t) => (
+                format!("{:+.1}", t.mean),
+                format!("{:.2} (df {})", t.t, t.df),
+                format!("{:.3}", t.p),
+            ),
+            None => ("—".into(), "—".into(), "—".into()),
+        };
+        md.push_str(&format!(
+            "| {} | {:.1} | {:.1} | {d} | {t} | {p} |\n",
+            name(s.model),
+            s.mean,
+            s.sem
+        ));
+    }
+    md.push_str(
+        "\nThe seed: no significant difference between the three (p > 0.1).\n\n\
+         ![infomax](infomax.svg)\n\n![minimum variance](minimum_variance.svg)\n\n\
+         ![internal model](internal_model.svg)\n",
+    );
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    Ok(())
+}
+
+fn fit_command(args: FitArgs) -> Result<()> {
+    let initial = read_params(args.params.as_deref(), InfomaxParams::default())?;
+    let (trials, source) = targets(&args)?;
     let settings = FitSettings {
         max_evaluations: args.max_evaluations,
         ..FitSettings::default()

@@ -151,48 +151,91 @@ pub fn fit(
     if initial.gamma <= 0.0 || initial.beta <= 0.0 || initial.snr <= 0.0 {
         return Err("beta, gamma and snr must be positive to be fitted".into());
     }
-    let evaluations = std::cell::Cell::new(0usize);
-    let mut eval = |logs: &[f64; 4]| {
-        evaluations.set(evaluations.get() + 1);
-        total_error(&with_logs(initial, logs), trials, settings).0
-    };
-    let mut base = [
+    let start = [
         initial.beta.ln(),
         initial.gamma.ln(),
         initial.q.ln(),
         initial.snr.ln(),
     ];
-    let initial_error = eval(&base);
-    let mut best = initial_error;
-    let mut history = vec![best];
-    let mut step = settings.initial_step;
-    let explore =
-        |point: [f64; 4], value: f64, step: f64, eval: &mut dyn FnMut(&[f64; 4]) -> f64| {
-            let (mut p, mut v) = (point, value);
-            for i in 0..4 {
-                for dir in [1.0, -1.0] {
-                    let mut trial = p;
-                    trial[i] += dir * step;
-                    let e = eval(&trial);
-                    if e < v {
-                        p = trial;
-                        v = e;
-                        break;
-                    }
+    let search = pattern_search(&start, settings, |logs| {
+        let logs = [logs[0], logs[1], logs[2], logs[3]];
+        total_error(&with_logs(initial, &logs), trials, settings).0
+    });
+    let base = [
+        search.point[0],
+        search.point[1],
+        search.point[2],
+        search.point[3],
+    ];
+    let (initial_error, history) = (search.history[0], search.history.clone());
+    let fitted = with_logs(initial, &base);
+    let (fitted_error, per) = total_error(&fitted, trials, settings);
+    Ok(FitResult {
+        initial: initial.clone(),
+        fitted,
+        initial_error,
+        fitted_error,
+        per_trial: trials.iter().map(|t| t.name.clone()).zip(per).collect(),
+        evaluations: search.evaluations,
+        history,
+    })
+}
+
+/// The outcome of a pattern search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Search {
+    /// The best point found.
+    pub point: Vec<f64>,
+    /// Its value.
+    pub value: f64,
+    /// Objective evaluations used.
+    pub evaluations: usize,
+    /// The value at the start and after each accepted move.
+    pub history: Vec<f64>,
+}
+
+/// Hooke-Jeeves pattern search minimising `objective` from `start`: exploratory moves of each
+/// coordinate by ± the step (the first improvement is kept), a pattern move along an
+/// improvement, the step halved when nothing improves; stops below `settings.final_step` or
+/// after `settings.max_evaluations`.
+pub fn pattern_search(
+    start: &[f64],
+    settings: &FitSettings,
+    mut objective: impl FnMut(&[f64]) -> f64,
+) -> Search {
+    let mut eval = |p: &[f64]| objective(p);
+    let explore = |point: &[f64], value: f64, step: f64, eval: &mut dyn FnMut(&[f64]) -> f64| {
+        let (mut p, mut v) = (point.to_vec(), value);
+        for i in 0..p.len() {
+            for dir in [1.0, -1.0] {
+                let mut trial = p.clone();
+                trial[i] += dir * step;
+                let e = eval(&trial);
+                if e < v {
+                    p = trial;
+                    v = e;
+                    break;
                 }
             }
-            (p, v)
+        }
+        (p, v)
+    };
+    let mut base = start.to_vec();
+    let mut best = eval(&base);
+    let mut history = vec![best];
+    let mut step = settings.initial_step;
+    let mut used = 1usize;
+    while step >= settings.final_step && used < settings.max_evaluations {
+        let mut counted = |p: &[f64]| {
+            used += 1;
+            eval(p)
         };
-    while step >= settings.final_step && evaluations.get() < settings.max_evaluations {
-        let (moved, value) = explore(base, best, step, &mut eval);
+        let (moved, value) = explore(&base, best, step, &mut counted);
         if value < best {
             // pattern move: keep going the way that worked
-            let mut pattern = moved;
-            for i in 0..4 {
-                pattern[i] += moved[i] - base[i];
-            }
-            let pv = eval(&pattern);
-            let (next, nv) = explore(pattern, pv, step, &mut eval);
+            let pattern: Vec<f64> = moved.iter().zip(&base).map(|(m, b)| m + (m - b)).collect();
+            let pv = counted(&pattern);
+            let (next, nv) = explore(&pattern, pv, step, &mut counted);
             if nv < value {
                 base = next;
                 best = nv;
@@ -205,17 +248,12 @@ pub fn fit(
             step /= 2.0;
         }
     }
-    let fitted = with_logs(initial, &base);
-    let (fitted_error, per) = total_error(&fitted, trials, settings);
-    Ok(FitResult {
-        initial: initial.clone(),
-        fitted,
-        initial_error,
-        fitted_error,
-        per_trial: trials.iter().map(|t| t.name.clone()).zip(per).collect(),
-        evaluations: evaluations.get(),
+    Search {
+        point: base,
+        value: best,
+        evaluations: used,
         history,
-    })
+    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@
 //! `A = [[0, 1], [−1/(τ1τ2), −(τ1+τ2)/(τ1τ2)]]`, `B = [0, 1/(τ1τ2)]'` (unit static gain:
 //! a constant drive `u` holds the eye at `θ = u`), discretised by explicit Euler.
 
+pub mod compare;
 pub mod eye_hand;
 pub mod fit;
 pub mod infomax;

@@ -65,6 +65,39 @@ pub struct SaccadeLq {
 }
 
 impl SaccadeLq {
+    /// A saccade on `plant` stepped every `dt` s for `steps` steps to `target`, with the given
+    /// weights; the hold cost applies from step `hold_from`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        plant: &EyePlant,
+        dt: f64,
+        steps: usize,
+        target: f64,
+        r: f64,
+        wp: f64,
+        wv: f64,
+        hold_from: usize,
+        w_terminal: f64,
+    ) -> Self {
+        let (a, b) = plant.discrete(dt);
+        Self {
+            a,
+            b,
+            steps,
+            target,
+            r,
+            wp,
+            wv,
+            hold_from,
+            w_terminal,
+        }
+    }
+
+    /// The discrete input matrix `dt B`.
+    pub fn input_matrix(&self) -> &DMatrix<f64> {
+        &self.b
+    }
+
     /// The peer's problem: 300 steps of 1 ms to 10°, r = 1e-4, w_p = 1, w_v = 1e-3, the hold
     /// from 50 ms, terminal weight 10.
     pub fn peer() -> Self {

@@ -6,7 +6,6 @@
 use std::collections::BTreeMap;
 
 use rayon::prelude::*;
-use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use super::dataset::{DatasetItem, FixationDataset};
 use super::image::{Plane, RgbImage};
@@ -294,22 +293,15 @@ fn paired_tests(models: &[ModelScores], reference: ModelKind) -> Vec<PairedTest>
 
 /// The one-sample t-test of `differences` against 0 (None for fewer than two or no spread).
 pub fn paired_t(differences: &[f64]) -> Option<PairedTest> {
-    let (mean, sd) = crate::metrics::mean_sd(differences)?;
-    let n = differences.len();
-    if n < 2 || sd <= 0.0 {
-        return None;
-    }
-    let t = mean / (sd / (n as f64).sqrt());
-    let dist = StudentsT::new(0.0, 1.0, (n - 1) as f64).ok()?;
-    let p = 2.0 * (1.0 - dist.cdf(t.abs()));
+    let test = crate::metrics::one_sample_t(differences)?;
     Some(PairedTest {
         metric: String::new(),
         reference: ModelKind::Emi,
         other: ModelKind::Emi,
-        mean_difference: mean,
-        t,
-        df: n - 1,
-        p,
+        mean_difference: test.mean,
+        t: test.t,
+        df: test.df,
+        p: test.p,
     })
 }
 

@@ -236,6 +236,60 @@ fn without_recordings_the_fit_targets_the_published_main_sequence() {
 }
 
 #[test]
+fn the_three_models_are_cross_validated_per_held_out_amplitude() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("compare");
+    let args = [
+        "oculomotor",
+        "compare",
+        "--amplitudes",
+        "10,30,50",
+        "--max-evaluations",
+        "10",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    ok(&args);
+    let r = results(&out);
+    let folds = r["folds"].as_array().unwrap();
+    assert_eq!(folds.len(), 3);
+    for f in folds {
+        let models = f["models"].as_array().unwrap();
+        assert_eq!(models.len(), 3);
+        for m in models {
+            assert!(m["rse"].as_f64().unwrap() > 0.0);
+            assert!(!m["velocity"].as_array().unwrap().is_empty());
+        }
+    }
+    let summaries = r["summaries"].as_array().unwrap();
+    assert_eq!(summaries[1]["model"], "minimum_variance");
+    assert!(summaries[1]["against_infomax"]["p"].as_f64().is_some());
+    for f in [
+        "report.md",
+        "infomax.svg",
+        "minimum_variance.svg",
+        "internal_model.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // the same command, the same bytes
+    let first = std::fs::read(out.join("results.json")).unwrap();
+    ok(&args);
+    assert_eq!(first, std::fs::read(out.join("results.json")).unwrap());
+    fails_naming(
+        &[
+            "oculomotor",
+            "compare",
+            "--amplitudes",
+            "10,20",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &["at least 3 trials"],
+    );
+}
+
+#[test]
 fn pursuit_catches_up_only_from_an_offset() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("p");
