@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use perceive::ilqg::{Settings, Status};
-use perceive::oculomotor::fit::{fit, velocity_rse, FitSettings};
+use perceive::oculomotor::fit::{fit, velocity_rse, FitParameter, FitSettings};
 use perceive::oculomotor::{
     reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, MainSequence, SaccadeTask,
 };
@@ -40,8 +40,9 @@ pub enum OculomotorCommand {
     Pursuit(PursuitArgs),
     /// Eye-hand coordination (3.16): eye endpoints when the hand or the eye is rewarded (Figure 3.6).
     EyeHand(PursuitArgs),
-    /// Fit β, γ, Q and the SNR to measured saccades by pattern search (seed 3.3.1).
-    Fit(FitArgs),
+    /// Fit the model (β, γ, Q and the SNR by default) to measured saccades by pattern search
+    /// (seed 3.3.1).
+    Fit(FitCommandArgs),
     /// Compare infomax with minimum-variance and internal-model saccades by
     /// leave-one-amplitude-out cross-validation (Figure 3.4).
     Compare(FitArgs),
@@ -66,6 +67,23 @@ pub struct FitArgs {
     /// Output directory (report.md, fitted.toml for --params, results.json).
     #[arg(short, long)]
     pub out: PathBuf,
+}
+
+/// Arguments of `perceive oculomotor fit`: the targets and what to fit.
+#[derive(Debug, Args)]
+pub struct FitCommandArgs {
+    /// Targets, start and output.
+    #[command(flatten)]
+    pub common: FitArgs,
+    /// Continuous parameters to search (log space): beta, gamma, q, snr, motor_noise, c_noise.
+    #[arg(long, value_delimiter = ',', default_value = "beta,gamma,q,snr")]
+    pub parameters: Vec<String>,
+    /// Even values of ρ to try, one search each (the best is kept); the start's ρ otherwise.
+    #[arg(long, value_delimiter = ',')]
+    pub rho: Vec<u32>,
+    /// Also fit each trial's saccade segment T (from 2.2 ms/° · A + 21 ms).
+    #[arg(long)]
+    pub fit_durations: bool,
 }
 
 #[derive(Debug, Serialize)]
@@ -299,11 +317,22 @@ fn compare_command(args: FitArgs) -> Result<()> {
     Ok(())
 }
 
-fn fit_command(args: FitArgs) -> Result<()> {
+fn fit_command(command: FitCommandArgs) -> Result<()> {
+    let args = &command.common;
     let initial = read_params(args.params.as_deref(), InfomaxParams::default())?;
-    let (trials, source) = targets(&args)?;
+    let (trials, source) = targets(args)?;
+    let parameters = command
+        .parameters
+        .iter()
+        .map(|name| FitParameter::parse(name))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(anyhow::Error::msg)
+        .context("--parameters")?;
     let settings = FitSettings {
         max_evaluations: args.max_evaluations,
+        parameters: parameters.clone(),
+        rho: command.rho.clone(),
+        fit_durations: command.fit_durations,
         ..FitSettings::default()
     };
     let r = fit(&initial, &trials, &settings).map_err(anyhow::Error::msg)?;
@@ -317,12 +346,24 @@ fn fit_command(args: FitArgs) -> Result<()> {
         &args.out.join("fitted.toml"),
         toml::to_string(&r.fitted)?.as_bytes(),
     )?;
+    let names: Vec<&str> = parameters.iter().map(|p| p.name()).collect();
     let mut md = format!(
-        "# Infomax eye fitted to {} ({} trials)\n\nHooke-Jeeves pattern search in log space over β, γ, Q \
-         and the SNR, {} evaluations; error: the velocity RSE summed over trials (°/s).\n\n\
-         | | β | γ | Q | SNR | error |\n|---|---|---|---|---|---|\n",
+        "# Infomax eye fitted to {} ({} trials)\n\nHooke-Jeeves pattern search in log space over {}{}{}, \
+         {} evaluations; error: the velocity RSE summed over trials (°/s).\n\n\
+         | | ρ | β | γ | Q | SNR | drive noise k | C | error |\n|---|---|---|---|---|---|---|---|---|\n",
         source,
         trials.len(),
+        names.join(", "),
+        if command.rho.is_empty() {
+            String::new()
+        } else {
+            format!(", ρ ∈ {:?}", command.rho)
+        },
+        if command.fit_durations {
+            ", each trial's segment T"
+        } else {
+            ""
+        },
         r.evaluations
     );
     for (name, p, e) in [
@@ -330,15 +371,18 @@ fn fit_command(args: FitArgs) -> Result<()> {
         ("fitted", &r.fitted, r.fitted_error),
     ] {
         md.push_str(&format!(
-            "| {name} | {:.4} | {:.3e} | {:.3e} | {:.3} | {e:.1} |\n",
-            p.beta, p.gamma, p.q, p.snr
+            "| {name} | {} | {:.4} | {:.3e} | {:.3e} | {:.3} | {:.4} | {:.4} | {e:.1} |\n",
+            p.rho, p.beta, p.gamma, p.q, p.snr, p.motor_noise, p.c_noise
         ));
     }
-    md.push_str("\n| trial | RSE after the fit (°/s) |\n|---|---|\n");
-    for (name, e) in &r.per_trial {
-        md.push_str(&format!("| {name} | {e:.1} |\n"));
+    md.push_str("\n| trial | T (ms) | RSE after the fit (°/s) |\n|---|---|---|\n");
+    for ((name, e), t) in r.per_trial.iter().zip(&r.durations_ms) {
+        md.push_str(&format!("| {name} | {t:.1} | {e:.1} |\n"));
     }
-    md.push_str("\n`fitted.toml` feeds `perceive oculomotor saccades --params`.\n");
+    md.push_str(
+        "\n`fitted.toml` feeds `perceive oculomotor saccades --params` (which keeps the published \
+         segments; the fitted T are above and in `results.json`).\n",
+    );
     perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
     println!("{md}");
     Ok(())

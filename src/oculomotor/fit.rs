@@ -26,6 +26,13 @@ pub struct FitSettings {
     pub fixation: f64,
     /// Initial target variance (deg²).
     pub initial_variance: f64,
+    /// The continuous parameters searched (in log space).
+    pub parameters: Vec<FitParameter>,
+    /// Even values of ρ to search over (one continuous search each, the best kept); empty keeps
+    /// the starting ρ.
+    pub rho: Vec<u32>,
+    /// Also fit each trial's saccade segment T (log space, from 2.2 ms/° · A + 21 ms).
+    pub fit_durations: bool,
 }
 
 impl Default for FitSettings {
@@ -36,6 +43,85 @@ impl Default for FitSettings {
             max_evaluations: 200,
             fixation: 0.05,
             initial_variance: 1.0,
+            parameters: vec![
+                FitParameter::Beta,
+                FitParameter::Gamma,
+                FitParameter::Q,
+                FitParameter::Snr,
+            ],
+            rho: Vec::new(),
+            fit_durations: false,
+        }
+    }
+}
+
+/// A continuous parameter of [`InfomaxParams`] that the search can move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FitParameter {
+    /// Eccentricity fall-off β.
+    Beta,
+    /// Retinal-slip fall-off γ.
+    Gamma,
+    /// Control cost Q.
+    Q,
+    /// Observation SNR.
+    Snr,
+    /// Signal-dependent drive noise.
+    MotorNoise,
+    /// Additive drive noise C.
+    CNoise,
+}
+
+impl FitParameter {
+    /// Its name in parameter files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FitParameter::Beta => "beta",
+            FitParameter::Gamma => "gamma",
+            FitParameter::Q => "q",
+            FitParameter::Snr => "snr",
+            FitParameter::MotorNoise => "motor_noise",
+            FitParameter::CNoise => "c_noise",
+        }
+    }
+
+    /// Parses a name of [`FitParameter::name`].
+    pub fn parse(name: &str) -> Result<Self, String> {
+        [
+            FitParameter::Beta,
+            FitParameter::Gamma,
+            FitParameter::Q,
+            FitParameter::Snr,
+            FitParameter::MotorNoise,
+            FitParameter::CNoise,
+        ]
+        .into_iter()
+        .find(|p| p.name() == name)
+        .ok_or_else(|| {
+            format!("unknown parameter {name:?}: beta, gamma, q, snr, motor_noise or c_noise")
+        })
+    }
+
+    fn get(&self, p: &InfomaxParams) -> f64 {
+        match self {
+            FitParameter::Beta => p.beta,
+            FitParameter::Gamma => p.gamma,
+            FitParameter::Q => p.q,
+            FitParameter::Snr => p.snr,
+            FitParameter::MotorNoise => p.motor_noise,
+            FitParameter::CNoise => p.c_noise,
+        }
+    }
+
+    fn set(&self, p: &mut InfomaxParams, value: f64) {
+        match self {
+            FitParameter::Beta => p.beta = value,
+            FitParameter::Gamma => p.gamma = value,
+            FitParameter::Q => p.q = value,
+            FitParameter::Snr => p.snr = value,
+            FitParameter::MotorNoise => p.motor_noise = value,
+            FitParameter::CNoise => p.c_noise = value,
         }
     }
 }
@@ -55,8 +141,10 @@ pub struct FitResult {
     pub per_trial: Vec<(String, f64)>,
     /// Objective evaluations used.
     pub evaluations: usize,
-    /// Error after each accepted move.
+    /// Error after each accepted move (of the search that won).
     pub history: Vec<f64>,
+    /// Each trial's saccade segment T after the fit (ms).
+    pub durations_ms: Vec<f64>,
 }
 
 /// Index of the first sample above 5 % of the peak.
@@ -98,10 +186,25 @@ pub fn model_velocity(
     amplitude: f64,
     settings: &FitSettings,
 ) -> Option<(Vec<f64>, f64)> {
+    model_velocity_for(params, amplitude, published_duration(amplitude), settings)
+}
+
+/// The saccade segment of the published relation, 2.2 ms/° · A + 21 ms (s).
+pub fn published_duration(amplitude: f64) -> f64 {
+    (2.2 * amplitude.abs() + 21.0) / 1000.0
+}
+
+/// [`model_velocity`] with the saccade segment `duration` (s) given.
+pub fn model_velocity_for(
+    params: &InfomaxParams,
+    amplitude: f64,
+    duration: f64,
+    settings: &FitSettings,
+) -> Option<(Vec<f64>, f64)> {
     let amplitude = amplitude.abs();
     let task = SaccadeTask {
         amplitude,
-        duration: (2.2 * amplitude + 21.0) / 1000.0,
+        duration,
         fixation: settings.fixation,
         initial_variance: settings.initial_variance,
         ..SaccadeTask::default()
@@ -112,33 +215,37 @@ pub fn model_velocity(
     Some((s.states.iter().map(|x| x[1]).collect(), dt))
 }
 
-/// Summed RSE over `trials` (infinite when a solve fails), and the per-trial values.
-pub fn total_error(
+/// `base` with the searched parameters set from `logs` (the first `parameters.len()` entries).
+fn with_logs(base: &InfomaxParams, parameters: &[FitParameter], logs: &[f64]) -> InfomaxParams {
+    let mut p = base.clone();
+    for (parameter, log) in parameters.iter().zip(logs) {
+        parameter.set(&mut p, log.exp());
+    }
+    p
+}
+
+/// Summed RSE with each trial's own segment.
+fn error_with_durations(
     params: &InfomaxParams,
     trials: &[Trial],
+    durations: &[f64],
     settings: &FitSettings,
 ) -> (f64, Vec<f64>) {
     let per: Vec<f64> = trials
         .par_iter()
-        .map(|t| match model_velocity(params, t.amplitude(), settings) {
-            Some((v, dt)) => velocity_rse(&v, dt, t),
-            None => f64::INFINITY,
-        })
+        .zip(durations)
+        .map(
+            |(t, &d)| match model_velocity_for(params, t.amplitude(), d, settings) {
+                Some((v, dt)) => velocity_rse(&v, dt, t),
+                None => f64::INFINITY,
+            },
+        )
         .collect();
     (per.iter().sum(), per)
 }
 
-fn with_logs(base: &InfomaxParams, logs: &[f64; 4]) -> InfomaxParams {
-    InfomaxParams {
-        beta: logs[0].exp(),
-        gamma: logs[1].exp(),
-        q: logs[2].exp(),
-        snr: logs[3].exp(),
-        ..base.clone()
-    }
-}
-
-/// Fits β, γ, Q and the SNR of `initial` to `trials` by Hooke-Jeeves pattern search.
+/// Fits the parameters of `settings.parameters` (and ρ over `settings.rho`, and the segments T
+/// when asked) of `initial` to `trials` by Hooke-Jeeves pattern search.
 pub fn fit(
     initial: &InfomaxParams,
     trials: &[Trial],
@@ -148,36 +255,80 @@ pub fn fit(
     if trials.is_empty() {
         return Err("no trials to fit".into());
     }
-    if initial.gamma <= 0.0 || initial.beta <= 0.0 || initial.snr <= 0.0 {
-        return Err("beta, gamma and snr must be positive to be fitted".into());
+    if settings.parameters.is_empty() && !settings.fit_durations && settings.rho.len() < 2 {
+        return Err("nothing to fit: name parameters, several rho values or the durations".into());
     }
-    let start = [
-        initial.beta.ln(),
-        initial.gamma.ln(),
-        initial.q.ln(),
-        initial.snr.ln(),
-    ];
-    let search = pattern_search(&start, settings, |logs| {
-        let logs = [logs[0], logs[1], logs[2], logs[3]];
-        total_error(&with_logs(initial, &logs), trials, settings).0
-    });
-    let base = [
-        search.point[0],
-        search.point[1],
-        search.point[2],
-        search.point[3],
-    ];
-    let (initial_error, history) = (search.history[0], search.history.clone());
-    let fitted = with_logs(initial, &base);
-    let (fitted_error, per) = total_error(&fitted, trials, settings);
+    if let Some(p) = settings.parameters.iter().find(|p| p.get(initial) <= 0.0) {
+        return Err(format!(
+            "{} must be positive to be fitted (searched in log space), got {}",
+            p.name(),
+            p.get(initial)
+        ));
+    }
+    if let Some(r) = settings
+        .rho
+        .iter()
+        .find(|r| **r == 0 || !r.is_multiple_of(2))
+    {
+        return Err(format!("rho must be a positive even number, got {r}"));
+    }
+    let published: Vec<f64> = trials
+        .iter()
+        .map(|t| published_duration(t.amplitude()))
+        .collect();
+    let k = settings.parameters.len();
+    let split = |point: &[f64], rho: u32| {
+        let params = InfomaxParams {
+            rho,
+            ..with_logs(initial, &settings.parameters, &point[..k])
+        };
+        let durations: Vec<f64> = if settings.fit_durations {
+            point[k..].iter().map(|l| l.exp()).collect()
+        } else {
+            published.clone()
+        };
+        (params, durations)
+    };
+    let mut start: Vec<f64> = settings
+        .parameters
+        .iter()
+        .map(|p| p.get(initial).ln())
+        .collect();
+    if settings.fit_durations {
+        start.extend(published.iter().map(|d| d.ln()));
+    }
+    let rhos = if settings.rho.is_empty() {
+        vec![initial.rho]
+    } else {
+        settings.rho.clone()
+    };
+    let initial_error = error_with_durations(initial, trials, &published, settings).0;
+    let mut best: Option<(u32, Search)> = None;
+    let mut evaluations = 0;
+    for &rho in &rhos {
+        let search = pattern_search(&start, settings, |point| {
+            let (params, durations) = split(point, rho);
+            error_with_durations(&params, trials, &durations, settings).0
+        });
+        evaluations += search.evaluations;
+        if best.as_ref().is_none_or(|(_, b)| search.value < b.value) {
+            best = Some((rho, search));
+        }
+    }
+    let Some((rho, search)) = best else {
+        return Err("no search ran".into());
+    };
+    let (fitted, durations) = split(&search.point, rho);
+    let (fitted_error, per) = error_with_durations(&fitted, trials, &durations, settings);
     Ok(FitResult {
         initial: initial.clone(),
         fitted,
         initial_error,
         fitted_error,
         per_trial: trials.iter().map(|t| t.name.clone()).zip(per).collect(),
-        evaluations: search.evaluations,
-        history,
+        evaluations,
+        history: search.history,
+        durations_ms: durations.iter().map(|d| d * 1e3).collect(),
     })
 }
 
