@@ -211,7 +211,13 @@ fn compare_command(args: FitArgs) -> Result<()> {
         max_evaluations: args.max_evaluations,
         ..FitSettings::default()
     };
-    let cv = cross_validate(&trials, &base, &settings).map_err(anyhow::Error::msg)?;
+    let bar = progress(
+        perceive::oculomotor::compare::jobs(trials.len()) as u64,
+        "compare [{bar:40}] {pos}/{len} fits (a model on a fold) ETA {eta}",
+    );
+    let cv =
+        cross_validate(&trials, &base, &settings, &|| bar.inc(1)).map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     perceive::io::write_atomic(
@@ -335,7 +341,12 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
         fit_durations: command.fit_durations,
         ..FitSettings::default()
     };
-    let r = fit(&initial, &trials, &settings).map_err(anyhow::Error::msg)?;
+    let bar = progress(
+        (settings.max_evaluations * command.rho.len().max(1)) as u64,
+        "fit [{bar:40}] {pos}/{len} evaluations (at most) ETA {eta}",
+    );
+    let r = fit(&initial, &trials, &settings, &|| bar.inc(1)).map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     perceive::io::write_atomic(
@@ -478,6 +489,16 @@ fn eye_hand(args: PursuitArgs) -> Result<()> {
     perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
     println!("{md}");
     Ok(())
+}
+
+/// A progress bar on stderr with `template`.
+fn progress(len: u64, template: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
 }
 
 /// Amplitudes must be degrees in (0, 90].

@@ -234,11 +234,18 @@ pub struct CrossValidation {
     pub summaries: Vec<Summary>,
 }
 
-/// Leave-one-amplitude-out cross-validation of the three models on `trials` (at least three).
+/// The number of fits [`cross_validate`] makes (one per fold and model).
+pub fn jobs(trials: usize) -> usize {
+    trials * SaccadeModel::ALL.len()
+}
+
+/// Leave-one-amplitude-out cross-validation of the three models on `trials` (at least three);
+/// `tick` is called after each fold's fit of each model (from worker threads).
 pub fn cross_validate(
     trials: &[Trial],
     base: &InfomaxParams,
     settings: &FitSettings,
+    tick: &(dyn Fn() + Sync),
 ) -> Result<CrossValidation, String> {
     base.validate()?;
     if trials.len() < 3 {
@@ -271,6 +278,7 @@ pub fn cross_validate(
                     }
                     None => (Vec::new(), f64::INFINITY),
                 };
+            tick();
             HeldOut {
                 model,
                 parameters: search.point.iter().map(|l| l.exp()).collect(),
@@ -360,7 +368,7 @@ mod tests {
             max_evaluations: 12,
             ..FitSettings::default()
         };
-        let cv = cross_validate(&trials, &InfomaxParams::default(), &settings).unwrap();
+        let cv = cross_validate(&trials, &InfomaxParams::default(), &settings, &|| {}).unwrap();
         assert_eq!(cv.folds.len(), 3);
         for f in &cv.folds {
             assert_eq!(f.models.len(), 3);
@@ -368,6 +376,8 @@ mod tests {
         }
         assert!(cv.summaries[0].against_infomax.is_none());
         assert!(cv.summaries[1..].iter().all(|s| s.mean.is_finite()));
-        assert!(cross_validate(&trials[..2], &InfomaxParams::default(), &settings).is_err());
+        assert!(
+            cross_validate(&trials[..2], &InfomaxParams::default(), &settings, &|| {}).is_err()
+        );
     }
 }

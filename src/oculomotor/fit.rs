@@ -245,11 +245,13 @@ fn error_with_durations(
 }
 
 /// Fits the parameters of `settings.parameters` (and ρ over `settings.rho`, and the segments T
-/// when asked) of `initial` to `trials` by Hooke-Jeeves pattern search.
+/// when asked) of `initial` to `trials` by Hooke-Jeeves pattern search; `tick` is called after
+/// each objective evaluation.
 pub fn fit(
     initial: &InfomaxParams,
     trials: &[Trial],
     settings: &FitSettings,
+    tick: &(dyn Fn() + Sync),
 ) -> Result<FitResult, String> {
     initial.validate()?;
     if trials.is_empty() {
@@ -308,7 +310,9 @@ pub fn fit(
     for &rho in &rhos {
         let search = pattern_search(&start, settings, |point| {
             let (params, durations) = split(point, rho);
-            error_with_durations(&params, trials, &durations, settings).0
+            let e = error_with_durations(&params, trials, &durations, settings).0;
+            tick();
+            e
         });
         evaluations += search.evaluations;
         if best.as_ref().is_none_or(|(_, b)| search.value < b.value) {
@@ -443,7 +447,7 @@ mod tests {
             max_evaluations: 60,
             ..FitSettings::default()
         };
-        let r = fit(&InfomaxParams::default(), &trials, &settings).unwrap();
+        let r = fit(&InfomaxParams::default(), &trials, &settings, &|| {}).unwrap();
         assert!(
             r.fitted_error < 0.3 * r.initial_error,
             "error {} → {}",
@@ -452,7 +456,7 @@ mod tests {
         );
         assert!(r.history.windows(2).all(|w| w[1] <= w[0]));
         // the same trials, the same fit
-        let again = fit(&InfomaxParams::default(), &trials, &settings).unwrap();
+        let again = fit(&InfomaxParams::default(), &trials, &settings, &|| {}).unwrap();
         assert_eq!(r.fitted, again.fitted);
     }
 }
