@@ -211,11 +211,8 @@ fn sim2(config: &AffordanceConfig, lab: &Lab, seed: u64, dir: &Path) -> Result<S
     write_json(dir, &s)?;
     sequence_figures(dir, &s)?;
     let k = s.trials.len() - 1;
-    let last = s
-        .beliefs
-        .last()
-        .cloned()
-        .unwrap_or_else(|| s.beliefs[0].clone());
+    // the belief after the last training trial, before the decoy misleads it
+    let last = s.beliefs[k].clone();
     let mut md = format!(
         "# Simulation II: centre of mass (seed 4.4.2)\n\nObject 1 (wood-wood-steel) and object 2 \
          (steel-wood-wood), {} times each in alternation, then the decoy (object 1's colours, \
@@ -235,8 +232,8 @@ fn sim2(config: &AffordanceConfig, lab: &Lab, seed: u64, dir: &Path) -> Result<S
         })
         .collect();
     md.push_str(&format!(
-        "\nSeed findings: both densities are learned though neither material is shown alone — {}; \
-         the decoy is over-lifted — **{}** ({:+.1} cm against trial {k}'s {:+.1} cm).\n\n\
+        "\nSeed findings: both densities are learned though neither material is shown alone — {} \
+         after trial {k}; the decoy is over-lifted — **{}** ({:+.1} cm against trial {k}'s {:+.1} cm).\n\n\
          ![belief](belief.svg)\n\n![displacement](displacement.svg)\n\n![decoy](decoy.svg)\n",
         learned.join(", "),
         yes(s.trials[k].displacement > s.trials[k - 1].displacement.abs()),
