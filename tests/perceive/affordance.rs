@@ -112,6 +112,29 @@ fn the_grasp_is_chosen_for_the_task_after_training_alone() {
 }
 
 #[test]
+fn sampled_densities_are_seeded_and_still_learn() {
+    let config = AffordanceConfig {
+        density_choice: perceive::affordance::DensityChoice::Sample,
+        ..AffordanceConfig::default()
+    };
+    let lab = lab(&config);
+    let run = |seed| {
+        config
+            .sim1
+            .run(&lab, &mut ChaCha8Rng::seed_from_u64(seed))
+            .unwrap()
+    };
+    let (a, b, c) = (run(7), run(7), run(8));
+    assert_eq!(a, b);
+    assert_ne!(a.trials[0].believed_mass, c.trials[0].believed_mass);
+    // the belief still closes on the truth, and the decoy is still lifted
+    let truth = config.sim1.material.density;
+    let k = config.sim1.lengths.len();
+    assert!((a.beliefs[k].mean[0] - truth).abs() < 0.3 * (a.beliefs[0].mean[0] - truth).abs());
+    assert!(a.trials[k].displacement > 0.0);
+}
+
+#[test]
 fn acceleration_noise_erodes_learning_more_than_torque_noise() {
     let config = AffordanceConfig::default();
     let analysis = Sensitivity {
