@@ -179,3 +179,26 @@ impl AffordanceError {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `scenarios/affordance.toml` writes out every default, so the documented file and the
+    /// code cannot drift apart: the same values, and every key spelt out.
+    #[test]
+    fn the_example_configuration_is_the_default() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/affordance.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let file: toml::Value = toml::from_str(&text).unwrap();
+        let default = toml::Value::try_from(AffordanceConfig::default()).unwrap();
+        assert!(
+            file == default,
+            "{} differs from AffordanceConfig::default(), which is:\n{}",
+            path.display(),
+            toml::to_string_pretty(&AffordanceConfig::default()).unwrap()
+        );
+        let parsed: AffordanceConfig = toml::from_str(&text).unwrap();
+        assert_eq!(parsed, AffordanceConfig::default());
+    }
+}
