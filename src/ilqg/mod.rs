@@ -183,6 +183,12 @@ pub struct Settings {
     pub line_search: Vec<f64>,
     /// Smallest ratio of actual to expected reduction that accepts a step.
     pub accept_ratio: f64,
+    /// Stall rule (0: off): stop when the cost fell by less than `stall_tolerance` (relative)
+    /// over the last `stall_window` iterations, as on problems whose expansion predicts the
+    /// cost poorly and where every step gains a little.
+    pub stall_window: usize,
+    /// Relative decrease over the window below which the solve has stalled.
+    pub stall_tolerance: f64,
 }
 
 impl Default for Settings {
@@ -196,6 +202,8 @@ impl Default for Settings {
             mu_factor: 10.0,
             line_search: (0..11).map(|k| 0.5f64.powi(k)).collect(),
             accept_ratio: 1e-4,
+            stall_window: 0,
+            stall_tolerance: 1e-4,
         }
     }
 }
@@ -235,6 +243,8 @@ pub enum Status {
     /// expansion no longer predicts the cost (derivative noise or strong nonlinearity); the
     /// last accepted trajectory is returned.
     NoProgress,
+    /// The stall rule of [`Settings::stall_window`] stopped it.
+    Stalled,
 }
 
 /// A solution: the trajectory, the feedback policy and the iteration history.
@@ -589,6 +599,14 @@ pub fn solve<P: Problem + ?Sized>(
                     status = Status::NoProgress;
                     break;
                 }
+            }
+        }
+        let w = settings.stall_window;
+        if w > 0 && history.len() > w {
+            let before = history[history.len() - 1 - w].cost;
+            if (before - current.cost) < settings.stall_tolerance * before.abs().max(1e-300) {
+                status = Status::Stalled;
+                break;
             }
         }
     }

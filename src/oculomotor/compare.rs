@@ -22,7 +22,7 @@ use super::fit::{model_velocity, pattern_search, velocity_rse, FitSettings};
 use super::infomax::InfomaxParams;
 use super::plant::{EyePlant, SaccadeLq};
 use super::recordings::Trial;
-use crate::ilqg::{solve, CostDerivatives, NoiseTerm, Problem, Settings};
+use crate::ilqg::{solve, CostDerivatives, NoiseTerm, Problem};
 use nalgebra::{DMatrix, DVector};
 
 /// The three models.
@@ -155,13 +155,13 @@ pub fn predict(
                 k: first,
                 dt,
             };
-            solve(&problem, &x0, &u0, &Settings::default()).ok()?
+            solve(&problem, &x0, &u0, &settings.solver()).ok()?
         }
         _ => {
             let problem = SaccadeLq::new(
                 &plant, dt, steps, amplitude, first, 1.0, second, segment, 1.0,
             );
-            solve(&problem, &x0, &u0, &Settings::default()).ok()?
+            solve(&problem, &x0, &u0, &settings.solver()).ok()?
         }
     };
     Some((solution.states.iter().map(|x| x[1]).collect(), dt))

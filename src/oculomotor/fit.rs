@@ -33,6 +33,18 @@ pub struct FitSettings {
     pub rho: Vec<u32>,
     /// Also fit each trial's saccade segment T (log space, from 2.2 ms/° · A + 21 ms).
     pub fit_durations: bool,
+    /// The solves' stall window ([`Settings::stall_window`]; 0 solves to the full tolerance).
+    pub stall_window: usize,
+}
+
+impl FitSettings {
+    /// The solver settings of the fit's solves.
+    pub fn solver(&self) -> Settings {
+        Settings {
+            stall_window: self.stall_window,
+            ..Settings::default()
+        }
+    }
 }
 
 impl Default for FitSettings {
@@ -51,6 +63,7 @@ impl Default for FitSettings {
             ],
             rho: Vec::new(),
             fit_durations: false,
+            stall_window: 5,
         }
     }
 }
@@ -211,7 +224,7 @@ pub fn model_velocity_for(
     };
     let dt = task.dt;
     let problem = InfomaxSaccade::new(params.clone(), task).ok()?;
-    let s = problem.solve(&Settings::default()).ok()?;
+    let s = problem.solve(&settings.solver()).ok()?;
     Some((s.states.iter().map(|x| x[1]).collect(), dt))
 }
 

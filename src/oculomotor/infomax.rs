@@ -406,6 +406,36 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_stall_rule_stops_a_crawling_solve_near_its_end_cost() {
+        // parameters where the expansion predicts the cost poorly: each step gains a little
+        let params = InfomaxParams {
+            rho: 4,
+            beta: 1.5643,
+            gamma: 5.755e-5,
+            q: 7.788e-5,
+            motor_noise: 0.0824,
+            snr: 16.487,
+            ..InfomaxParams::default()
+        };
+        let task = SaccadeTask {
+            amplitude: 40.0,
+            duration: 0.109,
+            ..SaccadeTask::default()
+        };
+        let problem = InfomaxSaccade::new(params, task).unwrap();
+        let full = problem.solve(&Settings::default()).unwrap();
+        let stalled = problem
+            .solve(&Settings {
+                stall_window: 5,
+                ..Settings::default()
+            })
+            .unwrap();
+        assert_eq!(stalled.status, crate::ilqg::Status::Stalled);
+        assert!(stalled.history.len() < full.history.len() / 3);
+        assert!(stalled.cost >= full.cost && stalled.cost < full.cost * 1.01);
+    }
+
+    #[test]
     fn acuity_and_slope() {
         let p = InfomaxParams {
             rho: 4,
