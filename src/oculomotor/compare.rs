@@ -288,6 +288,13 @@ pub fn cross_validate(
             }
         })
         .collect();
+    if let Some((i, h)) = results.iter().enumerate().find(|(_, h)| !h.rse.is_finite()) {
+        return Err(format!(
+            "the {:?} model's solve failed on the held-out trial {:?}",
+            h.model,
+            trials[i / SaccadeModel::ALL.len()].name
+        ));
+    }
     let mut folds = Vec::with_capacity(trials.len());
     for (k, chunk) in results.chunks(SaccadeModel::ALL.len()).enumerate() {
         folds.push(Fold {

@@ -317,7 +317,13 @@ pub fn fit(
     } else {
         settings.rho.clone()
     };
-    let initial_error = error_with_durations(initial, trials, &published, settings).0;
+    let (initial_error, initial_per) = error_with_durations(initial, trials, &published, settings);
+    if let Some(i) = initial_per.iter().position(|e| !e.is_finite()) {
+        return Err(format!(
+            "the starting parameters' solve fails on trial {:?}",
+            trials[i].name
+        ));
+    }
     let mut best: Option<(u32, Search)> = None;
     let mut evaluations = 0;
     for &rho in &rhos {
@@ -337,6 +343,12 @@ pub fn fit(
     };
     let (fitted, durations) = split(&search.point, rho);
     let (fitted_error, per) = error_with_durations(&fitted, trials, &durations, settings);
+    if let Some(i) = per.iter().position(|e| !e.is_finite()) {
+        return Err(format!(
+            "the fitted parameters' solve fails on trial {:?}",
+            trials[i].name
+        ));
+    }
     Ok(FitResult {
         initial: initial.clone(),
         fitted,
