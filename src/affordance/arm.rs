@@ -374,6 +374,20 @@ impl<'m> Integrator<'m> {
         tau: &[f64],
         dt: f64,
     ) -> Result<(), AffordanceError> {
+        let a1 = self.acceleration(q, qd, tau)?;
+        self.step_from(q, qd, tau, dt, a1)
+    }
+
+    /// [`Integrator::step`] given the acceleration at the start, `a1` (what a sensor sample
+    /// at that state already computed).
+    pub fn step_from(
+        &mut self,
+        q: &mut [f64],
+        qd: &mut [f64],
+        tau: &[f64],
+        dt: f64,
+        a1: Vec<f64>,
+    ) -> Result<(), AffordanceError> {
         let n = q.len();
         let shifted = |base: &[f64], slope: &[f64], h: f64| -> Vec<f64> {
             base.iter().zip(slope).map(|(b, s)| b + h * s).collect()
@@ -387,7 +401,6 @@ impl<'m> Integrator<'m> {
             e => e,
         };
         let model = self.model;
-        let a1 = self.acceleration(q, qd, tau)?;
         let v1 = qd.to_vec();
         let (q2, v2) = (shifted(q, &v1, dt / 2.0), shifted(qd, &a1, dt / 2.0));
         let a2 = self
@@ -481,11 +494,13 @@ pub fn simulate_holding(
             time: k as f64 * settings.control_period,
             q: q.clone(),
             qd: qd.clone(),
-            qdd,
+            qdd: qdd.clone(),
             tau: tau.clone(),
         });
         if k < periods {
-            for _ in 0..steps {
+            // the sample's acceleration is the first step's first stage
+            integrator.step_from(&mut q, &mut qd, &tau, settings.dt, qdd)?;
+            for _ in 1..steps {
                 integrator.step(&mut q, &mut qd, &tau, settings.dt)?;
             }
         }

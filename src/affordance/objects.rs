@@ -202,9 +202,9 @@ impl HeldObject {
     }
 }
 
-/// Volume of an ellipsoid part (m³).
+/// Volume of an ellipsoid part (m³), as the dynamics module's [`Part::volume`] has it.
 fn volume(p: &ObjectPart) -> f64 {
-    4.0 / 3.0 * std::f64::consts::PI * p.semi_axes.iter().product::<f64>()
+    p.geometry(0).volume()
 }
 
 #[cfg(test)]

@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -439,12 +438,9 @@ fn grasp_section(learning: &GraspLearning, k: usize, dir: &Path) -> Result<Strin
 }
 
 fn sensitivity(config: &AffordanceConfig, lab: &Lab, seed: u64, dir: &Path) -> Result<String> {
-    let bar = ProgressBar::new(config.sensitivity.runs() as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "sensitivity [{bar:40}] {pos}/{len} runs of simulation I ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = super::progress_bar(
+        config.sensitivity.runs() as u64,
+        "sensitivity [{bar:40}] {pos}/{len} runs of simulation I ETA {eta}",
     );
     let r: SensitivityResult = config
         .sensitivity

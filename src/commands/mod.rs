@@ -10,3 +10,13 @@ pub mod saliency;
 pub mod saliency_movie;
 pub mod sim;
 pub mod tune;
+
+/// A progress bar on stderr drawn with `template` (indicatif's), `len` steps long.
+pub fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}

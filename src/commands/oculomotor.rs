@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use perceive::ilqg::{Settings, Status};
-use perceive::oculomotor::fit::{fit, velocity_rse, FitParameter, FitSettings};
+use perceive::oculomotor::fit::{fit, published_duration, velocity_rse, FitParameter, FitSettings};
 use perceive::oculomotor::{
     reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, MainSequence, SaccadeTask,
 };
@@ -211,7 +211,7 @@ fn compare_command(args: FitArgs) -> Result<()> {
         max_evaluations: args.max_evaluations,
         ..FitSettings::default()
     };
-    let bar = progress(
+    let bar = super::progress_bar(
         perceive::oculomotor::compare::jobs(trials.len()) as u64,
         "compare [{bar:40}] {pos}/{len} fits (a model on a fold) ETA {eta}",
     );
@@ -341,7 +341,7 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
         fit_durations: command.fit_durations,
         ..FitSettings::default()
     };
-    let bar = progress(
+    let bar = super::progress_bar(
         (settings.max_evaluations * command.rho.len().max(1)) as u64,
         "fit [{bar:40}] {pos}/{len} evaluations (at most) ETA {eta}",
     );
@@ -491,16 +491,6 @@ fn eye_hand(args: PursuitArgs) -> Result<()> {
     Ok(())
 }
 
-/// A progress bar on stderr with `template`.
-fn progress(len: u64, template: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(len);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(template)
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar
-}
-
 /// Amplitudes must be degrees in (0, 90].
 fn check_amplitudes(amplitudes: &[f64]) -> Result<()> {
     if amplitudes.is_empty()
@@ -642,7 +632,7 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             .map(|(index, &amplitude)| {
                 let task = SaccadeTask {
                     amplitude,
-                    duration: (2.2 * amplitude + 21.0) / 1000.0,
+                    duration: published_duration(amplitude),
                     fixation: args.fixation,
                     initial_variance: args.initial_variance,
                     ..SaccadeTask::default()
@@ -728,7 +718,7 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             r.iterations,
             r.status,
             main_sequence.peak_velocity(r.amplitude),
-            2.2 * r.amplitude + 21.0,
+            published_duration(r.amplitude) * 1e3,
             main_sequence.acceleration_share(r.amplitude)
         ));
     }

@@ -18,7 +18,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::fit::{model_velocity, pattern_search, velocity_rse, FitSettings};
+use super::fit::{model_velocity, pattern_search, published_duration, velocity_rse, FitSettings};
 use super::infomax::InfomaxParams;
 use super::plant::{EyePlant, SaccadeLq};
 use super::recordings::Trial;
@@ -140,7 +140,7 @@ pub fn predict(
         return model_velocity(&params, amplitude, settings);
     }
     let dt = 1e-3;
-    let segment = ((2.2 * amplitude + 21.0) / 1000.0 / dt).round() as usize;
+    let segment = (published_duration(amplitude) / dt).round() as usize;
     let steps = segment + (settings.fixation / dt).round() as usize;
     let (first, second) = (logs[0].exp(), logs[1].exp());
     let plant = EyePlant::default();
