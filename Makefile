@@ -94,6 +94,7 @@ demo: deps
 	$(TARGET_DIR)/release/perceive oculomotor eye-hand -o reports/oculomotor/eye_hand
 	$(TARGET_DIR)/release/perceive oculomotor fit -o reports/oculomotor/fit_main_sequence
 	$(TARGET_DIR)/release/perceive oculomotor compare -o reports/oculomotor/compare
+	$(TARGET_DIR)/release/perceive-train oculomotor-fit --steps 30 --out reports/oculomotor/gradient_fit
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):
@@ -126,7 +127,7 @@ $(PY_TORCH):
 bench: deps peers
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers $(CARGO) bench --bench dynamics --bench sim --bench dataset --bench vision
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench --bench saliency --bench ilqg --bench affordance
-	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training
+	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training --bench oculomotor
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 
 clean:

@@ -116,7 +116,8 @@ impl FitParameter {
         })
     }
 
-    fn get(&self, p: &InfomaxParams) -> f64 {
+    /// Its value in `p`.
+    pub fn get(&self, p: &InfomaxParams) -> f64 {
         match self {
             FitParameter::Beta => p.beta,
             FitParameter::Gamma => p.gamma,
@@ -127,7 +128,8 @@ impl FitParameter {
         }
     }
 
-    fn set(&self, p: &mut InfomaxParams, value: f64) {
+    /// Sets it in `p`.
+    pub fn set(&self, p: &mut InfomaxParams, value: f64) {
         match self {
             FitParameter::Beta => p.beta = value,
             FitParameter::Gamma => p.gamma = value,

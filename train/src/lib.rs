@@ -14,6 +14,7 @@ pub mod expert;
 pub mod fit;
 pub mod gating;
 pub mod network;
+pub mod oculomotor;
 pub mod report;
 
 /// Sets the number of CPU threads for training (rayon's global pool); the first call wins.

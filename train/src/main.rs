@@ -112,6 +112,42 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Fit the infomax eye's parameters (seed chapter 3) by gradient descent through a batched
+    /// iLQG solve on tensors, beside the core's pattern search from the same start.
+    OculomotorFit {
+        /// Measured saccades (CSV: trial, time_s, position_deg); without it, the published
+        /// main-sequence profiles at --amplitudes.
+        #[arg(long)]
+        recordings: Option<PathBuf>,
+        /// Amplitudes of the main-sequence targets (°), when no recordings are given.
+        #[arg(long, value_delimiter = ',', default_value = "5,10,20,30,40,50")]
+        amplitudes: Vec<f64>,
+        /// Starting parameters (TOML, `InfomaxParams`); defaults otherwise.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Parameters to fit (beta, gamma, q, snr, motor_noise, c_noise).
+        #[arg(long, value_delimiter = ',', default_value = "beta,gamma,q,snr")]
+        parameters: Vec<String>,
+        /// Adam steps.
+        #[arg(long, default_value_t = 40)]
+        steps: usize,
+        /// Adam's learning rate on the log-parameters (annealed to a tenth).
+        #[arg(long, default_value_t = 0.2)]
+        learning_rate: f64,
+        /// How the error is differentiated through the solve.
+        #[arg(long, value_enum, default_value = "unrolled")]
+        differentiation: perceive_train::oculomotor::Differentiation,
+        /// Start each step's solve from the previous step's controls instead of the core's warm
+        /// start (faster; the error then depends on the path).
+        #[arg(long)]
+        warm_start: bool,
+        /// Most objective evaluations of the pattern search run beside it.
+        #[arg(long, default_value_t = 200)]
+        pattern_evaluations: usize,
+        /// Output directory (report.md, results.json, fitted.toml, error.svg).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -202,7 +238,108 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             println!("wrote {}", out.join("report.md").display());
         }
+        Command::OculomotorFit {
+            recordings,
+            amplitudes,
+            params,
+            parameters,
+            steps,
+            learning_rate,
+            differentiation,
+            warm_start,
+            pattern_evaluations,
+            out,
+        } => oculomotor_fit(
+            recordings,
+            &amplitudes,
+            params,
+            &parameters,
+            perceive_train::oculomotor::GradientFitSettings {
+                steps,
+                learning_rate,
+                differentiation,
+                warm_start,
+                ..perceive_train::oculomotor::GradientFitSettings::with_pattern_evaluations(
+                    pattern_evaluations,
+                )
+            },
+            &out,
+        )?,
     }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn oculomotor_fit(
+    recordings: Option<PathBuf>,
+    amplitudes: &[f64],
+    params: Option<PathBuf>,
+    parameters: &[String],
+    mut settings: perceive_train::oculomotor::GradientFitSettings,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    use perceive::oculomotor::fit::FitParameter;
+    use perceive::oculomotor::{InfomaxParams, MainSequence};
+    settings.parameters = parameters
+        .iter()
+        .map(|n| FitParameter::parse(n))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(anyhow::Error::msg)
+        .context("--parameters")?;
+    let initial = match &params {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let v: InfomaxParams =
+                toml::from_str(&text).with_context(|| format!("{}: parameters", p.display()))?;
+            v.validate()
+                .map_err(anyhow::Error::msg)
+                .with_context(|| p.display().to_string())?;
+            v
+        }
+        None => InfomaxParams::default(),
+    };
+    let (trials, source) = match &recordings {
+        Some(p) => (
+            perceive::oculomotor::recordings::read_trials(p)?,
+            p.display().to_string(),
+        ),
+        None => {
+            if amplitudes.is_empty()
+                || amplitudes
+                    .iter()
+                    .any(|a| !(a.is_finite() && *a > 0.0 && *a <= 90.0))
+            {
+                anyhow::bail!("--amplitudes: degrees in (0, 90], got {amplitudes:?}");
+            }
+            (
+                MainSequence::default()
+                    .trials(amplitudes)
+                    .map_err(anyhow::Error::msg)?,
+                "the published main sequence".to_string(),
+            )
+        }
+    };
+    let bar =
+        indicatif::ProgressBar::new((settings.steps + settings.pattern.max_evaluations) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "oculomotor fit [{bar:40}] {pos}/{len} (Adam steps, then pattern evaluations at most) ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let r = perceive_train::oculomotor::fit(&initial, &trials, &source, &settings, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let md = perceive_train::oculomotor::write_report(out, &r)?;
+    println!("{md}");
+    println!(
+        "wall time: gradient descent {:.1} s ({} batched solves), pattern search {:.1} s ({} evaluations)",
+        r.seconds.0,
+        r.gradient_steps.len(),
+        r.seconds.1,
+        r.pattern.evaluations
+    );
     Ok(())
 }
 

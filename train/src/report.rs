@@ -117,11 +117,25 @@ pub fn plot_series(
     y_desc: &str,
     values: &[f64],
 ) -> anyhow::Result<()> {
+    plot_named_series(path, caption, x_desc, y_desc, &[("", values)])
+}
+
+/// Named series against their indices (1-based), linear axes, with a legend when named.
+pub fn plot_named_series(
+    path: &Path,
+    caption: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[(&str, &[f64])],
+) -> anyhow::Result<()> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
         root.fill(&WHITE)?;
-        let finite = values.iter().copied().filter(|v| v.is_finite());
+        let finite = series
+            .iter()
+            .flat_map(|(_, v)| v.iter().copied())
+            .filter(|v| v.is_finite());
         let lo = finite.clone().fold(f64::INFINITY, f64::min);
         let hi = finite.fold(f64::NEG_INFINITY, f64::max);
         let (lo, hi) = if lo.is_finite() && hi > lo {
@@ -129,21 +143,38 @@ pub fn plot_series(
         } else {
             (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
         };
+        let longest = series.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
         let mut chart = ChartBuilder::on(&root)
             .caption(caption, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(60)
-            .build_cartesian_2d(1.0..values.len().max(2) as f64, lo..hi)?;
+            .build_cartesian_2d(1.0..longest.max(2) as f64, lo..hi)?;
         chart
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(y_desc)
             .draw()?;
-        chart.draw_series(LineSeries::new(
-            values.iter().enumerate().map(|(i, &v)| (i as f64 + 1.0, v)),
-            &BLUE,
-        ))?;
+        let colours = [BLUE, RED, GREEN, BLACK];
+        for (k, (name, values)) in series.iter().enumerate() {
+            let colour = colours[k % colours.len()];
+            let drawn = chart.draw_series(LineSeries::new(
+                values.iter().enumerate().map(|(i, &v)| (i as f64 + 1.0, v)),
+                colour,
+            ))?;
+            if !name.is_empty() {
+                drawn
+                    .label(*name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour));
+            }
+        }
+        if series.iter().any(|(name, _)| !name.is_empty()) {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+        }
         root.present()?;
     }
     perceive::io::write_atomic(path, svg.as_bytes())?;
