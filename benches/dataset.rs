@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use criterion::{Criterion, Throughput};
-use perceive::dataset::messages::JointState;
+use perceive::dataset::messages::{JointState, TfMessage};
+use perceive::dataset::transforms::RobotFrames;
 use perceive::dataset::{topics, DatasetWriter, Recording, Windows};
 use perceive::sim::scenario::run_scenario_observed;
 use perceive::sim::{ArmConfig, PneumaticArm, Scenario, SimError};
@@ -54,8 +55,9 @@ fn bench(c: &mut Criterion) {
     });
     group.finish();
 
-    // Recording overhead: the same 120 s recording with and without writing every period
-    // (both runs create and finish a file, so the fixed cost of its fsync is in both).
+    // Recording overhead: the same 120 s recording with and without writing every period, as
+    // `perceive record` does: joint states, desired, pneumatics and the links' /tf at 50 Hz (both runs
+    // create and finish a file, so the fixed cost of its fsync is in both).
     let config = ArmConfig::load(&root().join("robots/pneumatic_arm.toml")).expect("arm");
     let scenario =
         Scenario::load(&root().join("scenarios/free_holding_120s.toml")).expect("scenario");
@@ -64,6 +66,9 @@ fn bench(c: &mut Criterion) {
         let out = dir.path().join("overhead.mcap");
         let mut writer = DatasetWriter::create(&out, BTreeMap::new()).expect("writer");
         let names: Vec<String> = perceive::sim::Robot::joint_names(&arm).to_vec();
+        let urdf = std::fs::read_to_string(root().join(&config.urdf)).expect("urdf");
+        let mut frames = RobotFrames::new(&urdf, &names).expect("frames");
+        let mut periods = 0usize;
         let started = Instant::now();
         run_scenario_observed(
             &mut arm,
@@ -73,11 +78,23 @@ fn bench(c: &mut Criterion) {
             |_| {},
             |s| {
                 if write {
-                    writer
-                        .record_step(&names, s)
-                        .map_err(|e| SimError::Command {
-                            reason: e.to_string(),
-                        })?;
+                    let failed = |e: perceive::dataset::DatasetError| SimError::Command {
+                        reason: e.to_string(),
+                    };
+                    writer.record_step(&names, s).map_err(failed)?;
+                    if periods.is_multiple_of(2) {
+                        let transforms = frames.moving(s.angles_rad).map_err(failed)?;
+                        writer
+                            .transforms(
+                                topics::TF,
+                                &TfMessage {
+                                    stamp_ns: (s.time_secs * 1e9).round() as u64,
+                                    transforms,
+                                },
+                            )
+                            .map_err(failed)?;
+                    }
+                    periods += 1;
                 }
                 Ok::<(), SimError>(())
             },

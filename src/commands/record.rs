@@ -9,8 +9,13 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use perceive::dataset::messages::ObjectInfo;
-use perceive::dataset::DatasetWriter;
+use perceive::dataset::messages::{FrameTransform, ObjectInfo, TfMessage};
+use perceive::dataset::transforms::{pose_of, RobotFrames};
+use perceive::dataset::writer::CAMERA_FRAME;
+
+/// Rate of `/tf` in recordings (Hz).
+const TF_RATE_HZ: f64 = 50.0;
+use perceive::dataset::{topics, DatasetWriter};
 use perceive::sim::scenario::run_scenario_observed;
 use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
 use perceive::vision::capture::{CaptureSettings, HoldCapture};
@@ -95,6 +100,20 @@ pub fn run(args: RecordArgs) -> Result<()> {
     let presented = object.clone();
     let mut writer = DatasetWriter::create(&args.out, metadata)?;
     writer.robot_description(0, &urdf)?;
+    let mut frames = RobotFrames::new(&urdf, &names)?;
+    writer.transforms(
+        topics::TF_STATIC,
+        &TfMessage {
+            stamp_ns: 0,
+            transforms: frames.fixed(),
+        },
+    )?;
+    let mut camera_placed = false;
+    // the links' transforms at 50 Hz (robot_state_publisher's rate), every period below it
+    let tf_stride = ((1.0 / arm.control_period_secs()) / TF_RATE_HZ)
+        .round()
+        .max(1.0) as usize;
+    let mut periods = 0usize;
     let bar = ProgressBar::new(1000);
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ETA {eta}")
@@ -109,11 +128,37 @@ pub fn run(args: RecordArgs) -> Result<()> {
         |f| bar.set_position((f * 1000.0) as u64),
         |step| -> Result<()> {
             writer.record_step(&names, step)?;
+            if periods.is_multiple_of(tf_stride) {
+                writer.transforms(
+                    topics::TF,
+                    &TfMessage {
+                        stamp_ns: (step.time_secs * 1e9).round() as u64,
+                        transforms: frames.moving(step.angles_rad)?,
+                    },
+                )?;
+            }
+            periods += 1;
             let Some(capture) = capture.as_mut() else {
                 return Ok(());
             };
             if let Some(captured) = capture.observe(step.time_secs, step.angles_rad, step.held)? {
                 let time_ns = (captured.time_secs * 1e9).round() as u64;
+                if let (false, Some(camera)) = (camera_placed, capture.camera()) {
+                    let (translation, rotation) = pose_of(&camera.world_from_camera);
+                    writer.transforms(
+                        topics::TF_STATIC,
+                        &TfMessage {
+                            stamp_ns: time_ns,
+                            transforms: vec![FrameTransform {
+                                parent: frames.root().to_string(),
+                                child: CAMERA_FRAME.to_string(),
+                                translation,
+                                rotation,
+                            }],
+                        },
+                    )?;
+                    camera_placed = true;
+                }
                 writer.camera_frame(time_ns, &captured.frame, &intrinsics)?;
                 measurements.push(measure_frame(
                     &captured.frame,

@@ -379,6 +379,80 @@ impl CameraInfo {
     }
 }
 
+/// `tf2_msgs/msg/TFMessage` schema (ros2msg, with its dependencies): what Foxglove's 3D panel
+/// and Rerun's MCAP import read the robot's frames from.
+pub fn tf_message_schema() -> String {
+    format!(
+        "geometry_msgs/TransformStamped[] transforms\n{SEPARATOR}MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\nTransform transform\n{SEPARATOR}{HEADER_DEPS}{SEPARATOR}{TIME_DEPS}{SEPARATOR}MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n{SEPARATOR}MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n{SEPARATOR}MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+    )
+}
+
+/// One `geometry_msgs/msg/TransformStamped`: the placement of `child` in `parent`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameTransform {
+    /// Parent frame (`header.frame_id`).
+    pub parent: String,
+    /// Child frame (`child_frame_id`).
+    pub child: String,
+    /// Child origin in parent coordinates (m).
+    pub translation: [f64; 3],
+    /// Child orientation in the parent as a unit quaternion `[x, y, z, w]`.
+    pub rotation: [f64; 4],
+}
+
+/// `tf2_msgs/msg/TFMessage`: transforms sharing one stamp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TfMessage {
+    /// Stamp (ns).
+    pub stamp_ns: u64,
+    /// The transforms.
+    pub transforms: Vec<FrameTransform>,
+}
+
+impl TfMessage {
+    /// CDR bytes.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::new();
+        w.u32(self.transforms.len() as u32);
+        for t in &self.transforms {
+            write_header(&mut w, self.stamp_ns, &t.parent);
+            w.string(&t.child);
+            for v in t.translation.iter().chain(&t.rotation) {
+                w.f64(*v);
+            }
+        }
+        w.finish()
+    }
+
+    /// From CDR bytes.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DatasetError> {
+        let mut r = CdrReader::new(bytes)?;
+        let n = r.u32()? as usize;
+        let mut stamp_ns = 0;
+        let mut transforms = Vec::with_capacity(n.min(1024));
+        for _ in 0..n {
+            let (sec, nanosec) = (r.i32()?, r.u32()?);
+            stamp_ns = sec.max(0) as u64 * 1_000_000_000 + u64::from(nanosec);
+            let parent = r.string()?;
+            let child = r.string()?;
+            let mut v = [0.0; 7];
+            for x in &mut v {
+                *x = r.f64()?;
+            }
+            transforms.push(FrameTransform {
+                parent,
+                child,
+                translation: [v[0], v[1], v[2]],
+                rotation: [v[3], v[4], v[5], v[6]],
+            });
+        }
+        Ok(Self {
+            stamp_ns,
+            transforms,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -409,5 +483,29 @@ mod tests {
             k: [525.0, 0.0, 319.5, 0.0, 525.0, 239.5, 0.0, 0.0, 1.0],
         };
         assert_eq!(CameraInfo::decode(&info.encode()).expect("decode"), info);
+    }
+
+    #[test]
+    fn transforms_round_trip_and_truncation_is_refused() {
+        let tf = TfMessage {
+            stamp_ns: 2_000_000_123,
+            transforms: vec![
+                FrameTransform {
+                    parent: "base_link".into(),
+                    child: "upper_arm".into(),
+                    translation: [0.1, -0.2, 0.3],
+                    rotation: [0.0, 0.0, 0.6, 0.8],
+                },
+                FrameTransform {
+                    parent: "upper_arm".into(),
+                    child: "forearm".into(),
+                    translation: [0.0, 0.0, -0.25],
+                    rotation: [0.0, 0.0, 0.0, 1.0],
+                },
+            ],
+        };
+        let bytes = tf.encode();
+        assert_eq!(TfMessage::decode(&bytes).expect("decode"), tf);
+        assert!(TfMessage::decode(&bytes[..bytes.len() - 3]).is_err());
     }
 }

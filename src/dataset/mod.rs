@@ -19,6 +19,7 @@
 pub mod cdr;
 pub mod messages;
 pub mod reader;
+pub mod transforms;
 pub mod windows;
 pub mod writer;
 
@@ -44,6 +45,10 @@ pub mod topics {
     pub const CAMERA_DEPTH: &str = "/camera/depth/image_raw";
     /// The camera's intrinsics, one per frame.
     pub const CAMERA_INFO: &str = "/camera/camera_info";
+    /// The moving joints' transforms, one message per control period.
+    pub const TF: &str = "/tf";
+    /// The fixed links' and the camera's transforms.
+    pub const TF_STATIC: &str = "/tf_static";
 }
 
 /// Errors of datasets, each naming the file and where in it.

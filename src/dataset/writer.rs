@@ -9,10 +9,13 @@ use std::path::{Path, PathBuf};
 
 use super::messages::{
     camera_info_schema, encode_joint_state, encode_pneumatic_state, image_schema,
-    joint_state_schema, object_info_schema, pneumatic_state_schema, string_schema, JointState,
-    ObjectInfo, PneumaticState,
+    joint_state_schema, object_info_schema, pneumatic_state_schema, string_schema,
+    tf_message_schema, JointState, ObjectInfo, PneumaticState, TfMessage,
 };
 use super::{topics, DatasetError};
+
+/// The camera's optical frame (x right, y down, z forward), the images' `frame_id`.
+pub const CAMERA_FRAME: &str = "camera_color_optical_frame";
 use crate::sim::scenario::Step;
 #[cfg(feature = "vision")]
 use crate::vision::{Intrinsics, RgbdFrame};
@@ -58,7 +61,7 @@ impl DatasetWriter {
             .create(BufWriter::new(tmp))
             .map_err(mcap_err(path))?;
         let mut channels = BTreeMap::new();
-        let specs: [(&'static str, &str, String); 8] = [
+        let specs: [(&'static str, &str, String); 10] = [
             (
                 topics::JOINT_STATES,
                 "sensor_msgs/msg/JointState",
@@ -98,6 +101,12 @@ impl DatasetWriter {
                 topics::CAMERA_INFO,
                 "sensor_msgs/msg/CameraInfo",
                 camera_info_schema(),
+            ),
+            (topics::TF, "tf2_msgs/msg/TFMessage", tf_message_schema()),
+            (
+                topics::TF_STATIC,
+                "tf2_msgs/msg/TFMessage",
+                tf_message_schema(),
             ),
         ];
         let mut schema_ids: BTreeMap<&str, u16> = BTreeMap::new();
@@ -245,7 +254,7 @@ impl DatasetWriter {
     ) -> Result<(), DatasetError> {
         use super::messages::{CameraInfo, Image};
         let (w, h) = (frame.color.width as u32, frame.color.height as u32);
-        let frame_id = "camera_color_optical_frame".to_string();
+        let frame_id = CAMERA_FRAME.to_string();
         let color = Image {
             stamp_ns: time_ns,
             frame_id: frame_id.clone(),
@@ -280,6 +289,17 @@ impl DatasetWriter {
             k: [k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
         };
         self.write(topics::CAMERA_INFO, time_ns, &info.encode())
+    }
+
+    /// Writes transforms on `/tf` or `/tf_static`; non-finite values are refused.
+    pub fn transforms(&mut self, topic: &'static str, msg: &TfMessage) -> Result<(), DatasetError> {
+        let values: Vec<f64> = msg
+            .transforms
+            .iter()
+            .flat_map(|t| t.translation.iter().chain(&t.rotation).copied())
+            .collect();
+        self.check_finite(topic, &[&values])?;
+        self.write(topic, msg.stamp_ns, &msg.encode())
     }
 
     /// `/robot_description` (the URDF) at `time_ns`.

@@ -184,6 +184,18 @@ fn python_clients() -> Option<String> {
     }
 }
 
+/// Runs a Python `script` on `path` and returns its standard output.
+fn run_python(python: &str, script: &str, path: &Path) -> String {
+    let o = Command::new(python)
+        .arg("-c")
+        .arg(script)
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
 /// The official Python packages decode every message we write, with our values.
 #[test]
 fn python_mcap_ros2_decodes_our_recording() {
@@ -210,7 +222,7 @@ with open(sys.argv[1], "rb") as f:
             depth = msg
         if channel.topic == "/camera/camera_info":
             info = msg
-print(counts["/joint_states"], counts["/pneumatics"], counts["/desired"], counts["/object"])
+print(counts["/joint_states"], counts["/pneumatics"], counts["/desired"], counts["/object"], counts["/tf"], counts["/tf_static"])
 print(" ".join(last.name))
 print(" ".join(repr(v) for v in last.position))
 print(" ".join(repr(v) for v in last.effort))
@@ -219,16 +231,9 @@ print(color.width, color.height, color.encoding, color.step, len(color.data), de
 print(" ".join(repr(v) for v in info.k), info.distortion_model, len(info.d))
 print(color.header.stamp.sec * 1000000000 + color.header.stamp.nanosec, sum(bytes(color.data)), sum(bytes(depth.data)))
 "#;
-    let o = Command::new(&python)
-        .arg("-c")
-        .arg(script)
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = String::from_utf8(o.stdout).unwrap();
+    let text = run_python(&python, script, &path);
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "1000 1000 1000 2");
+    assert_eq!(lines[0], "1000 1000 1000 2 500 2");
     let frames = rec.counts[topics::CAMERA_COLOR];
     assert_eq!(lines[4], format!("{frames} {frames} {frames}"));
     assert_eq!(lines[5], "640 480 rgb8 1920 921600 16UC1 1280 614400");
@@ -451,5 +456,106 @@ fn bad_samples_are_skipped_and_counted_when_asked() {
                 "window at {c}"
             );
         }
+    }
+}
+
+/// `/tf` and `/tf_static` decode with the official Python packages, and composing them from the
+/// root gives every link where our forward kinematics puts it.
+#[test]
+fn python_tf_frames_match_our_forward_kinematics() {
+    use perceive::dataset::messages::TfMessage;
+    use perceive::dataset::transforms::RobotFrames;
+    let Some(python) = python_clients() else {
+        return;
+    };
+    let urdf_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/pneumatic_arm.urdf");
+    let urdf = std::fs::read_to_string(&urdf_path).unwrap();
+    let model = perceive::dynamics::urdf::load_urdf_str(&urdf).unwrap();
+    let names: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
+    let angles: Vec<f64> = (0..names.len())
+        .map(|k| 0.3 * (k as f64 + 1.0) - 0.7)
+        .collect();
+    let mut frames = RobotFrames::new(&urdf, &names).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tf.mcap");
+    let mut writer = DatasetWriter::create(&path, BTreeMap::new()).unwrap();
+    writer.robot_description(0, &urdf).unwrap();
+    writer
+        .transforms(
+            topics::TF_STATIC,
+            &TfMessage {
+                stamp_ns: 0,
+                transforms: frames.fixed(),
+            },
+        )
+        .unwrap();
+    writer
+        .transforms(
+            topics::TF,
+            &TfMessage {
+                stamp_ns: 10_000_000,
+                transforms: frames.moving(&angles).unwrap(),
+            },
+        )
+        .unwrap();
+    writer.finish().unwrap();
+    let script = r#"
+import sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+parent = {}
+with open(sys.argv[1], "rb") as f:
+    for schema, channel, message, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+        if channel.topic in ("/tf", "/tf_static"):
+            assert schema.name == "tf2_msgs/msg/TFMessage", schema.name
+            for t in msg.transforms:
+                r, v = t.transform.rotation, t.transform.translation
+                parent[t.child_frame_id] = (t.header.frame_id, (v.x, v.y, v.z), (r.w, r.x, r.y, r.z))
+def mul(a, b):
+    aw, ax, ay, az = a; bw, bx, by, bz = b
+    return (aw*bw - ax*bx - ay*by - az*bz, aw*bx + ax*bw + ay*bz - az*by,
+            aw*by - ax*bz + ay*bw + az*bx, aw*bz + ax*by - ay*bx + az*bw)
+def rotate(q, v):
+    w, x, y, z = mul(mul(q, (0.0,) + tuple(v)), (q[0], -q[1], -q[2], -q[3]))
+    return (x, y, z)
+def world(name):
+    if name not in parent:
+        return (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)
+    p, t, q = parent[name]
+    pp, pq = world(p)
+    r = rotate(pq, t)
+    return (pp[0] + r[0], pp[1] + r[1], pp[2] + r[2]), mul(pq, q)
+for name in sorted(parent):
+    p, q = world(name)
+    print(name, " ".join(repr(v) for v in p + q))
+"#;
+    let text = run_python(&python, script, &path);
+    let links = model.frames.len() - 1;
+    assert_eq!(
+        text.lines().count(),
+        links,
+        "one frame per non-root link:\n{text}"
+    );
+    for line in text.lines() {
+        let mut parts = line.split(' ');
+        let name = parts.next().unwrap();
+        let v: Vec<f64> = parts.map(|x| x.parse().unwrap()).collect();
+        let ours = frames.world_placement(name).unwrap();
+        let position = ours.translation;
+        for k in 0..3 {
+            assert!(
+                (v[k] - position[k]).abs() < 1e-12,
+                "{name}: {v:?} vs {position:?}"
+            );
+        }
+        // the rotation: R(q) applied to the x axis equals our rotation's first column, etc.
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            v[3], v[4], v[5], v[6],
+        ));
+        let diff = q.to_rotation_matrix().matrix() - ours.rotation;
+        assert!(
+            diff.abs().max() < 1e-12,
+            "{name}: rotation differs by {diff}"
+        );
     }
 }
