@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::stats::{Sample, TTest};
-use crate::suite::{ControllerKind, ExperimentResult};
+use crate::suite::{ArmStrip, ControllerKind, ExperimentResult};
 
 /// Everything a suite run found.
 #[derive(Debug, Clone, Serialize)]
@@ -157,6 +157,16 @@ pub fn write(dir: &Path, report: &SuiteReport) -> anyhow::Result<()> {
         if e.target_volts.is_none() && !e.joints.is_empty() {
             md.push_str(&joint_error_table(e));
         }
+        if let Some(strip) = &e.strip {
+            let name = format!("arm_{}_{}.svg", i + 1, e.object);
+            let svg = plot_arm_strip(strip)?;
+            perceive::io::write_atomic(&dir.join(&name), svg.as_bytes())?;
+            let _ = writeln!(
+                md,
+                "\n![the arm around the grasp]({name})\n\nThe arm from 1 s before to 1.5 s after the grasp ({}): links from the base to the hand (black), the rod once held (red), the {} link's path over the window (grey).\n",
+                strip.trial, strip.traced
+            );
+        }
         if e.target_volts.is_some() {
             let name = format!("elbow_{}_{}.svg", i + 1, e.object);
             let svg = plot_around_grasp(e)?;
@@ -289,6 +299,125 @@ fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()?;
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+/// The two world axes the strip spreads most along, as (horizontal, vertical): vertical is z
+/// when z is one of them.
+fn strip_axes(strip: &ArmStrip) -> (usize, usize) {
+    let points = strip.chains.iter().flatten().chain(&strip.trace);
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let mut axes = [0usize, 1, 2];
+    axes.sort_by(|&a, &b| (hi[b] - lo[b]).total_cmp(&(hi[a] - lo[a])));
+    let (a, b) = (axes[0], axes[1]);
+    if a == 2 {
+        (b, a)
+    } else if b == 2 {
+        (a, b)
+    } else {
+        (a.min(b), a.max(b))
+    }
+}
+
+/// The image strip of a trial: one panel per keyframe, the arm in a cabinet projection on the
+/// plane it moves in (the third axis drawn receding at 30°, half scale, so that a rod held
+/// across the plane shows), equal scales on both axes.
+fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
+    let (h, v) = strip_axes(strip);
+    let d = 3 - h - v;
+    let (c, s) = (
+        0.5 * 30f64.to_radians().cos(),
+        0.5 * 30f64.to_radians().sin(),
+    );
+    let project = |p: &[f64; 3]| (p[h] + c * p[d], p[v] + s * p[d]);
+    let name = ["x", "y", "z"];
+    let all: Vec<(f64, f64)> = strip
+        .chains
+        .iter()
+        .flatten()
+        .chain(&strip.trace)
+        .chain(strip.rods.iter().flatten().flatten())
+        .map(project)
+        .collect();
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in &all {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !(x0.is_finite() && y0.is_finite()) {
+        anyhow::bail!("the arm strip has no points");
+    }
+    // a square box around the points, so both axes share one scale
+    let side = (x1 - x0).max(y1 - y0).max(0.1) * 1.1;
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (xr, yr) = (
+        cx - side / 2.0..cx + side / 2.0,
+        cy - side / 2.0..cy + side / 2.0,
+    );
+    let panels = strip.times.len().max(1);
+    let mut svg = String::new();
+    {
+        let root =
+            SVGBackend::with_string(&mut svg, (260 * panels as u32, 300)).into_drawing_area();
+        root.fill(&WHITE)?;
+        for (k, area) in root.split_evenly((1, panels)).iter().enumerate() {
+            let Some(chain) = strip.chains.get(k) else {
+                continue;
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("t = {:+.1} s", strip.times[k]), ("sans-serif", 15))
+                .margin(6)
+                .x_label_area_size(24)
+                .y_label_area_size(if k == 0 { 36 } else { 6 })
+                .build_cartesian_2d(xr.clone(), yr.clone())?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_labels(3)
+                .y_labels(if k == 0 { 3 } else { 0 })
+                .x_desc(format!("{} (m), {} receding", name[h], name[d]))
+                .y_desc(if k == 0 {
+                    format!("{} (m)", name[v])
+                } else {
+                    String::new()
+                })
+                .draw()?;
+            chart.draw_series(LineSeries::new(
+                strip.trace.iter().map(project),
+                RGBColor(170, 170, 170),
+            ))?;
+            chart.draw_series(LineSeries::new(
+                chain.iter().map(project),
+                BLACK.stroke_width(3),
+            ))?;
+            chart.draw_series(
+                chain
+                    .iter()
+                    .map(|p| Circle::new(project(p), 3, BLACK.filled())),
+            )?;
+            if let Some(Some([a, b])) = strip.rods.get(k) {
+                chart.draw_series(LineSeries::new(
+                    [project(a), project(b)],
+                    RED.stroke_width(5),
+                ))?;
+            }
+        }
         root.present()?;
     }
     Ok(svg)

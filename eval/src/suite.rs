@@ -185,6 +185,129 @@ pub struct Trial {
     pub around_grasp: Vec<f64>,
     /// Per joint, the mean squared tracking error (V²) after the first second, no delay.
     pub joint_errors: Vec<f64>,
+    /// The true joint angles from 1 s before to 2 s after the grasp (not written to
+    /// `results.json`; the report draws the arm from them).
+    #[serde(skip)]
+    pub window: TrialWindow,
+}
+
+/// A trial's states around the grasp, one row per control period.
+#[derive(Debug, Clone, Default)]
+pub struct TrialWindow {
+    /// Time relative to the grasp (s).
+    pub times: Vec<f64>,
+    /// The arm's joint names (the columns of `angles_rad`).
+    pub joints: Vec<String>,
+    /// True joint angles (rad).
+    pub angles_rad: Vec<Vec<f64>>,
+    /// Whether the rod is held.
+    pub holding: Vec<bool>,
+}
+
+impl TrialWindow {
+    fn of(trace: &Trace) -> Self {
+        let Some(g) = trace.grasp_time_secs else {
+            return Self::default();
+        };
+        let mut w = Self {
+            joints: trace.joints.clone(),
+            ..Self::default()
+        };
+        for (k, &t) in trace.time_secs.iter().enumerate() {
+            if t >= g - 1.0 - 1e-9 && t < g + 2.0 - 1e-9 {
+                w.times.push(t - g);
+                w.angles_rad
+                    .push(trace.angles_rad.get(k).cloned().unwrap_or_default());
+                w.holding
+                    .push(trace.holding.get(k).copied().unwrap_or(false));
+            }
+        }
+        w
+    }
+}
+
+/// Keyframes of a representative trial, for the report's image strip: the arm, the rod and the
+/// measured joint's link (the elbow) over the window, in world coordinates (m).
+#[derive(Debug, Clone, Default)]
+pub struct ArmStrip {
+    /// Which trial: controller and seed.
+    pub trial: String,
+    /// Keyframe times relative to the grasp (s).
+    pub times: Vec<f64>,
+    /// Per keyframe, the links' origins from the root to the grasp frame.
+    pub chains: Vec<Vec<[f64; 3]>>,
+    /// Per keyframe, the held rod's two ends (when held).
+    pub rods: Vec<Option<[[f64; 3]; 2]>>,
+    /// The traced link's origin at every period of the window.
+    pub trace: Vec<[f64; 3]>,
+    /// The traced link.
+    pub traced: String,
+}
+
+/// Keyframe times of the strip, relative to the grasp (s).
+const STRIP_TIMES: [f64; 6] = [-1.0, -0.5, 0.0, 0.5, 1.0, 1.5];
+
+/// The strip of `trial` (its window) on the arm of `config` holding `object`, tracing the link
+/// that joint `traced_joint` moves; `None` when the trial has no window.
+pub fn arm_strip(
+    config: &ArmConfig,
+    trial: &Trial,
+    object: &Rod,
+    traced_joint: &str,
+) -> SuiteResult<Option<ArmStrip>> {
+    let w = &trial.window;
+    if w.times.is_empty() {
+        return Ok(None);
+    }
+    let urdf = std::fs::read_to_string(&config.urdf)
+        .map_err(|e| anyhow::anyhow!("reading {}: {e}", config.urdf.display()))?;
+    let model = perceive::dynamics::urdf::load_urdf_str(&urdf)?;
+    let mut scene = perceive::vision::scene::ArmScene::from_urdf(&urdf, &config.grasp_frame)?;
+    // the model's order of q from the trace's columns
+    let order = scene
+        .joint_names()
+        .iter()
+        .map(|n| joint_index(&w.joints, n))
+        .collect::<SuiteResult<Vec<_>>>()?;
+    let traced = model
+        .joints
+        .iter()
+        .find(|j| j.name == traced_joint)
+        .map(|j| j.link.clone())
+        .ok_or_else(|| anyhow::anyhow!("the URDF has no joint {traced_joint:?}"))?;
+    let q_at = |k: usize| -> Vec<f64> { order.iter().map(|&c| w.angles_rad[k][c]).collect() };
+    let point = |v: perceive::vision::render::Point| [v.x, v.y, v.z];
+    let mut strip = ArmStrip {
+        trial: format!("{}, seed {}", trial.controller.label(), trial.seed),
+        traced: traced.clone(),
+        ..ArmStrip::default()
+    };
+    for k in 0..w.times.len() {
+        strip
+            .trace
+            .push(point(scene.frame_pose(&q_at(k), &traced)?.translation));
+    }
+    for &t in &STRIP_TIMES {
+        let Some(k) = w.times.iter().position(|&s| s >= t - 1e-9) else {
+            continue;
+        };
+        let q = q_at(k);
+        strip.times.push(w.times[k]);
+        strip
+            .chains
+            .push(scene.chain_to_grasp(&q)?.into_iter().map(point).collect());
+        strip.rods.push(if w.holding[k] {
+            let pose = scene.grasp_pose(&q)?;
+            let half = pose.rotation.column(2) * (0.5 * object.length_m);
+            Some([
+                point(pose.translation - half),
+                point(pose.translation + half),
+            ])
+        } else {
+            None
+        });
+    }
+    Ok(Some(strip))
 }
 
 /// A controller's trials summarised.
@@ -225,6 +348,9 @@ pub struct ExperimentResult {
     pub gate_weights: Option<Vec<f64>>,
     /// Joint names, in the order of each trial's `joint_errors`.
     pub joints: Vec<String>,
+    /// The learned controller's first trial drawn as keyframes (not written to `results.json`).
+    #[serde(skip)]
+    pub strip: Option<ArmStrip>,
 }
 
 /// Errors of a suite run.
@@ -399,6 +525,7 @@ fn run_trials(
                 grasp_secs: trace.grasp_time_secs,
                 fallbacks: trace.feed_forward_fallbacks,
                 around_grasp: around_grasp(&trace, joint),
+                window: TrialWindow::of(&trace),
                 joint_errors: (0..trace.joints.len())
                     .map(|j| {
                         trace
@@ -409,6 +536,19 @@ fn run_trials(
             })
         })
         .collect()
+}
+
+/// The strip of the learned controller's (the last one's) first trial.
+fn representative_strip(
+    config: &ArmConfig,
+    controllers: &[ControllerResult],
+    object: &Rod,
+    traced_joint: &str,
+) -> SuiteResult<Option<ArmStrip>> {
+    match controllers.last().and_then(|c| c.trials.first()) {
+        Some(trial) => arm_strip(config, trial, object, traced_joint),
+        None => Ok(None),
+    }
 }
 
 fn summarise(
@@ -501,6 +641,7 @@ pub fn run_grasp(
         let trials = run_trials(&plan, kind, make)?;
         controllers.push(summarise(kind, trials, seed_figure, Some(g.target_volts)));
     }
+    let strip = representative_strip(config, &controllers, &object, &g.joint)?;
     Ok(ExperimentResult {
         name: g.name.clone(),
         table: g.table.clone(),
@@ -515,6 +656,7 @@ pub fn run_grasp(
         controllers,
         gate_weights: Some(weights),
         joints: names,
+        strip,
     })
 }
 
@@ -569,6 +711,7 @@ pub fn run_tracking(
         let trials = run_trials(&plan, kind, make)?;
         controllers.push(summarise(kind, trials, seed_figure, None));
     }
+    let strip = representative_strip(config, &controllers, &object, "elbow_flexion")?;
     Ok(ExperimentResult {
         name: t.name.clone(),
         table: t.table.clone(),
@@ -580,5 +723,6 @@ pub fn run_tracking(
         controllers,
         gate_weights: None,
         joints: names,
+        strip,
     })
 }

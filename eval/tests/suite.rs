@@ -160,10 +160,19 @@ fn a_suite_runs_pid_and_vdnn_trials_and_reports_them_the_same_twice() {
         let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report");
         assert!(md.contains("Table 5.6") && md.contains("| VDNN |"), "{md}");
         assert!(out_dir.join("elbow_1_3.svg").is_file());
-        std::fs::read(out_dir.join("results.json")).expect("results")
+        // the arm strip: six keyframes, the rod drawn once it is held
+        let strip = std::fs::read_to_string(out_dir.join("arm_1_3.svg")).expect("arm strip");
+        assert!(md.contains("arm_1_3.svg"), "{md}");
+        assert_eq!(strip.matches("t = ").count(), 6, "six keyframes");
+        assert!(strip.contains("t = -1.0 s") && strip.contains("t = +1.5 s"));
+        assert!(strip.contains("#FF0000"), "the held rod is drawn in red");
+        (
+            std::fs::read(out_dir.join("results.json")).expect("results"),
+            strip,
+        )
     };
-    let a = results("a");
-    assert_eq!(a, results("b"));
+    let (a, strip) = results("a");
+    assert_eq!((a.clone(), strip), results("b"));
     let json: serde_json::Value = serde_json::from_slice(&a).expect("json");
     let controllers = &json["experiments"][0]["controllers"];
     for c in 0..2 {

@@ -259,6 +259,9 @@ pub struct RgbdCamera {
     pub color_noise: f64,
 }
 
+/// A point or direction in world coordinates (m).
+pub type Point = Vector3<f64>;
+
 /// The camera rotation whose optical axis points from `eye` to `target`, with image "down"
 /// towards −`up` (world_from_camera).
 pub fn look_at(eye: Vector3<f64>, target: Vector3<f64>, up: Vector3<f64>) -> Option<Transform> {

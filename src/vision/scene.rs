@@ -132,6 +132,26 @@ impl ArmScene {
         Ok(frame_placement(&self.model, &self.data, frame))
     }
 
+    /// The world origins of the links from the root to the grasp frame at `q`: the arm as a
+    /// polyline (for drawing it).
+    pub fn chain_to_grasp(&mut self, q: &[f64]) -> Result<Vec<Vector3<f64>>, VisionError> {
+        self.pose(q)?;
+        let mut chain = Vec::new();
+        let mut at = Some(self.grasp_frame);
+        while let Some(f) = at {
+            chain.push(frame_placement(&self.model, &self.data, f).translation);
+            at = self.model.frames[f]
+                .parent_link
+                .as_ref()
+                .and_then(|p| self.model.frame_index(p));
+            if chain.len() > self.model.frames.len() {
+                return Err(VisionError::Scene("the link tree has a cycle".into()));
+            }
+        }
+        chain.reverse();
+        Ok(chain)
+    }
+
     /// The world pose of the held rod's frame (axis along its z, centred) at `q`.
     pub fn grasp_pose(&mut self, q: &[f64]) -> Result<Transform, VisionError> {
         self.pose(q)?;
