@@ -13,6 +13,8 @@ pub mod oculomotor;
 pub mod pneumatics;
 pub mod saliency;
 pub mod sim;
+#[cfg(feature = "rerun")]
+pub mod viewer;
 #[cfg(feature = "vision")]
 pub mod vision;
 

@@ -16,5 +16,7 @@ mod perceive {
     mod saliency;
     mod sim;
     mod urdf_errors;
+    #[cfg(feature = "rerun")]
+    mod viewer;
     mod vision;
 }

@@ -35,6 +35,15 @@ pub struct SimArgs {
     /// table of their results; the plot and trace are the first trial's.
     #[arg(long, default_value_t = 1)]
     pub trials: u64,
+    /// Stream the (first) run to a spawned Rerun viewer: the arm, the rod, the camera's images
+    /// and its point cloud.
+    #[cfg(feature = "rerun")]
+    #[arg(long)]
+    pub rerun: bool,
+    /// Save that stream to an `.rrd` file instead (open it with `rerun FILE`).
+    #[cfg(feature = "rerun")]
+    #[arg(long)]
+    pub rerun_save: Option<PathBuf>,
 }
 
 /// Runs the subcommand.
@@ -42,6 +51,8 @@ pub fn run(args: SimArgs) -> Result<()> {
     let object = parse_object(&args.object).map_err(anyhow::Error::msg)?;
     let scenario = Scenario::load(&args.scenario).context("loading the scenario")?;
     let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
+    #[cfg(feature = "rerun")]
+    let viewer_config = config.clone();
     let mut arm = PneumaticArm::new(config, args.seed)
         .with_context(|| format!("building the arm of {}", args.arm.display()))?;
     if args.trials == 0 {
@@ -60,6 +71,26 @@ pub fn run(args: SimArgs) -> Result<()> {
     .with_context(|| format!("running scenario {:?}", scenario.name))?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
+    #[cfg(feature = "rerun")]
+    {
+        let sink = match (&args.rerun_save, args.rerun) {
+            (Some(path), _) => Some(perceive::viewer::Sink::Save(path)),
+            (None, true) => Some(perceive::viewer::Sink::Spawn),
+            (None, false) => None,
+        };
+        if let Some(sink) = sink {
+            let urdf = std::fs::read_to_string(&viewer_config.urdf)
+                .with_context(|| format!("reading {}", viewer_config.urdf.display()))?;
+            perceive::viewer::stream(
+                sink,
+                &urdf,
+                &viewer_config.grasp_frame,
+                &trace,
+                object.as_ref(),
+                args.seed,
+            )?;
+        }
+    }
     let extra = run_more_trials(&args, &scenario, object.as_ref())?;
     let elbow = trace.elbow();
     let rms = trace.rms_error(0.0);
