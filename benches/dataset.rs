@@ -69,6 +69,10 @@ fn bench(c: &mut Criterion) {
         let urdf = std::fs::read_to_string(root().join(&config.urdf)).expect("urdf");
         let mut frames = RobotFrames::new(&urdf, &names).expect("frames");
         let mut periods = 0usize;
+        let mut tf = TfMessage {
+            stamp_ns: 0,
+            transforms: Vec::new(),
+        };
         let started = Instant::now();
         run_scenario_observed(
             &mut arm,
@@ -83,16 +87,11 @@ fn bench(c: &mut Criterion) {
                     };
                     writer.record_step(&names, s).map_err(failed)?;
                     if periods.is_multiple_of(2) {
-                        let transforms = frames.moving(s.angles_rad).map_err(failed)?;
-                        writer
-                            .transforms(
-                                topics::TF,
-                                &TfMessage {
-                                    stamp_ns: (s.time_secs * 1e9).round() as u64,
-                                    transforms,
-                                },
-                            )
+                        let stamp_ns = (s.time_secs * 1e9).round() as u64;
+                        frames
+                            .moving_into(stamp_ns, s.angles_rad, &mut tf)
                             .map_err(failed)?;
+                        writer.transforms(topics::TF, &tf).map_err(failed)?;
                     }
                     periods += 1;
                 }

@@ -114,6 +114,10 @@ pub fn run(args: RecordArgs) -> Result<()> {
         .round()
         .max(1.0) as usize;
     let mut periods = 0usize;
+    let mut tf = TfMessage {
+        stamp_ns: 0,
+        transforms: Vec::new(),
+    };
     let bar = ProgressBar::new(1000);
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ETA {eta}")
@@ -129,13 +133,9 @@ pub fn run(args: RecordArgs) -> Result<()> {
         |step| -> Result<()> {
             writer.record_step(&names, step)?;
             if periods.is_multiple_of(tf_stride) {
-                writer.transforms(
-                    topics::TF,
-                    &TfMessage {
-                        stamp_ns: (step.time_secs * 1e9).round() as u64,
-                        transforms: frames.moving(step.angles_rad)?,
-                    },
-                )?;
+                let stamp_ns = (step.time_secs * 1e9).round() as u64;
+                frames.moving_into(stamp_ns, step.angles_rad, &mut tf)?;
+                writer.transforms(topics::TF, &tf)?;
             }
             periods += 1;
             let Some(capture) = capture.as_mut() else {

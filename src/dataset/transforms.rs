@@ -9,7 +9,7 @@
 
 use nalgebra::{Rotation3, UnitQuaternion};
 
-use super::messages::FrameTransform;
+use super::messages::{FrameTransform, TfMessage};
 use super::DatasetError;
 use crate::dynamics::kinematics::forward_kinematics;
 use crate::dynamics::model::{Data, Model};
@@ -96,6 +96,18 @@ impl RobotFrames {
 
     /// The moving joints' transforms at `angles_rad` (recorded order) (`/tf`).
     pub fn moving(&mut self, angles_rad: &[f64]) -> Result<Vec<FrameTransform>, DatasetError> {
+        self.place(angles_rad)?;
+        Ok(self
+            .model
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| transform(self.body_link(j.parent), &j.link, &self.data.local[i]))
+            .collect())
+    }
+
+    /// Forward kinematics at `angles_rad` (recorded order).
+    fn place(&mut self, angles_rad: &[f64]) -> Result<(), DatasetError> {
         if angles_rad.len() != self.order.len() || angles_rad.iter().any(|a| !a.is_finite()) {
             return Err(DatasetError::Invalid {
                 at: "/tf".into(),
@@ -114,14 +126,27 @@ impl RobotFrames {
                 at: "/tf".into(),
                 what: e.to_string(),
             }
-        })?;
-        Ok(self
-            .model
-            .joints
-            .iter()
-            .enumerate()
-            .map(|(i, j)| transform(self.body_link(j.parent), &j.link, &self.data.local[i]))
-            .collect())
+        })
+    }
+
+    /// [`RobotFrames::moving`] into `message` (stamped `stamp_ns`), reusing its frame names when
+    /// it already holds this robot's joints: the recording's per-period path.
+    pub fn moving_into(
+        &mut self,
+        stamp_ns: u64,
+        angles_rad: &[f64],
+        message: &mut TfMessage,
+    ) -> Result<(), DatasetError> {
+        if message.transforms.len() != self.model.dof() {
+            message.transforms = self.moving(angles_rad)?;
+        } else {
+            self.place(angles_rad)?;
+            for (i, t) in message.transforms.iter_mut().enumerate() {
+                (t.translation, t.rotation) = pose_of(&self.data.local[i]);
+            }
+        }
+        message.stamp_ns = stamp_ns;
+        Ok(())
     }
 
     /// The world placement of link `name` after [`RobotFrames::moving`] (for checks).
@@ -137,5 +162,37 @@ impl RobotFrames {
     /// The root link (the world frame of the recording).
     pub fn root(&self) -> &str {
         &self.model.root
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reused_messages_equal_fresh_ones_and_bad_angles_are_refused() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/pneumatic_arm.urdf");
+        let urdf = std::fs::read_to_string(path).expect("urdf");
+        let model = crate::dynamics::urdf::load_urdf_str(&urdf).expect("model");
+        let names: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
+        let mut frames = RobotFrames::new(&urdf, &names).expect("frames");
+        let mut message = TfMessage {
+            stamp_ns: 0,
+            transforms: Vec::new(),
+        };
+        for (k, scale) in [0.2, -0.4, 0.7].into_iter().enumerate() {
+            let angles: Vec<f64> = (0..names.len()).map(|j| scale * j as f64).collect();
+            frames
+                .moving_into(k as u64, &angles, &mut message)
+                .expect("moving_into");
+            assert_eq!(message.transforms, frames.moving(&angles).expect("moving"));
+            assert_eq!(message.stamp_ns, k as u64);
+        }
+        assert!(frames.moving(&[0.0]).is_err());
+        assert!(frames.moving(&vec![f64::NAN; names.len()]).is_err());
+        let unknown = RobotFrames::new(&urdf, &["no_such_joint".to_string()])
+            .err()
+            .expect("unknown joint");
+        assert!(unknown.to_string().contains("no_such_joint"), "{unknown}");
     }
 }

@@ -293,12 +293,9 @@ impl DatasetWriter {
 
     /// Writes transforms on `/tf` or `/tf_static`; non-finite values are refused.
     pub fn transforms(&mut self, topic: &'static str, msg: &TfMessage) -> Result<(), DatasetError> {
-        let values: Vec<f64> = msg
-            .transforms
-            .iter()
-            .flat_map(|t| t.translation.iter().chain(&t.rotation).copied())
-            .collect();
-        self.check_finite(topic, &[&values])?;
+        for t in &msg.transforms {
+            self.check_finite(topic, &[&t.translation, &t.rotation])?;
+        }
         self.write(topic, msg.stamp_ns, &msg.encode())
     }
 
