@@ -4,6 +4,7 @@ mod perceive {
     mod affordance;
     mod cli;
     pub mod common;
+    mod corrupt;
     mod dataset;
     mod density;
     mod dynamics_properties;

@@ -265,8 +265,12 @@ impl PointCloud {
         let (layout, record) = layout(path, &header.fields)?;
         let n = header.points;
         let body = &bytes[header.data_offset..];
-        let mut points = Vec::with_capacity(n);
-        let mut colours = layout.colour.map(|_| Vec::with_capacity(n));
+        // capacity from what the data can hold, not what the header declares (a header may
+        // declare more points than the file has: the readers then fail on the data, in memory
+        // bounded by the file's size)
+        let capacity = n.min(body.len().saturating_mul(LZF_MAX_RATIO) / record.max(1));
+        let mut points = Vec::with_capacity(capacity);
+        let mut colours = layout.colour.map(|_| Vec::with_capacity(capacity));
         match header.data {
             PcdData::Ascii => read_ascii(path, &header, body, &mut points, &mut colours)?,
             PcdData::Binary => {
@@ -488,6 +492,9 @@ fn read_ascii(
     Ok(())
 }
 
+/// The most bytes LZF unpacks from one: a 3-byte back-reference copies at most 264 bytes.
+const LZF_MAX_RATIO: usize = 90;
+
 fn decompress(path: &Path, body: &[u8], record: usize, n: usize) -> Result<Vec<u8>, VisionError> {
     if body.len() < 8 {
         return Err(error(path, "binary_compressed data has no size words"));
@@ -502,6 +509,14 @@ fn decompress(path: &Path, body: &[u8], record: usize, n: usize) -> Result<Vec<u
             path,
             format!(
                 "binary_compressed data unpacks to {uncompressed} bytes but {n} points of {record} bytes need {need}"
+            ),
+        ));
+    }
+    if uncompressed > compressed.saturating_mul(LZF_MAX_RATIO).saturating_add(64) {
+        return Err(error(
+            path,
+            format!(
+                "binary_compressed data declares {uncompressed} bytes from {compressed}, more than LZF can unpack"
             ),
         ));
     }
