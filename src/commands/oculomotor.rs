@@ -186,21 +186,8 @@ pub fn run(args: OculomotorArgs) -> Result<()> {
 
 /// The targets of `fit` and `compare`: the recordings, or the main sequence at the amplitudes.
 fn targets(args: &FitArgs) -> Result<(Vec<perceive::oculomotor::recordings::Trial>, String)> {
-    Ok(match &args.recordings {
-        Some(p) => (
-            perceive::oculomotor::recordings::read_trials(p)?,
-            p.display().to_string(),
-        ),
-        None => {
-            check_amplitudes(&args.amplitudes)?;
-            (
-                MainSequence::default()
-                    .trials(&args.amplitudes)
-                    .map_err(anyhow::Error::msg)?,
-                "the published main sequence (peak 500·(1 − e^(−A/8)) °/s, duration 2.2 ms/° · A + 21 ms, acceleration share 0.45 → 0.2)".into(),
-            )
-        }
-    })
+    perceive::oculomotor::targets::fit_targets(args.recordings.as_deref(), &args.amplitudes)
+        .map_err(anyhow::Error::msg)
 }
 
 fn compare_command(args: FitArgs) -> Result<()> {
@@ -493,30 +480,20 @@ fn eye_hand(args: PursuitArgs) -> Result<()> {
 
 /// Amplitudes must be degrees in (0, 90].
 fn check_amplitudes(amplitudes: &[f64]) -> Result<()> {
-    if amplitudes.is_empty()
-        || amplitudes
-            .iter()
-            .any(|a| !(a.is_finite() && *a > 0.0 && *a <= 90.0))
-    {
-        anyhow::bail!("amplitudes: degrees in (0, 90], got {amplitudes:?}");
-    }
-    Ok(())
+    perceive::oculomotor::targets::check_amplitudes(amplitudes).map_err(anyhow::Error::msg)
 }
 
 fn read_params(path: Option<&Path>, default: InfomaxParams) -> Result<InfomaxParams> {
-    let params: InfomaxParams = match path {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            toml::from_str(&text).with_context(|| format!("{}: infomax parameters", p.display()))?
+    match path {
+        Some(p) => InfomaxParams::load(p).map_err(anyhow::Error::msg),
+        None => {
+            default
+                .validate()
+                .map_err(anyhow::Error::msg)
+                .context("parameters")?;
+            Ok(default)
         }
-        None => default,
-    };
-    params
-        .validate()
-        .map_err(anyhow::Error::msg)
-        .with_context(|| path.map_or("parameters".into(), |p| p.display().to_string()))?;
-    Ok(params)
+    }
 }
 
 fn pursuit(args: PursuitArgs) -> Result<()> {

@@ -162,8 +162,8 @@ pub struct FitResult {
     pub durations_ms: Vec<f64>,
 }
 
-/// Index of the first sample above 5 % of the peak.
-fn onset(velocity: &[f64]) -> usize {
+/// Index of the first sample above 5 % of the peak: where profiles are aligned.
+pub fn onset(velocity: &[f64]) -> usize {
     let peak = velocity.iter().copied().fold(0.0, f64::max);
     velocity.iter().position(|&v| v > 0.05 * peak).unwrap_or(0)
 }
@@ -231,7 +231,7 @@ pub fn model_velocity_for(
 }
 
 /// `base` with the searched parameters set from `logs` (the first `parameters.len()` entries).
-fn with_logs(base: &InfomaxParams, parameters: &[FitParameter], logs: &[f64]) -> InfomaxParams {
+pub fn with_logs(base: &InfomaxParams, parameters: &[FitParameter], logs: &[f64]) -> InfomaxParams {
     let mut p = base.clone();
     for (parameter, log) in parameters.iter().zip(logs) {
         parameter.set(&mut p, log.exp());
@@ -257,6 +257,24 @@ fn error_with_durations(
         )
         .collect();
     (per.iter().sum(), per)
+}
+
+/// The summed RSE of `params` on `trials` with the published segments, solved as the fit
+/// solves; a solve that fails is an error naming its trial.
+pub fn summed_error(
+    params: &InfomaxParams,
+    trials: &[Trial],
+    settings: &FitSettings,
+) -> Result<f64, String> {
+    let published: Vec<f64> = trials
+        .iter()
+        .map(|t| published_duration(t.amplitude()))
+        .collect();
+    let (total, per) = error_with_durations(params, trials, &published, settings);
+    match per.iter().position(|e| !e.is_finite()) {
+        Some(i) => Err(format!("the solve fails on trial {:?}", trials[i].name)),
+        None => Ok(total),
+    }
 }
 
 /// Fits the parameters of `settings.parameters` (and ρ over `settings.rho`, and the segments T
@@ -319,13 +337,8 @@ pub fn fit(
     } else {
         settings.rho.clone()
     };
-    let (initial_error, initial_per) = error_with_durations(initial, trials, &published, settings);
-    if let Some(i) = initial_per.iter().position(|e| !e.is_finite()) {
-        return Err(format!(
-            "the starting parameters' solve fails on trial {:?}",
-            trials[i].name
-        ));
-    }
+    let initial_error = summed_error(initial, trials, settings)
+        .map_err(|e| format!("the starting parameters: {e}"))?;
     let mut best: Option<(u32, Search)> = None;
     let mut evaluations = 0;
     for &rho in &rhos {

@@ -75,6 +75,19 @@ impl InfomaxParams {
         }
     }
 
+    /// Reads parameters (TOML, the fields of this struct) from `path` and checks them; errors
+    /// name the file.
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("reading {}: {e}", path.display()))?;
+        let params: Self = toml::from_str(&text)
+            .map_err(|e| format!("{}: infomax parameters: {e}", path.display()))?;
+        params
+            .validate()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(params)
+    }
+
     /// Checks the values; the error names the parameter.
     pub fn validate(&self) -> Result<(), String> {
         if self.rho == 0 || !self.rho.is_multiple_of(2) {

@@ -12,9 +12,46 @@
 //! `V cos^p(π (t − t_p) / 2(D − t_p))`; the exponent `p` is solved so that the profile's area is
 //! the amplitude, `V D I(p) = A` with `I(p) = ∫₀¹ sin^p(π u / 2) du`.
 
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
 
-use super::recordings::Trial;
+use super::recordings::{read_trials, Trial};
+
+/// Checks saccade amplitudes: degrees in (0, 90], at least one.
+pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), String> {
+    if amplitudes.is_empty()
+        || amplitudes
+            .iter()
+            .any(|a| !(a.is_finite() && *a > 0.0 && *a <= 90.0))
+    {
+        return Err(format!(
+            "amplitudes: degrees in (0, 90], got {amplitudes:?}"
+        ));
+    }
+    Ok(())
+}
+
+/// The targets of a fit: the trials of `recordings`, or else the main-sequence profiles at
+/// `amplitudes`; with a description of where they came from.
+pub fn fit_targets(
+    recordings: Option<&Path>,
+    amplitudes: &[f64],
+) -> Result<(Vec<Trial>, String), String> {
+    match recordings {
+        Some(p) => Ok((
+            read_trials(p).map_err(|e| e.to_string())?,
+            p.display().to_string(),
+        )),
+        None => {
+            check_amplitudes(amplitudes)?;
+            Ok((
+                MainSequence::default().trials(amplitudes)?,
+                "the published main sequence (peak 500·(1 − e^(−A/8)) °/s, duration 2.2 ms/° · A + 21 ms, acceleration share 0.45 → 0.2)".into(),
+            ))
+        }
+    }
+}
 
 /// The published main-sequence relations.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

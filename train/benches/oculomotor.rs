@@ -51,7 +51,7 @@ fn bench(c: &mut Criterion) {
         ("burn_error_gradient_one_step", Differentiation::OneStep),
     ] {
         group.bench_function(name, |b| {
-            b.iter(|| error_and_gradient(&params, &fitted, &trials, &settings, d, None))
+            b.iter(|| error_and_gradient(&params, &fitted, &trials, &settings, d))
         });
     }
     group.finish();
@@ -80,7 +80,6 @@ fn bench(c: &mut Criterion) {
                 &trials,
                 &settings,
                 Differentiation::Unrolled,
-                None,
             )
             .ok(),
         );

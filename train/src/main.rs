@@ -280,7 +280,7 @@ fn oculomotor_fit(
 ) -> anyhow::Result<()> {
     use anyhow::Context as _;
     use perceive::oculomotor::fit::FitParameter;
-    use perceive::oculomotor::{InfomaxParams, MainSequence};
+    use perceive::oculomotor::InfomaxParams;
     settings.parameters = parameters
         .iter()
         .map(|n| FitParameter::parse(n))
@@ -288,39 +288,12 @@ fn oculomotor_fit(
         .map_err(anyhow::Error::msg)
         .context("--parameters")?;
     let initial = match &params {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            let v: InfomaxParams =
-                toml::from_str(&text).with_context(|| format!("{}: parameters", p.display()))?;
-            v.validate()
-                .map_err(anyhow::Error::msg)
-                .with_context(|| p.display().to_string())?;
-            v
-        }
+        Some(p) => InfomaxParams::load(p).map_err(anyhow::Error::msg)?,
         None => InfomaxParams::default(),
     };
-    let (trials, source) = match &recordings {
-        Some(p) => (
-            perceive::oculomotor::recordings::read_trials(p)?,
-            p.display().to_string(),
-        ),
-        None => {
-            if amplitudes.is_empty()
-                || amplitudes
-                    .iter()
-                    .any(|a| !(a.is_finite() && *a > 0.0 && *a <= 90.0))
-            {
-                anyhow::bail!("--amplitudes: degrees in (0, 90], got {amplitudes:?}");
-            }
-            (
-                MainSequence::default()
-                    .trials(amplitudes)
-                    .map_err(anyhow::Error::msg)?,
-                "the published main sequence".to_string(),
-            )
-        }
-    };
+    let (trials, source) =
+        perceive::oculomotor::targets::fit_targets(recordings.as_deref(), amplitudes)
+            .map_err(anyhow::Error::msg)?;
     let bar =
         indicatif::ProgressBar::new((settings.steps + settings.pattern.max_evaluations) as u64);
     bar.set_style(

@@ -40,7 +40,8 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{DType, Device, Int, Tensor, TensorData};
 use perceive::ilqg::{Settings, Status};
 use perceive::oculomotor::fit::{
-    fit as pattern_fit, published_duration, velocity_rse, FitParameter, FitSettings,
+    fit as pattern_fit, onset, published_duration, summed_error, with_logs, FitParameter,
+    FitSettings,
 };
 use perceive::oculomotor::recordings::Trial;
 use perceive::oculomotor::InfomaxParams;
@@ -670,8 +671,6 @@ struct Solved {
     /// Per iteration, per trial: the μ of the backward pass whose gains were used and the step
     /// size accepted (0: the trajectory stayed), to replay the solve on the autodiff graph.
     iterations: Vec<(Vec<f64>, Vec<f64>)>,
-    /// The controls before each iteration, `[N·B]` (step-major), for a truncated replay.
-    controls_before: Vec<Vec<f64>>,
 }
 
 /// Solves every trial of `batch` under `eye` on `device` (no autodiff), from `warm` controls
@@ -715,12 +714,10 @@ fn solve_on(
     let mut done: Vec<Option<Status>> = vec![None; b];
     let mut history: Vec<Vec<f64>> = vec![Vec::new(); b];
     let mut iterations = Vec::new();
-    let mut controls_before = Vec::new();
     for _ in 0..settings.max_iterations {
         if done.iter().all(Option::is_some) {
             break;
         }
-        controls_before.push(host(Tensor::cat(current.controls.clone(), 0)));
         // the expansion of all steps at once, then per step
         let steps = expand_all(&model, &masks, &current);
         let (final_x, final_xx) = final_expansion(&model, &current.states[n], &masks.weight[n]);
@@ -863,7 +860,6 @@ fn solve_on(
         trials,
         start,
         iterations,
-        controls_before,
     })
 }
 
@@ -904,12 +900,6 @@ struct RseTarget {
     fraction: Tensor<2>,
     measured: Tensor<2>,
     mask: Tensor<2>,
-}
-
-/// Index of the first sample above 5 % of the peak (as the core's).
-fn onset(velocity: &[f64]) -> usize {
-    let peak = velocity.iter().copied().fold(0.0, f64::max);
-    velocity.iter().position(|&v| v > 0.05 * peak).unwrap_or(0)
 }
 
 impl RseTarget {
@@ -1030,7 +1020,6 @@ fn error_gradient(
     trials: &[Trial],
     solved: &Solved,
     differentiation: Differentiation,
-    truncate: Option<usize>,
     device: &Device,
 ) -> (Vec<f64>, burn::tensor::Gradients) {
     let (n, b) = (batch.horizon(), batch.len());
@@ -1057,23 +1046,13 @@ fn error_gradient(
     };
     let nominal = match differentiation {
         Differentiation::Unrolled => {
-            // the solve again from its start (or its last `truncate` iterations), each
-            // iteration's μ and α held
-            let first = match truncate {
-                Some(k) => solved.iterations.len().saturating_sub(k),
-                None => 0,
-            };
-            let start = if first == 0 {
-                solved.start.clone()
-            } else {
-                solved.controls_before[first].clone()
-            };
-            let u0 = tensor(start, [n, b], device);
+            // the solve again from its start, each iteration's μ and α held
+            let u0 = tensor(solved.start.clone(), [n, b], device);
             let controls: Vec<Tensor<2>> = (0..n)
                 .map(|t| u0.clone().narrow(0, t, 1).reshape([b, 1]))
                 .collect();
             let mut nominal = rollout(&model, &masks, x0.clone(), &controls, None);
-            for (mu, alpha) in &solved.iterations[first..] {
+            for (mu, alpha) in &solved.iterations {
                 nominal = iterate(&nominal, mu, alpha);
             }
             nominal
@@ -1107,14 +1086,13 @@ fn error_gradient(
 
 /// The summed velocity RSE of `params` on `trials` (published segments, `settings`' fixation,
 /// variance and solver) from one batched solve, and its gradient with respect to the
-/// logarithms of `fitted` by `differentiation` (the last `truncate` iterations only, if given).
+/// logarithms of `fitted` by `differentiation`.
 pub fn error_and_gradient(
     params: &InfomaxParams,
     fitted: &[FitParameter],
     trials: &[Trial],
     settings: &FitSettings,
     differentiation: Differentiation,
-    truncate: Option<usize>,
 ) -> Result<(f64, Vec<f64>)> {
     params.validate().map_err(anyhow::Error::msg)?;
     let batch = Batch::for_trials(trials, settings)?;
@@ -1127,7 +1105,7 @@ pub fn error_and_gradient(
         None,
         &plain,
     )?;
-    let logs: Vec<f64> = fitted.iter().map(|p| value_of(params, *p).ln()).collect();
+    let logs: Vec<f64> = fitted.iter().map(|p| p.get(params).ln()).collect();
     let module = LogParameters::new(&logs, &device);
     let (per_trial, grads) = error_gradient(
         params,
@@ -1137,7 +1115,6 @@ pub fn error_and_gradient(
         trials,
         &solved,
         differentiation,
-        truncate,
         &device,
     );
     let gradient = module.gradient(&grads)?;
@@ -1156,9 +1133,6 @@ pub struct GradientFitSettings {
     pub learning_rate: f64,
     /// How the error is differentiated through the solve.
     pub differentiation: Differentiation,
-    /// Unroll only the last this many iterations of each solve (from its detached iterate);
-    /// `None`: all of them. Truncation is cheaper and biased, as one-step differentiation is.
-    pub truncate: Option<usize>,
     /// Start each step's solve from the previous step's controls (faster, but the error then
     /// depends on the path; off: every solve starts as the core's, so both fits minimise the
     /// same function).
@@ -1181,7 +1155,6 @@ impl Default for GradientFitSettings {
             steps: 40,
             learning_rate: 0.2,
             differentiation: Differentiation::Unrolled,
-            truncate: None,
             warm_start: false,
             pattern,
         }
@@ -1251,29 +1224,6 @@ pub struct GradientFitReport {
     pub seconds: (f64, f64),
 }
 
-/// The core's summed error of `params` on `trials` (cold-start solves, published segments).
-fn core_error(params: &InfomaxParams, trials: &[Trial], settings: &FitSettings) -> Result<f64> {
-    let mut total = 0.0;
-    for t in trials {
-        let (v, dt) = perceive::oculomotor::fit::model_velocity(params, t.amplitude(), settings)
-            .with_context(|| format!("the core's solve of trial {:?} failed", t.name))?;
-        total += velocity_rse(&v, dt, t);
-    }
-    Ok(total)
-}
-
-fn with_values(base: &InfomaxParams, fitted: &[FitParameter], logs: &[f64]) -> InfomaxParams {
-    let mut p = base.clone();
-    for (parameter, log) in fitted.iter().zip(logs) {
-        parameter.set(&mut p, log.exp());
-    }
-    p
-}
-
-fn value_of(p: &InfomaxParams, parameter: FitParameter) -> f64 {
-    parameter.get(p)
-}
-
 /// Fits `settings.parameters` of `initial` to `trials` by Adam on the one-step gradients of the
 /// batched solve, and by the core's pattern search from the same start; `tick` after each Adam
 /// step and each pattern-search evaluation.
@@ -1289,15 +1239,11 @@ pub fn fit(
     if trials.is_empty() {
         bail!("no trials to fit");
     }
-    if let Some(p) = settings
-        .parameters
-        .iter()
-        .find(|p| value_of(initial, **p) <= 0.0)
-    {
+    if let Some(p) = settings.parameters.iter().find(|p| p.get(initial) <= 0.0) {
         bail!(
             "{} must be positive to be fitted (searched in log space), got {}",
             p.name(),
-            value_of(initial, *p)
+            p.get(initial)
         );
     }
     let pattern_settings = FitSettings {
@@ -1306,7 +1252,8 @@ pub fn fit(
     };
     let solver = pattern_settings.solver();
     let batch = Batch::for_trials(trials, &pattern_settings)?;
-    let initial_error = core_error(initial, trials, &pattern_settings)?;
+    let initial_error =
+        summed_error(initial, trials, &pattern_settings).map_err(anyhow::Error::msg)?;
 
     let start = Instant::now();
     let plain = Device::flex();
@@ -1314,7 +1261,7 @@ pub fn fit(
     let logs0: Vec<f64> = settings
         .parameters
         .iter()
-        .map(|p| value_of(initial, *p).ln())
+        .map(|p| p.get(initial).ln())
         .collect();
     let mut module = LogParameters::new(&logs0, &device);
     let mut optim = AdamConfig::new().init();
@@ -1323,7 +1270,7 @@ pub fn fit(
     let mut best: Option<(f64, Vec<f64>)> = None;
     for step in 0..settings.steps {
         let logs = module.logs();
-        let params = with_values(initial, &settings.parameters, &logs);
+        let params = with_logs(initial, &settings.parameters, &logs);
         let eye = EyeTensors::constant(&params, &plain);
         let solved = solve_on(&eye, &batch, &solver, warm.as_deref(), &plain)
             .with_context(|| format!("gradient step {step}: the batched solve"))?;
@@ -1335,7 +1282,6 @@ pub fn fit(
             trials,
             &solved,
             settings.differentiation,
-            settings.truncate,
             &device,
         );
         let error: f64 = per_trial.iter().sum();
@@ -1372,8 +1318,10 @@ pub fn fit(
         tick();
     }
     let (_, best_logs) = best.context("no gradient step ran")?;
-    let gradient_fitted = with_values(initial, &settings.parameters, &best_logs);
-    let gradient_error = core_error(&gradient_fitted, trials, &pattern_settings)?;
+    let gradient_fitted = with_logs(initial, &settings.parameters, &best_logs);
+    let gradient_error = summed_error(&gradient_fitted, trials, &pattern_settings)
+        .map_err(anyhow::Error::msg)
+        .context("the gradient fit's parameters")?;
     let gradient_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
@@ -1494,7 +1442,6 @@ pub fn write_report(out: &Path, r: &GradientFitReport) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use perceive::oculomotor::fit::model_velocity;
     use perceive::oculomotor::{InfomaxSaccade, MainSequence, SaccadeTask};
 
     const FITTED: [FitParameter; 4] = [
@@ -1545,22 +1492,13 @@ mod tests {
             ..FitSettings::default()
         };
         let params = InfomaxParams::default();
-        let core = |p: &InfomaxParams| -> f64 {
-            trials
-                .iter()
-                .map(|t| {
-                    let (v, dt) = model_velocity(p, t.amplitude(), &settings).unwrap();
-                    velocity_rse(&v, dt, t)
-                })
-                .sum()
-        };
+        let core = |p: &InfomaxParams| summed_error(p, &trials, &settings).unwrap();
         let (error, gradient) = error_and_gradient(
             &params,
             &FITTED,
             &trials,
             &settings,
             Differentiation::Unrolled,
-            None,
         )
         .unwrap();
         // the value is the core's error
@@ -1572,7 +1510,7 @@ mod tests {
         // the derivative is the finite difference of the core's solves
         let h = 1e-3;
         for (i, p) in FITTED.iter().enumerate() {
-            let at = |s: f64| with_values(&params, &[*p], &[value_of(&params, *p).ln() + s]);
+            let at = |s: f64| with_logs(&params, &[*p], &[p.get(&params).ln() + s]);
             let fd = (core(&at(h)) - core(&at(-h))) / (2.0 * h);
             assert!(
                 (gradient[i] - fd).abs() < 1e-3 * fd.abs().max(1.0),
@@ -1588,7 +1526,6 @@ mod tests {
             &trials,
             &settings,
             Differentiation::OneStep,
-            None,
         )
         .unwrap();
         assert!((one - error).abs() < 1e-9 * error);
