@@ -16,7 +16,7 @@ APT_PACKAGES := pkg-config g++ clang libclang-dev libopencv-dev libpcl-dev libei
 # Extra packages for the benchmark peers (Eigen headers for native Pinocchio).
 APT_BENCH_PACKAGES := pkg-config libeigen3-dev g++
 
-.PHONY: all demo test bench golden deps deps-bench apt fmt clippy check-gpu clean peers
+.PHONY: all demo test bench fuzz golden deps deps-bench apt fmt clippy check-gpu clean peers
 
 all: test
 
@@ -129,6 +129,22 @@ bench: deps peers
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench --bench saliency --bench ilqg --bench affordance
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-train --bench training --bench oculomotor
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
+
+# libFuzzer runs of every reader (fuzz/README.md): nightly Rust and cargo-fuzz, installed when
+# missing; FUZZ_SECONDS per target, new inputs kept in the target's working corpus
+# $(TARGET_DIR)/fuzz-corpus/NAME (seeded from fuzz/corpus/NAME). `make test` runs the stable
+# smoke of the same harnesses instead.
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS ?= $(basename $(notdir $(wildcard fuzz/fuzz_targets/*.rs)))
+fuzz: deps
+	rustup toolchain list | grep -q nightly || rustup toolchain install nightly --profile minimal
+	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
+	cd fuzz && cargo +nightly fuzz build -O
+	for t in $(FUZZ_TARGETS); do \
+	  mkdir -p $(abspath $(TARGET_DIR))/fuzz-corpus/$$t && \
+	  (cd fuzz && cargo +nightly fuzz run -O $$t $(abspath $(TARGET_DIR))/fuzz-corpus/$$t corpus/$$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -malloc_limit_mb=1100 -timeout=10 -print_final_stats=1) || exit 1; \
+	done
 
 clean:
 	$(CARGO) clean

@@ -11,6 +11,7 @@ pub mod io;
 pub mod metrics;
 pub mod oculomotor;
 pub mod pneumatics;
+pub mod robustness;
 pub mod saliency;
 pub mod sim;
 #[cfg(feature = "rerun")]

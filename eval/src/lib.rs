@@ -9,6 +9,7 @@
 //! fastest on one thread.
 
 pub mod controller;
+pub mod fuzzing;
 pub mod report;
 pub mod stats;
 pub mod suite;

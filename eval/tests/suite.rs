@@ -1,6 +1,7 @@
 //! Experiment suites on the simulated arm: a suite with seeded stand-in checkpoints (the arm's
 //! nine joints, small random weights) runs PID and VDNN trials, measures δ (5.15), writes its
-//! report and results, and gives the same bytes twice; bad suites are clear errors.
+//! report and results, and gives the same bytes twice; a run SIGKILLed mid-way leaves only
+//! whole files; bad suites are clear errors.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -223,4 +224,46 @@ fn bad_suites_are_clear_errors() {
         "missing field `target_volts`",
     );
     bad(&good, "gate");
+}
+
+#[test]
+fn a_killed_suite_run_leaves_only_whole_files() {
+    use rand::{Rng, SeedableRng};
+    let dir = tempfile::tempdir().expect("temp dir");
+    stand_in_checkpoints(dir.path());
+    let suite = dir.path().join("suite.toml");
+    std::fs::write(&suite, suite_text(dir.path(), 2)).expect("suite");
+    let command = |out: &Path| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_perceive-eval"));
+        c.current_dir(repo(""))
+            .arg("run")
+            .arg("--suite")
+            .arg(&suite)
+            .arg("-o")
+            .arg(out);
+        c
+    };
+    let whole = dir.path().join("whole");
+    let start = std::time::Instant::now();
+    assert!(command(&whole).status().expect("runs").success());
+    let took = start.elapsed();
+    let killed = dir.path().join("killed");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+    let mut kills = 0;
+    for round in 0..4 {
+        let after = took.mul_f64(rng.random_range(0.2..1.0));
+        let ended = perceive::robustness::run_killed(&mut command(&killed), after).expect("runs");
+        kills += usize::from(ended.is_none());
+        let (_, failures) = perceive::robustness::check_outputs(&killed);
+        assert!(
+            failures.is_empty(),
+            "round {round}, killed after {after:?}: {}",
+            failures.join("\n")
+        );
+    }
+    assert!(kills >= 1, "no run was killed (one takes {took:?})");
+    // A run after the kills writes the uninterrupted run's results.
+    assert!(command(&killed).status().expect("runs").success());
+    let results = |d: &Path| std::fs::read(d.join("results.json")).expect("results");
+    assert!(results(&whole) == results(&killed));
 }

@@ -122,14 +122,19 @@ fn check_joint_state(
     Ok(())
 }
 
-/// Opens a file for streaming, naming it in the error.
-fn open_file(path: &Path) -> Result<std::io::BufReader<std::fs::File>, DatasetError> {
-    std::fs::File::open(path)
-        .map(|f| std::io::BufReader::with_capacity(1 << 16, f))
-        .map_err(|e| DatasetError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
+/// Opens a file for streaming, naming it in the error; also returns its record length limit
+/// ([`record_limit`] of its size).
+fn open_file(path: &Path) -> Result<(std::io::BufReader<std::fs::File>, usize), DatasetError> {
+    let io = |e: std::io::Error| DatasetError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let len = file.metadata().map_err(io)?.len();
+    Ok((
+        std::io::BufReader::with_capacity(1 << 16, file),
+        record_limit(len),
+    ))
 }
 
 /// Longest record (and decompressed chunk) the reader accepts (bytes). The MCAP reader
@@ -137,12 +142,25 @@ fn open_file(path: &Path) -> Result<std::io::BufReader<std::fs::File>, DatasetEr
 /// an lz4 chunk, which has no checksum of its own) would abort the process for lack of memory.
 const MAX_RECORD_BYTES: usize = 1 << 30;
 
+/// Largest ratio of a chunk's decompressed to its file size the limit allows for.
+const MAX_COMPRESSION_RATIO: u64 = 1024;
+
+/// The record length limit of a file of `len` bytes: what its chunks can decompress to
+/// (`len` × [`MAX_COMPRESSION_RATIO`]), at least 64 MiB, at most [`MAX_RECORD_BYTES`]. So a
+/// small corrupt file declaring a huge record allocates at most 64 MiB, not 1 GiB.
+fn record_limit(len: u64) -> usize {
+    let limit = len
+        .saturating_mul(MAX_COMPRESSION_RATIO)
+        .clamp(1 << 26, MAX_RECORD_BYTES as u64);
+    usize::try_from(limit).unwrap_or(MAX_RECORD_BYTES)
+}
+
 /// Calls `visit` with each message of an MCAP stream `source` (a file or bytes), in file order,
 /// with chunk CRCs checked; `visit` gets the 1-based message number. Memory stays bounded by
 /// one chunk. A cut file is reported as unfinished, with how many messages came before the cut.
 fn for_each_message<E: From<DatasetError>>(
     path: &Path,
-    source: impl std::io::Read,
+    (source, limit): (impl std::io::Read, usize),
     mut visit: impl FnMut(usize, &mcap::Message) -> Result<(), E>,
 ) -> Result<(), E> {
     let mcap_err = |read: usize, e: mcap::McapError| {
@@ -158,7 +176,7 @@ fn for_each_message<E: From<DatasetError>>(
     };
     let options = mcap::sans_io::LinearReaderOptions::default()
         .with_prevalidate_chunk_crcs(true)
-        .with_record_length_limit(MAX_RECORD_BYTES);
+        .with_record_length_limit(limit);
     let stream = mcap::io::MessageReader::new_with_options(source, options);
     let mut read = 0usize;
     for message in stream {
@@ -192,15 +210,16 @@ impl Recording {
 
     /// Reads a recording held in memory (`path` names it in errors).
     pub fn from_bytes(path: &Path, buf: &[u8]) -> Result<Self, DatasetError> {
-        let mut rec = Self::from_reader(path, buf, ReadOptions::default())?;
-        rec.metadata = read_metadata(buf);
+        let limit = record_limit(buf.len() as u64);
+        let mut rec = Self::from_reader(path, (buf, limit), ReadOptions::default())?;
+        rec.metadata = read_metadata((buf, limit));
         Ok(rec)
     }
 
     /// The messages of a stream, checked (metadata not included).
     fn from_reader(
         path: &Path,
-        source: impl std::io::Read,
+        source: (impl std::io::Read, usize),
         options: ReadOptions,
     ) -> Result<Self, DatasetError> {
         let mut rec = Recording::default();
@@ -317,10 +336,10 @@ impl Recording {
 
 /// Session metadata (top-level Metadata records, `name/key` → value) of a stream already
 /// checked by the message pass; chunks are skipped, not decompressed.
-fn read_metadata(mut source: impl std::io::Read) -> BTreeMap<String, String> {
+fn read_metadata((mut source, limit): (impl std::io::Read, usize)) -> BTreeMap<String, String> {
     let options = mcap::sans_io::LinearReaderOptions::default()
         .with_emit_chunks(true)
-        .with_record_length_limit(MAX_RECORD_BYTES);
+        .with_record_length_limit(limit);
     let mut reader = mcap::sans_io::LinearReader::new_with_options(options);
     let mut out = BTreeMap::new();
     while let Some(event) = reader.next_event() {

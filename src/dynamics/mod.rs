@@ -75,6 +75,14 @@ pub enum DynamicsError {
         /// What the parser said.
         message: String,
     },
+    /// An error in a URDF file's contents, with the file it came from.
+    #[error("{path}: {source}")]
+    InFile {
+        /// File path.
+        path: String,
+        /// What is wrong in it.
+        source: Box<DynamicsError>,
+    },
     /// A joint type that perceive does not model.
     #[error("joint {joint:?} (child link {link:?}) has type {kind:?}; supported types are revolute, continuous and fixed")]
     UnsupportedJoint {

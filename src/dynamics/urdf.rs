@@ -29,7 +29,10 @@ pub fn load_urdf_file(path: impl AsRef<Path>) -> Result<Model, DynamicsError> {
             source_name: path.display().to_string(),
             message,
         },
-        other => other,
+        other => DynamicsError::InFile {
+            path: path.display().to_string(),
+            source: Box::new(other),
+        },
     })
 }
 
@@ -91,8 +94,10 @@ fn check_finite(link: &str, what: &'static str, values: &[f64]) -> Result<(), Dy
     Ok(())
 }
 
-/// The link's inertia in the link frame, checked for physical consistency.
-fn link_inertia(link: &urdf_rs::Link) -> Result<RigidInertia, DynamicsError> {
+/// Checks that the link's inertial values are finite and its mass not negative. The fixed
+/// root link gets only this check: its inertia never enters the dynamics (it may be empty),
+/// but its mass is reported.
+fn check_inertial_values(link: &urdf_rs::Link) -> Result<(), DynamicsError> {
     let inertial = &link.inertial;
     let i = &inertial.inertia;
     check_finite(&link.name, "mass", &[inertial.mass.value])?;
@@ -103,6 +108,20 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<RigidInertia, DynamicsError> {
     )?;
     check_finite(&link.name, "inertial origin xyz", &inertial.origin.xyz.0)?;
     check_finite(&link.name, "inertial origin rpy", &inertial.origin.rpy.0)?;
+    if inertial.mass.value < 0.0 {
+        return Err(DynamicsError::InvalidLink {
+            link: link.name.clone(),
+            reason: format!("mass {} is negative", inertial.mass.value),
+        });
+    }
+    Ok(())
+}
+
+/// The link's inertia in the link frame, checked for physical consistency.
+fn link_inertia(link: &urdf_rs::Link) -> Result<RigidInertia, DynamicsError> {
+    let inertial = &link.inertial;
+    let i = &inertial.inertia;
+    check_inertial_values(link)?;
     let about_com = Matrix3::new(
         i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
     );
@@ -182,6 +201,7 @@ pub fn build_model<'r>(robot: &'r urdf_rs::Robot) -> Result<Model, DynamicsError
     // parser), so joint indices are topological. Each entry: the joint, the body its parent
     // link moves with, and the parent link's placement in that body.
     let root_link = links[root];
+    check_inertial_values(root_link)?;
     model.frames.push(Frame {
         name: root.to_string(),
         joint: None,

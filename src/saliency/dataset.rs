@@ -51,7 +51,7 @@ pub struct FixationDataset {
 
 #[derive(Debug, Default, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-struct DatasetToml {
+pub(crate) struct DatasetToml {
     #[serde(default)]
     fixations: FixationsToml,
 }
@@ -60,6 +60,23 @@ struct DatasetToml {
 #[serde(deny_unknown_fields)]
 struct FixationsToml {
     origin: Option<f64>,
+}
+
+impl DatasetToml {
+    /// Reads a dataset's `dataset.toml`.
+    pub(crate) fn read(path: &Path) -> Result<Self, SaliencyError> {
+        let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+        let config: Self = toml::from_str(&text).map_err(|e| format_err(path, e.to_string()))?;
+        if let Some(origin) = config.fixations.origin {
+            if !origin.is_finite() {
+                return Err(format_err(
+                    path,
+                    format!("fixations.origin {origin} is not finite"),
+                ));
+            }
+        }
+        Ok(config)
+    }
 }
 
 fn is_image(path: &Path) -> bool {
@@ -127,9 +144,8 @@ impl FixationDataset {
         let stimuli_dir = dir.join("stimuli");
         let images = list_images(&stimuli_dir)?;
         let toml_path = dir.join("dataset.toml");
-        let config: DatasetToml = if toml_path.exists() {
-            let text = std::fs::read_to_string(&toml_path).map_err(io_err(&toml_path))?;
-            toml::from_str(&text).map_err(|e| format_err(&toml_path, e.to_string()))?
+        let config = if toml_path.exists() {
+            DatasetToml::read(&toml_path)?
         } else {
             DatasetToml::default()
         };
@@ -213,8 +229,9 @@ impl FixationDataset {
     }
 }
 
-/// Reads `image,…,x,y,…` rows, keeping the images in `names`; 0-based with `origin` removed.
-fn read_fixations_csv(
+/// Reads `image,…,x,y,…` rows (pixels), keeping the images in `names`, grouped by image;
+/// 0-based with `origin` removed. Errors name the file and the line.
+pub fn read_fixations_csv(
     path: &Path,
     origin: f64,
     names: &[String],

@@ -1,5 +1,6 @@
 //! The `perceive` binary: `inspect robot` prints the tree and totals; bad input exits non-zero
-//! with one clear message; `identify` writes its report deterministically.
+//! with one clear message; `identify` writes its report deterministically; a recording killed
+//! mid-way leaves no half-written file.
 
 use std::process::Command;
 
@@ -183,4 +184,49 @@ fn a_closed_pipe_does_not_panic() {
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_killed_recording_leaves_no_half_written_file() {
+    use rand::{Rng, SeedableRng};
+    let dir = tempfile::tempdir().unwrap();
+    let record = |out: &std::path::Path| {
+        let mut c = perceive();
+        c.args([
+            "record",
+            "--scenario",
+            "scenarios/mounoud_bower.toml",
+            "--object",
+            "3",
+            "--seconds",
+            "4",
+            "--camera-frames",
+            "4",
+            "-o",
+        ])
+        .arg(out);
+        c
+    };
+    let start = std::time::Instant::now();
+    let whole = dir.path().join("whole.mcap");
+    assert!(record(&whole).status().unwrap().success());
+    let took = start.elapsed();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+    let mut kills = 0;
+    for round in 0..5 {
+        let out = dir.path().join(format!("killed/{round}.mcap"));
+        let after = took.mul_f64(rng.random_range(0.05..0.95));
+        let ended = perceive::robustness::run_killed(&mut record(&out), after).unwrap();
+        kills += usize::from(ended.is_none());
+        if let Some(status) = ended {
+            assert!(status.success() && out.is_file(), "round {round}: {status}");
+        }
+        let (_, failures) = perceive::robustness::check_outputs(&dir.path().join("killed"));
+        assert!(
+            failures.is_empty(),
+            "round {round}: {}",
+            failures.join("\n")
+        );
+    }
+    assert!(kills >= 1, "no recording was killed (one takes {took:?})");
 }

@@ -39,6 +39,10 @@ fn every_malformed_urdf_names_the_problem() {
             Ok(_) => panic!("{name}: loaded without error"),
             Err(e) => e.to_string(),
         };
+        assert!(
+            err.contains(&format!("{name}.urdf")),
+            "{name}: {err:?} lacks the file"
+        );
         for fragment in *fragments {
             assert!(err.contains(fragment), "{name}: {err:?} lacks {fragment:?}");
         }

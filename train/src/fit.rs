@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use burn::module::Module;
 use burn::optim::grad_clipping::GradientClippingConfig;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::Tensor;
 use indicatif::{ProgressBar, ProgressStyle};
 use perceive::checkpoint::StoredTensor;
@@ -92,7 +92,11 @@ pub struct FitOutcome {
     pub resumed_from: Option<usize>,
 }
 
-/// Paths of the resume state inside a run directory.
+/// Paths of the resume state inside a run directory: `state.json` and the weights and optimiser
+/// state of the epoch it records (`model-E.safetensors`, `optimizer-E.bpk`, E = epochs done).
+/// Each is written under a temporary name and renamed; the state file is written last and the
+/// files of earlier epochs are removed after it, so a run killed at any moment leaves a state
+/// whose own epoch's files are whole.
 pub struct ResumeFiles {
     dir: PathBuf,
 }
@@ -107,11 +111,38 @@ impl ResumeFiles {
     fn state(&self) -> PathBuf {
         self.dir.join("state.json")
     }
-    fn model(&self) -> PathBuf {
-        self.dir.join("model.safetensors")
+    fn model(&self, epochs_done: usize) -> PathBuf {
+        self.dir.join(format!("model-{epochs_done}.safetensors"))
     }
-    fn optimizer(&self) -> PathBuf {
-        self.dir.join("optimizer.bpk")
+    fn optimizer(&self, epochs_done: usize) -> PathBuf {
+        self.dir.join(format!("optimizer-{epochs_done}.bpk"))
+    }
+    /// Writes the resume state after `state.epochs_done` epochs.
+    fn save<M: Module>(
+        &self,
+        state: &ResumeState,
+        model: &M,
+        optim: &ModuleOptimizer,
+    ) -> anyhow::Result<()> {
+        let done = state.epochs_done;
+        write_tensors(&self.model(done), &named_values(model))?;
+        let optimizer = self.optimizer(done);
+        let bytes = optim
+            .into_bytes()
+            .map_err(|e| anyhow::anyhow!("saving {}: {e:?}", optimizer.display()))?;
+        perceive::io::write_atomic(&optimizer, &bytes)?;
+        perceive::io::write_atomic(&self.state(), serde_json::to_string(state)?.as_bytes())?;
+        // Earlier epochs' files (and any a killed run left half-way) are no longer needed.
+        let keep = [self.model(done), self.optimizer(done), self.state()];
+        for entry in std::fs::read_dir(&self.dir)
+            .with_context(|| format!("reading {}", self.dir.display()))?
+            .filter_map(Result::ok)
+        {
+            if !keep.contains(&entry.path()) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+        Ok(())
     }
     /// Whether an interrupted run left state.
     pub fn exists(&self) -> bool {
@@ -183,27 +214,28 @@ pub fn fit<M: Module>(
             .with_context(|| format!("reading {}", files.state().display()))?;
         state = serde_json::from_str(&text)
             .with_context(|| format!("parsing {}", files.state().display()))?;
-        let saved = read_tensors(&files.model())?;
+        let saved = read_tensors(&files.model(state.epochs_done))?;
         // The saved weights must be this architecture's, tensor for tensor.
         for (name, t) in named_values(&model) {
             match saved.get(&name) {
                 Some(s) if s.shape == t.shape && s.values.iter().all(|v| v.is_finite()) => {}
                 Some(s) => anyhow::bail!(
                     "{}: tensor {name:?} has shape {:?} or non-finite values; the run's architecture needs {:?}",
-                    files.model().display(),
+                    files.model(state.epochs_done).display(),
                     s.shape,
                     t.shape
                 ),
                 None => anyhow::bail!(
                     "{}: tensor {name:?} is missing; was the run's configuration changed?",
-                    files.model().display()
+                    files.model(state.epochs_done).display()
                 ),
             }
         }
         model = rebuild(&saved);
+        let optimizer = files.optimizer(state.epochs_done);
         optim = optim
-            .load(files.optimizer())
-            .map_err(|e| anyhow::anyhow!("loading {}: {e:?}", files.optimizer().display()))?;
+            .load(&optimizer)
+            .map_err(|e| anyhow::anyhow!("loading {}: {e:?}", optimizer.display()))?;
         resumed_from = Some(state.epochs_done);
         log(&format!("resumed after epoch {}", state.epochs_done))?;
     }
@@ -281,15 +313,7 @@ pub fn fit<M: Module>(
         ))?;
         state.history.push(record);
         state.epochs_done = epoch + 1;
-        // Resume state: weights, optimiser, then the state file last (it marks completeness).
-        write_tensors(&files.model(), &named_values(&model))?;
-        let tmp = files.dir.join(".partial-optimizer.bpk");
-        optim
-            .save(&tmp)
-            .map_err(|e| anyhow::anyhow!("saving {}: {e:?}", tmp.display()))?;
-        std::fs::rename(&tmp, files.optimizer())
-            .with_context(|| format!("writing {}", files.optimizer().display()))?;
-        perceive::io::write_atomic(&files.state(), serde_json::to_string(&state)?.as_bytes())?;
+        files.save(&state, &model, &optim)?;
         if config.patience > 0 && state.wait >= config.patience {
             stop = Stop::EarlyStopped;
             break;

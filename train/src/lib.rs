@@ -12,6 +12,7 @@ pub mod device;
 pub mod emi;
 pub mod expert;
 pub mod fit;
+pub mod fuzzing;
 pub mod gating;
 pub mod network;
 pub mod oculomotor;

@@ -12,32 +12,10 @@ use perceive_train::fit::Session;
 
 #[path = "support/record.rs"]
 mod support;
-use support::{experts_of, record, repo};
+use support::{experts_of, record, repo, small_config_text};
 
 fn small_config() -> RunConfig {
-    let mut c: RunConfig = toml::from_str(
-        r#"
-[data]
-block_seconds = 3.0
-[network]
-branch = [6, 3]
-trunk = [32]
-[training]
-epochs = 4
-batch = 128
-patience = 0
-[physics]
-robot = "ROBOT"
-"#
-        .replace(
-            "ROBOT",
-            &repo("robots/pneumatic_arm.toml").display().to_string(),
-        )
-        .as_str(),
-    )
-    .unwrap();
-    c.training.seed = 5;
-    c
+    toml::from_str(&small_config_text(4)).unwrap()
 }
 
 #[test]
@@ -305,9 +283,10 @@ fn resume_state_is_checked() {
     other.network.trunk = vec![16];
     let e = run(&other, true, None).err().unwrap();
     assert!(e.contains("trunk.0"), "{e}");
-    std::fs::write(out.join("resume/model.safetensors"), b"damaged").unwrap();
+    // The state of epoch 1 names its own weights file.
+    std::fs::write(out.join("resume/model-1.safetensors"), b"damaged").unwrap();
     let e = run(&config, true, None).err().unwrap();
-    assert!(e.contains("resume/model.safetensors"), "{e}");
+    assert!(e.contains("resume/model-1.safetensors"), "{e}");
 }
 
 /// `perceive-train emi`: the fit through the differentiable EMI layer lowers its surrogate

@@ -12,6 +12,27 @@ pub fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
 }
 
+/// A small expert run configuration (TOML) of `epochs` epochs, seed 5, with the physics
+/// baseline of the pneumatic arm.
+pub fn small_config_text(epochs: usize) -> String {
+    format!(
+        r#"[data]
+block_seconds = 3.0
+[network]
+branch = [6, 3]
+trunk = [32]
+[training]
+epochs = {epochs}
+batch = 128
+patience = 0
+seed = 5
+[physics]
+robot = "{}"
+"#,
+        repo("robots/pneumatic_arm.toml").display()
+    )
+}
+
 /// Records `seconds` of the free-holding scenario with `object` into `path` (no camera).
 pub fn record(path: &Path, object: &str, seconds: f64, seed: u64) {
     let mut scenario = Scenario::load(&repo("scenarios/free_holding_120s.toml")).expect("scenario");

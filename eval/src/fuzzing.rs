@@ -1,0 +1,43 @@
+//! Fuzz harnesses of perceive-eval's readers (see [`perceive::robustness`]): experiment suites and
+//! checkpoints rebuilt as candle networks.
+
+use std::path::Path;
+
+use perceive::robustness::{with_file, Target};
+
+/// perceive-eval's targets.
+pub const TARGETS: &[Target] = &[
+    Target {
+        name: "suite",
+        run: suite,
+    },
+    Target {
+        name: "candle_checkpoint",
+        run: candle_checkpoint,
+    },
+];
+
+fn suite(data: &[u8]) {
+    with_file(data, ".toml", |p| {
+        let _ = crate::suite::Suite::load(p);
+    });
+}
+
+/// A checkpoint read, checked and rebuilt as the candle expert it declares, then run forward
+/// once on zero readings: an accepted checkpoint must give finite pressures.
+fn candle_checkpoint(data: &[u8]) {
+    let path = Path::new("fuzz.safetensors");
+    let Ok(file) = perceive::checkpoint::CheckpointFile::from_bytes(path, data) else {
+        return;
+    };
+    if let Ok(expert) = crate::CandleExpert::from_file(file, path) {
+        let window = vec![0.0; expert.input_len()];
+        let features = vec![0.0; expert.features()];
+        if let Ok(output) = expert.predict(&window, &features) {
+            assert!(
+                output.iter().all(|v| v.is_finite()),
+                "an accepted checkpoint predicts {output:?}"
+            );
+        }
+    }
+}

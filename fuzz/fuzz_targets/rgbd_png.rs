@@ -1,0 +1,3 @@
+//! libFuzzer target `rgbd_png` (the harness of the same name in perceive_fuzz::TARGETS).
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| perceive_fuzz::run("rgbd_png", data));
