@@ -6,6 +6,11 @@ use std::path::Path;
 
 use super::SaliencyError;
 
+/// Largest decoded image the readers accept (bytes): 64 MiB, 22 megapixels of RGB. A few
+/// kilobytes of JPEG can declare 65,000 × 675 pixels; the pixels and the model's planes (four
+/// bytes per channel) would otherwise take gigabytes and seconds.
+pub const MAX_DECODED_BYTES: u64 = 64 << 20;
+
 /// An 8-bit RGB image, rows top to bottom, pixels interleaved `r g b`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RgbImage {
@@ -80,16 +85,41 @@ impl RgbImage {
         })
     }
 
-    /// Reads a JPEG or PNG file (grey images become three equal channels).
+    /// Reads a JPEG or PNG file (grey images become three equal channels) of at most
+    /// [`MAX_DECODED_BYTES`] decoded.
     pub fn read(path: &Path) -> Result<Self, SaliencyError> {
         let bytes = std::fs::read(path).map_err(|source| SaliencyError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        let decoded = image::load_from_memory(&bytes).map_err(|e| SaliencyError::Format {
+        let format = |e: image::ImageError| SaliencyError::Format {
             path: path.to_path_buf(),
-            reason: format!("not a readable image: {e}"),
-        })?;
+            reason: format!(
+                "not a readable image (at most {} MiB decoded): {e}",
+                MAX_DECODED_BYTES >> 20
+            ),
+        };
+        let reader = || {
+            image::ImageReader::new(std::io::Cursor::new(&bytes))
+                .with_guessed_format()
+                .map_err(|e| format(e.into()))
+        };
+        // The header's size first: the RGB pixels are allocated before they are decoded.
+        let (w, h) = reader()?.into_dimensions().map_err(format)?;
+        if 3 * u64::from(w) * u64::from(h) > MAX_DECODED_BYTES {
+            return Err(SaliencyError::Format {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "the image declares {w}×{h} pixels, more than the {} MiB of RGB this reader decodes",
+                    MAX_DECODED_BYTES >> 20
+                ),
+            });
+        }
+        let mut reader = reader()?;
+        let mut limits = image::Limits::default();
+        limits.max_alloc = Some(MAX_DECODED_BYTES);
+        reader.limits(limits);
+        let decoded = reader.decode().map_err(format)?;
         let rgb = decoded.to_rgb8();
         let (w, h) = (rgb.width() as usize, rgb.height() as usize);
         Self::new(w, h, rgb.into_raw()).map_err(|e| SaliencyError::Format {

@@ -216,14 +216,22 @@ fn format_error(path: &Path, reason: &str) -> VisionError {
     }
 }
 
+/// Largest expansion of deflate (the PNG data's compression): 1032 output bytes per input byte.
+const DEFLATE_MAX_RATIO: u64 = 1032;
+
+/// Largest decoded PNG the readers accept (bytes): 1 GiB, a 16-bit depth image of 23170².
+const MAX_PNG_BYTES: u64 = 1 << 30;
+
 fn decode_png(
     path: &Path,
     transformations: png::Transformations,
 ) -> Result<(usize, usize, png::ColorType, Vec<u8>), VisionError> {
-    let file = File::open(path).map_err(|e| VisionError::Io {
+    let io = |e| VisionError::Io {
         path: path.to_path_buf(),
         source: e,
-    })?;
+    };
+    let file = File::open(path).map_err(io)?;
+    let file_len = file.metadata().map_err(io)?.len();
     let mut decoder = png::Decoder::new(BufReader::new(file));
     decoder.set_transformations(transformations);
     let mut reader = decoder
@@ -232,6 +240,20 @@ fn decode_png(
     let size = reader
         .output_buffer_size()
         .ok_or_else(|| format_error(path, "the PNG is too large"))?;
+    // The pixels are allocated before they are decoded, so the header's size is checked
+    // against what the file can hold: deflate expands at most 1032:1.
+    let most = file_len
+        .saturating_mul(DEFLATE_MAX_RATIO)
+        .min(MAX_PNG_BYTES);
+    if size as u64 > most {
+        let (width, height) = reader.info().size();
+        return Err(format_error(
+            path,
+            &format!(
+                "the header declares {width}×{height} pixels ({size} bytes), more than the {file_len}-byte file can hold (at most {most} bytes)"
+            ),
+        ));
+    }
     let mut bytes = vec![0; size];
     let info = reader
         .next_frame(&mut bytes)

@@ -15,7 +15,7 @@ use perceive::vision::image::ColorImage;
 use perceive::vision::pcd::PointCloud;
 
 /// The core's prefixes (suite_ and trainconfig_ are perceive-eval's and perceive-train's).
-const PREFIXES: [&str; 10] = [
+const PREFIXES: [&str; 11] = [
     "checkpoint",
     "pcd",
     "saccades",
@@ -26,6 +26,7 @@ const PREFIXES: [&str; 10] = [
     "urdf",
     "fixations",
     "intrinsics",
+    "stimulus",
 ];
 
 /// The error of reading `path` with the reader of `prefix`; `None` when it was accepted.
@@ -48,6 +49,7 @@ fn read(prefix: &str, path: &Path) -> Option<String> {
             &["1".to_string()],
         )),
         "intrinsics" => error(Intrinsics::load(path)),
+        "stimulus" => error(perceive::saliency::RgbImage::read(path)),
         other => panic!("{}: no reader for the prefix {other:?}", path.display()),
     }
 }
@@ -59,7 +61,7 @@ fn corpus_dir() -> PathBuf {
 #[test]
 fn every_corrupt_file_is_a_clear_error() {
     let (files, failures) = check_corrupt(&corpus_dir(), &PREFIXES, read);
-    assert!(files >= 35, "{files} files");
+    assert!(files >= 39, "{files} files");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

@@ -14,6 +14,7 @@ pub fn repo(rel: &str) -> PathBuf {
 
 /// A small expert run configuration (TOML) of `epochs` epochs, seed 5, with the physics
 /// baseline of the pneumatic arm.
+#[allow(dead_code)] // perceive-eval's tests share this file without it
 pub fn small_config_text(epochs: usize) -> String {
     format!(
         r#"[data]
