@@ -38,9 +38,16 @@ pub fn load_urdf_file(path: impl AsRef<Path>) -> Result<Model, DynamicsError> {
 
 /// Builds a model from URDF text.
 pub fn load_urdf_str(text: &str) -> Result<Model, DynamicsError> {
+    // The XML is checked by roxmltree first: urdf-rs's XML layer (RustyXML) panics on some
+    // malformed namespace declarations (found by fuzzing), and roxmltree's errors give the
+    // line and column.
+    let doc = roxmltree::Document::parse(text).map_err(|e| DynamicsError::Urdf {
+        source_name: "<string>".into(),
+        message: format!("not well-formed XML: {e}"),
+    })?;
     // urdf-rs refuses unknown joint types with a serde message that does not say which joint;
     // look for them first so the error can name the joint and its link.
-    if let Some(err) = find_unknown_joint_type(text) {
+    if let Some(err) = find_unknown_joint_type(&doc) {
         return Err(err);
     }
     let robot = urdf_rs::read_from_string(text).map_err(|e| DynamicsError::Urdf {
@@ -50,8 +57,7 @@ pub fn load_urdf_str(text: &str) -> Result<Model, DynamicsError> {
     build_model(&robot)
 }
 
-fn find_unknown_joint_type(text: &str) -> Option<DynamicsError> {
-    let doc = roxmltree::Document::parse(text).ok()?;
+fn find_unknown_joint_type(doc: &roxmltree::Document) -> Option<DynamicsError> {
     for node in doc.descendants().filter(|n| n.has_tag_name("joint")) {
         // Only direct children of <robot> are joints (transmissions also hold <joint> tags).
         if node.parent().map(|p| p.has_tag_name("robot")) != Some(true) {
