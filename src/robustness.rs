@@ -23,18 +23,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// One reader under attack.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 pub struct Target {
     /// Name of the target (its cargo-fuzz binary and its corpus folder `fuzz/corpus/NAME`).
     pub name: &'static str,
     /// Runs the reader on one input.
     pub run: fn(&[u8]),
-}
-
-impl std::fmt::Debug for Target {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Target").field("name", &self.name).finish()
-    }
 }
 
 /// The core crate's targets.
@@ -79,11 +73,6 @@ pub const TARGETS: &[Target] = &[
     },
 ];
 
-/// The target named `name` among `targets`.
-pub fn find(targets: &'static [Target], name: &str) -> Option<&'static Target> {
-    targets.iter().find(|t| t.name == name)
-}
-
 /// Runs `read` on a temporary file holding `data`, named with `extension`.
 pub fn with_file(data: &[u8], extension: &str, read: impl FnOnce(&Path)) {
     let Ok(mut file) = tempfile::Builder::new()
@@ -101,9 +90,7 @@ pub fn with_file(data: &[u8], extension: &str, read: impl FnOnce(&Path)) {
 
 fn urdf(data: &[u8]) {
     if let Ok(text) = std::str::from_utf8(data) {
-        if let Ok(model) = crate::dynamics::load_urdf_str(text) {
-            let _ = model.dof();
-        }
+        let _ = crate::dynamics::load_urdf_str(text);
     }
 }
 
