@@ -14,6 +14,7 @@ pub mod expert;
 pub mod fit;
 pub mod fuzzing;
 pub mod gating;
+pub mod kernels;
 pub mod network;
 pub mod oculomotor;
 pub mod report;

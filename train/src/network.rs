@@ -1,15 +1,17 @@
 //! The networks in burn: the per-joint-branch inverse-dynamics expert of seed Figure 5.6 /
 //! Table 5.2 and the vision gating network of Figure 5.7.
 //!
-//! The J branches (w → 10 → 5, tanh) are one batched matrix product over a `[J, B, w]` input
-//! against `[J, w, h]` weights, not J modules in a loop; their outputs, concatenated (5J, plus
-//! any visual features), feed the trunk 5J → 240 → 70 → J (tanh between, linear output).
+//! The J branches (w → 10 → 5, tanh) are one fused layer each over all branches (a `[J, w, B]`
+//! input against `[J, w, h]` weights; `crate::kernels`), not J modules in a loop; their
+//! outputs, concatenated (5J, plus any visual features), feed the trunk 5J → 240 → 70 → J
+//! (tanh between, linear output).
 //! Parameters are initialised from a seeded ChaCha stream (uniform ±1/√fan_in, PyTorch's
 //! `nn.Linear` range) with stable parameter ids, so a run is reproducible and an optimiser
 //! state saved for resuming matches the rebuilt model.
 
 use std::collections::BTreeMap;
 
+use crate::kernels;
 use burn::module::{Module, Param, ParamId};
 use burn::nn::Linear;
 use burn::tensor::{activation, Device, Tensor, TensorData};
@@ -17,29 +19,21 @@ use perceive::checkpoint::{ExpertArchitecture, GateOutput, GatingArchitecture, S
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// `tanh(x) = 1 − 2 / (e^{2x} + 1)` with x clamped above at 15 (tanh is 1 in f32 there; below,
-/// e^{2x} only underflows to 0, which gives −1 and a zero gradient). burn-flex evaluates `tanh`
-/// with libm's `tanhf` (through `expm1f`), which took 70 % of a training step in a profile;
-/// this form costs one `expf` per element, its backward reuses the forward's exponential
-/// (burn's sigmoid backward recomputes it), and one-sided clamping costs one mask, not two.
-pub fn tanh<const D: usize>(x: Tensor<D>) -> Tensor<D> {
-    let e = x.clamp_max(15.0).mul_scalar(2.0).exp();
-    e.add_scalar(1.0).recip().mul_scalar(-2.0).add_scalar(1.0)
-}
-
 /// `layers` in turn with tanh between them (not after the last): the trunk and the gate.
 fn linear_stack(layers: &[Linear], mut z: Tensor<2>) -> Tensor<2> {
     let last = layers.len().saturating_sub(1);
     for (k, layer) in layers.iter().enumerate() {
-        z = layer.forward(z);
-        if k < last {
-            z = tanh(z);
-        }
+        z = match (&layer.bias, k < last) {
+            (Some(bias), true) => kernels::bias_tanh(z.matmul(layer.weight.val()), bias.val()),
+            (None, true) => kernels::composed_tanh(layer.forward(z)),
+            (_, false) => layer.forward(z),
+        };
     }
     z
 }
 
-/// One layer of the J branches: `[J, B, d_in] → tanh([J, B, d_in] · [J, d_in, d_out] + b)`.
+/// One layer of the J branches, feature-major: `[J, d_in, B] → tanh(Wᵀ·x + b)` as
+/// `[J, d_out, B]` (the fused kernel of [`kernels::branch_tanh`] on the CPU).
 #[derive(Module, Debug)]
 pub struct BranchLayer {
     /// `[J, d_in, d_out]`.
@@ -51,8 +45,7 @@ pub struct BranchLayer {
 impl BranchLayer {
     /// Forward over all branches at once.
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        let b = self.bias.val().unsqueeze_dim::<3>(1);
-        tanh(x.matmul(self.weight.val()) + b)
+        kernels::branch_tanh(x, self.weight.val(), self.bias.val())
     }
 }
 
@@ -157,12 +150,13 @@ impl ExpertNet {
     /// architecture has them. Returns `[B, J]` normalised predictions.
     pub fn forward(&self, x: Tensor<3>, features: Option<Tensor<2>>) -> Tensor<2> {
         let [_, batch, _] = x.dims();
-        let mut h = x;
+        // The branches run feature-major ([J, d, B]) so their inner loops run over the batch.
+        let mut h = x.swap_dims(1, 2);
         for layer in &self.branch {
             h = layer.forward(h);
         }
-        let [joints, _, width] = h.dims();
-        let mut z = h.swap_dims(0, 1).reshape([batch, joints * width]);
+        let [joints, width, _] = h.dims();
+        let mut z = h.reshape([joints * width, batch]).swap_dims(0, 1);
         if let Some(f) = features {
             z = Tensor::cat(vec![z, f], 1);
         }
