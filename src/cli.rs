@@ -34,6 +34,8 @@ pub enum Command {
     /// Tune the PID gains by grid search on the tracking error (5.14), joint by joint, with
     /// rods 1-3 (seed 5.2.3).
     Tune(crate::commands::tune::TuneArgs),
+    /// Merge the parts of one joint of a sharded `tune`: the next stage, or the tuned arm.
+    TuneMerge(crate::commands::tune::TuneMergeArgs),
     /// Saliency for active cameras (seed ch. 2): EMI and baseline maps, scores on fixation
     /// datasets, and the salience of movies by camera speed and policy.
     Saliency(crate::commands::saliency::SaliencyArgs),

@@ -13,6 +13,7 @@ pub mod oculomotor;
 pub mod pneumatics;
 pub mod robustness;
 pub mod saliency;
+pub mod shard;
 pub mod sim;
 #[cfg(feature = "rerun")]
 pub mod viewer;

@@ -71,6 +71,14 @@ pub const TARGETS: &[Target] = &[
         name: "config",
         run: config,
     },
+    Target {
+        name: "sensitivity_part",
+        run: sensitivity_part,
+    },
+    Target {
+        name: "tune_part",
+        run: tune_part,
+    },
 ];
 
 /// Runs `read` on a temporary file holding `data`, named with `extension`.
@@ -100,6 +108,28 @@ fn mcap(data: &[u8]) {
     with_file(data, ".mcap", |p| {
         let _ = crate::dataset::reader::read_messages(p);
         let _ = crate::dataset::reader::read_objects(p);
+    });
+}
+
+/// A part of a sharded sensitivity sweep, read and merged on its own.
+fn sensitivity_part(data: &[u8]) {
+    use crate::affordance::sensitivity::{assemble, SensitivityPart, PART_FORMAT};
+    with_file(data, ".json", |p| {
+        if let Ok((shard, part)) = crate::shard::read_part::<SensitivityPart>(p, PART_FORMAT) {
+            let _ = assemble(&[("fuzz".into(), shard, part)]);
+        }
+    });
+}
+
+/// A part of a sharded gain search, read and merged on its own.
+fn tune_part(data: &[u8]) {
+    use crate::control::gain_search::{merge_parts, PART_FORMAT};
+    with_file(data, ".json", |p| {
+        if let Ok((shard, part)) =
+            crate::shard::read_part::<crate::control::TunePart>(p, PART_FORMAT)
+        {
+            let _ = merge_parts(&[("fuzz".into(), shard, part)]);
+        }
     });
 }
 

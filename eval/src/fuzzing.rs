@@ -1,5 +1,5 @@
-//! Fuzz harnesses of perceive-eval's readers (see [`perceive::robustness`]): experiment suites and
-//! checkpoints rebuilt as candle networks.
+//! Fuzz harnesses of perceive-eval's readers (see [`perceive::robustness`]): experiment suites,
+//! the parts of sharded suite runs and checkpoints rebuilt as candle networks.
 
 use std::path::Path;
 
@@ -15,7 +15,21 @@ pub const TARGETS: &[Target] = &[
         name: "candle_checkpoint",
         run: candle_checkpoint,
     },
+    Target {
+        name: "suite_part",
+        run: suite_part,
+    },
 ];
+
+/// A part of a sharded suite run, read and merged on its own.
+fn suite_part(data: &[u8]) {
+    with_file(data, ".json", |p| {
+        use crate::suite::{assemble, SuitePart, PART_FORMAT};
+        if let Ok((shard, part)) = perceive::shard::read_part::<SuitePart>(p, PART_FORMAT) {
+            let _ = assemble(&[("fuzz".into(), shard, part)]);
+        }
+    });
+}
 
 fn suite(data: &[u8]) {
     with_file(data, ".toml", |p| {

@@ -1,6 +1,8 @@
 //! `perceive-eval run --suite eval/suites/FILE.toml -o eval/reports/NAME`: runs the seed's
 //! Experiments 1-4 on the simulated arm (PID against DNN CT and VDNN, seeded trials in
-//! parallel) and writes the report.
+//! parallel) and writes the report. On a cluster, `run --shard K/N -o DIR` runs one shard's
+//! trials into `DIR/part-K-of-N.json` and `merge DIR -o eval/reports/NAME` writes the same
+//! report, byte for byte, as the whole run.
 
 use std::path::PathBuf;
 
@@ -10,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use perceive::sim::ArmConfig;
 use perceive_eval::report::{findings, write, SuiteReport};
-use perceive_eval::suite::{run_grasp, run_tracking, Suite};
+use perceive_eval::suite::{assemble, run_suite, Shard, Suite, SuitePart, PART_FORMAT};
 
 /// perceive-eval: learned controllers on the simulated arm (seed 5.3).
 #[derive(Debug, Parser)]
@@ -30,7 +32,20 @@ enum Command {
         /// Trials per controller, overriding the suite's (at least 2).
         #[arg(long)]
         trials: Option<usize>,
-        /// Output directory.
+        /// Run only shard K of N (K from 0) and write its part, `OUT/part-K-of-N.json`, for
+        /// `merge`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Output directory: the report, or with --shard the part.
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+    /// Merge the parts of a sharded run into its report.
+    Merge {
+        /// Part files, or directories whose `part-*.json` files are taken.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Output directory of the report.
         #[arg(short, long)]
         out: PathBuf,
     },
@@ -48,8 +63,24 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let Command::Run { suite, trials, out } = cli.command;
-    let mut s = Suite::load(&suite)?;
+    match cli.command {
+        Command::Run {
+            suite,
+            trials,
+            shard,
+            out,
+        } => run_suite_command(&suite, trials, shard.as_deref(), &out),
+        Command::Merge { parts, out } => merge(&parts, &out),
+    }
+}
+
+fn run_suite_command(
+    suite: &std::path::Path,
+    trials: Option<usize>,
+    shard: Option<&str>,
+    out: &std::path::Path,
+) -> Result<()> {
+    let mut s = Suite::load(suite)?;
     if let Some(n) = trials {
         anyhow::ensure!(n >= 2, "--trials {n}: at least 2 trials per controller");
         for g in &mut s.grasps {
@@ -59,6 +90,7 @@ fn run(cli: Cli) -> Result<()> {
             t.trials = n;
         }
     }
+    let shard = shard.map(Shard::parse).transpose()?;
     let config = ArmConfig::load(&s.arm).with_context(|| format!("arm {}", s.arm.display()))?;
     let bar = ProgressBar::new_spinner();
     bar.set_style(
@@ -67,18 +99,27 @@ fn run(cli: Cli) -> Result<()> {
     );
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let progress = |m: &str| bar.set_message(m.to_string());
-    let mut experiments = Vec::new();
-    if let Some(t) = &s.tracking {
-        experiments.push(run_tracking(&s, &config, t, &progress)?);
-    }
-    for g in &s.grasps {
-        experiments.push(run_grasp(&s, &config, g, &progress)?);
-    }
+    let part = run_suite(&s, &config, shard.unwrap_or(Shard::WHOLE), &progress)?;
     bar.finish_and_clear();
-    let report = SuiteReport {
-        suite: s.name.clone(),
-        experiments,
-    };
+    match shard {
+        Some(shard) => {
+            let path = perceive::shard::write_part(out, PART_FORMAT, shard, &part)?;
+            println!("shard {shard} of {:?} in {}", s.name, path.display());
+            Ok(())
+        }
+        None => report(&[(suite.display().to_string(), Shard::WHOLE, part)], out),
+    }
+}
+
+/// Reads the parts (files, or directories of `part-*.json`) and writes their report.
+fn merge(paths: &[PathBuf], out: &std::path::Path) -> Result<()> {
+    let parts = perceive::shard::read_parts::<SuitePart>(paths, PART_FORMAT)?;
+    report(&parts, out)
+}
+
+fn report(parts: &[(String, Shard, SuitePart)], out: &std::path::Path) -> Result<()> {
+    let (suite, experiments) = assemble(parts)?;
+    let report = SuiteReport { suite, experiments };
     for e in &report.experiments {
         println!("{} ({}):", e.name, e.table);
         for c in &e.controllers {
@@ -99,7 +140,7 @@ fn run(cli: Cli) -> Result<()> {
             );
         }
     }
-    write(&out, &report)?;
+    write(out, &report)?;
     println!("report in {}", out.join("report.md").display());
     Ok(())
 }

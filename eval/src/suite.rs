@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use perceive::control::{InverseModel, PidOnly};
+pub use perceive::shard::Shard;
 use perceive::sim::scenario::{run_scenario_with, Trace};
 use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod, Scenario, SimError};
 use perceive::vision::capture::{measure_holding, CaptureSettings};
@@ -55,7 +56,7 @@ fn default_frames() -> usize {
 }
 
 /// The seed's mean and standard deviation for one controller.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 pub struct SeedFigure {
     /// Mean.
     pub mean: f64,
@@ -144,7 +145,7 @@ fn default_delay() -> usize {
 }
 
 /// Which controller a trial ran.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
     /// The cascaded PID alone (5.6)-(5.8).
@@ -167,7 +168,7 @@ impl ControllerKind {
 }
 
 /// One trial.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Trial {
     /// Controller.
     pub controller: ControllerKind,
@@ -183,12 +184,20 @@ pub struct Trial {
     pub fallbacks: usize,
     /// The measured joint's readings from 1 s before to 2 s after the grasp (V), one per period.
     pub around_grasp: Vec<f64>,
-    /// Per joint, the mean squared tracking error (V²) after the first second, no delay.
+    /// Per joint, the mean squared tracking error (V²) after the first second, no delay
+    /// (NaN, written as null, where a trace has none).
+    #[serde(deserialize_with = "null_as_nan")]
     pub joint_errors: Vec<f64>,
     /// The true joint angles from 1 s before to 2 s after the grasp (not written to
     /// `results.json`; the report draws the arm from them).
     #[serde(skip)]
     pub window: TrialWindow,
+}
+
+/// Reads numbers written by serde_json, which writes NaN as null.
+fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let values: Vec<Option<f64>> = Deserialize::deserialize(d)?;
+    Ok(values.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
 /// A trial's states around the grasp, one row per control period.
@@ -228,7 +237,7 @@ impl TrialWindow {
 
 /// Keyframes of a representative trial, for the report's image strip: the arm, the rod and the
 /// measured joint's link (the elbow) over the window, in world coordinates (m).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct ArmStrip {
     /// Which trial: controller and seed.
     pub trial: String,
@@ -470,85 +479,160 @@ type MakeController<'a> = dyn Fn() -> SuiteResult<Box<dyn InverseModel>> + Sync 
 /// A trial's dependent measure from its trace, and the delay where (5.14) has one.
 type MeasureFn<'a> = dyn Fn(&Trace) -> Option<(f64, Option<usize>)> + Sync + 'a;
 
-/// What every trial of an experiment shares.
-struct TrialPlan<'a> {
-    config: &'a ArmConfig,
-    scenario: &'a Scenario,
-    object: &'a Rod,
-    trials: usize,
-    seed: u64,
+/// The `format` of a suite's part files ([`perceive::shard`]). A suite's trials are numbered
+/// in the order they are listed (the tracking experiment, then the grasp experiments; in each,
+/// PID's trials, then the learned controller's, by trial number) and each shard runs its
+/// share; every trial keeps its own seed, so the shards together run exactly the trials of one
+/// whole run.
+pub const PART_FORMAT: &str = "perceive-eval suite part 1";
+
+/// What an experiment is, apart from its trials: every shard computes the same.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExperimentMeta {
+    /// Name.
+    pub name: String,
+    /// The seed's table.
+    pub table: String,
+    /// The rod.
+    pub object: String,
+    /// The rod's measured features (length, radius in m) the learned controller was given.
+    pub features: Vec<f64>,
+    /// What the measure is.
+    pub measure: String,
+    /// The target (V) for grasp experiments.
+    pub target_volts: Option<f64>,
+    /// The gate's weights over its experts for these features (VDNN).
+    pub gate_weights: Option<Vec<f64>>,
+    /// Joint names, in the order of each trial's `joint_errors`.
+    pub joints: Vec<String>,
+    /// The controllers (PID, then the learned one) with the seed's figures.
+    pub controllers: Vec<(ControllerKind, Option<SeedFigure>)>,
+    /// Trials per controller.
+    pub trials: usize,
+    /// The seed of trial 0 (trial k uses seed + k).
+    pub seed: u64,
+}
+
+/// The trials of one experiment that one shard ran.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ExperimentPart {
+    /// The experiment.
+    pub meta: ExperimentMeta,
+    /// Per controller (in the order of `meta.controllers`), this shard's trials.
+    pub trials: Vec<Vec<Trial>>,
+    /// The report's keyframes of the learned controller's first trial, from the shard that
+    /// ran it.
+    pub strip: Option<ArmStrip>,
+}
+
+/// What one shard of a suite found (the whole suite for [`Shard::WHOLE`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuitePart {
+    /// Suite name.
+    pub suite: String,
+    /// The experiments in the order run.
+    pub experiments: Vec<ExperimentPart>,
+}
+
+/// An experiment ready to run.
+struct Prepared<'a> {
+    meta: ExperimentMeta,
+    scenario: Scenario,
+    object: Rod,
     /// The joint whose readings around the grasp are kept.
     joint: usize,
-    measure: &'a MeasureFn<'a>,
+    /// The joint whose link the keyframes trace.
+    traced_joint: String,
+    measure: Box<MeasureFn<'a>>,
+    makers: Vec<Box<MakeController<'a>>>,
 }
 
-fn run_trials(
-    plan: &TrialPlan,
+/// Runs `prepared`'s trials that `shard` takes, numbering them from `*unit` on.
+fn run_prepared(
+    config: &ArmConfig,
+    prepared: Prepared,
+    shard: Shard,
+    unit: &mut usize,
+    progress: &(dyn Fn(&str) + Sync),
+) -> SuiteResult<ExperimentPart> {
+    let (trials, seed) = (prepared.meta.trials, prepared.meta.seed);
+    let mut per_controller = Vec::new();
+    for ((kind, _), make) in prepared.meta.controllers.iter().zip(&prepared.makers) {
+        let ks: Vec<usize> = (0..trials).filter(|k| shard.takes(*unit + k)).collect();
+        *unit += trials;
+        progress(&format!(
+            "{}: {} of {trials} trials of {}{}",
+            prepared.meta.name,
+            ks.len(),
+            kind.label(),
+            if shard == Shard::WHOLE {
+                String::new()
+            } else {
+                format!(" (shard {shard})")
+            }
+        ));
+        let run: Vec<Trial> = ks
+            .into_par_iter()
+            .map(|k| run_trial(config, &prepared, *kind, make.as_ref(), seed + k as u64))
+            .collect::<SuiteResult<_>>()?;
+        per_controller.push(run);
+    }
+    // The learned controller's (the last one's) first trial, where this shard ran it.
+    let strip = match per_controller.last().and_then(|t| t.first()) {
+        Some(first) if first.seed == seed => {
+            arm_strip(config, first, &prepared.object, &prepared.traced_joint)?
+        }
+        _ => None,
+    };
+    Ok(ExperimentPart {
+        meta: prepared.meta,
+        trials: per_controller,
+        strip,
+    })
+}
+
+fn run_trial(
+    config: &ArmConfig,
+    prepared: &Prepared,
     kind: ControllerKind,
     make: &MakeController,
-) -> SuiteResult<Vec<Trial>> {
-    let TrialPlan {
-        config,
-        scenario,
-        object,
-        trials,
-        seed,
-        joint,
-        measure,
-    } = *plan;
-    (0..trials)
-        .into_par_iter()
-        .map(|k| {
-            let trial_seed = seed + k as u64;
-            let mut arm = PneumaticArm::new(config.clone(), trial_seed)?;
-            let mut controller = make()?;
-            let trace = run_scenario_with(
-                &mut arm,
-                scenario,
-                Some(object.clone()),
-                trial_seed,
-                controller.as_mut(),
-                |_| {},
-                |_| Ok::<(), SimError>(()),
-            )?;
-            let (value, delay) = measure(&trace).ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{} trial with seed {trial_seed}: no measure (was the rod grasped?)",
-                    kind.label()
-                )
-            })?;
-            Ok(Trial {
-                controller: kind,
-                seed: trial_seed,
-                measure: value,
-                delay,
-                grasp_secs: trace.grasp_time_secs,
-                fallbacks: trace.feed_forward_fallbacks,
-                around_grasp: around_grasp(&trace, joint),
-                window: TrialWindow::of(&trace),
-                joint_errors: (0..trace.joints.len())
-                    .map(|j| {
-                        trace
-                            .tracking_error_of(&[j], 100, 0.0, 0)
-                            .map_or(f64::NAN, |(e, _)| e)
-                    })
-                    .collect(),
+    trial_seed: u64,
+) -> SuiteResult<Trial> {
+    let mut arm = PneumaticArm::new(config.clone(), trial_seed)?;
+    let mut controller = make()?;
+    let trace = run_scenario_with(
+        &mut arm,
+        &prepared.scenario,
+        Some(prepared.object.clone()),
+        trial_seed,
+        controller.as_mut(),
+        |_| {},
+        |_| Ok::<(), SimError>(()),
+    )?;
+    let (value, delay) = (prepared.measure)(&trace).ok_or_else(|| {
+        anyhow::anyhow!(
+            "{} trial with seed {trial_seed}: no measure (was the rod grasped?)",
+            kind.label()
+        )
+    })?;
+    Ok(Trial {
+        controller: kind,
+        seed: trial_seed,
+        measure: value,
+        delay,
+        grasp_secs: trace.grasp_time_secs,
+        fallbacks: trace.feed_forward_fallbacks,
+        around_grasp: around_grasp(&trace, prepared.joint),
+        window: TrialWindow::of(&trace),
+        joint_errors: (0..trace.joints.len())
+            .map(|j| {
+                trace
+                    .tracking_error_of(&[j], 100, 0.0, 0)
+                    .map_or(f64::NAN, |(e, _)| e)
             })
-        })
-        .collect()
-}
-
-/// The strip of the learned controller's (the last one's) first trial.
-fn representative_strip(
-    config: &ArmConfig,
-    controllers: &[ControllerResult],
-    object: &Rod,
-    traced_joint: &str,
-) -> SuiteResult<Option<ArmStrip>> {
-    match controllers.last().and_then(|c| c.trials.first()) {
-        Some(trial) => arm_strip(config, trial, object, traced_joint),
-        None => Ok(None),
-    }
+            .collect(),
+    })
 }
 
 fn summarise(
@@ -577,13 +661,13 @@ fn learned_vs_pid(controllers: &[ControllerResult]) -> Option<TTest> {
     welch(&learned, &pid)
 }
 
-/// Runs one grasp experiment: PID and VDNN on `g.object`, `g.trials` each.
-pub fn run_grasp(
-    suite: &Suite,
+/// Prepares one grasp experiment: PID and VDNN on `g.object`, `g.trials` each.
+fn prepare_grasp<'a>(
+    suite: &'a Suite,
     config: &ArmConfig,
     g: &GraspExperiment,
     progress: &(dyn Fn(&str) + Sync),
-) -> SuiteResult<ExperimentResult> {
+) -> SuiteResult<Prepared<'a>> {
     let scenario = Scenario::load(&g.scenario)?;
     let object = rod(&g.object).ok_or_else(|| anyhow::anyhow!("unknown rod {:?}", g.object))?;
     let features = match &g.features_from {
@@ -601,7 +685,8 @@ pub fn run_grasp(
     let window = g.window_secs;
     let measure = move |trace: &Trace| trace.delta_after_grasp(joint, window).map(|d| (d, None));
     let pid = || -> SuiteResult<Box<dyn InverseModel>> { Ok(Box::new(PidOnly)) };
-    let vdnn = || -> SuiteResult<Box<dyn InverseModel>> {
+    let vdnn_features = features.clone();
+    let vdnn = move || -> SuiteResult<Box<dyn InverseModel>> {
         let gating = CandleGating::load(&suite.gating)?;
         let empty = match &suite.empty_hand_expert {
             Some(p) => Some(CandleExpert::load(p)?),
@@ -609,7 +694,7 @@ pub fn run_grasp(
         };
         Ok(Box::new(VisualComputedTorque::new(
             gating,
-            features.clone(),
+            vdnn_features.clone(),
             empty,
             suite.before_grasp,
         )?))
@@ -618,55 +703,41 @@ pub fn run_grasp(
         let gating = CandleGating::load(&suite.gating)?;
         VisualComputedTorque::new(gating, features.clone(), None, BeforeGrasp::Pid)?.weights()?
     };
-    let mut controllers = Vec::new();
-    for (kind, make, seed_figure) in [
-        (ControllerKind::Pid, &pid as &MakeController, g.seed_pid),
-        (ControllerKind::Vdnn, &vdnn as &MakeController, g.seed_vdnn),
-    ] {
-        progress(&format!(
-            "{}: {} trials of {}",
-            g.name,
-            g.trials,
-            kind.label()
-        ));
-        let plan = TrialPlan {
-            config,
-            scenario: &scenario,
-            object: &object,
+    Ok(Prepared {
+        meta: ExperimentMeta {
+            name: g.name.clone(),
+            table: g.table.clone(),
+            object: g.object.clone(),
+            features,
+            measure: format!(
+                "δ (5.15): {} reading farthest from the target over {window} s after the grasp (V)",
+                g.joint
+            ),
+            target_volts: Some(g.target_volts),
+            gate_weights: Some(weights),
+            joints: names,
+            controllers: vec![
+                (ControllerKind::Pid, g.seed_pid),
+                (ControllerKind::Vdnn, g.seed_vdnn),
+            ],
             trials: g.trials,
             seed: suite.seed,
-            joint,
-            measure: &measure,
-        };
-        let trials = run_trials(&plan, kind, make)?;
-        controllers.push(summarise(kind, trials, seed_figure, Some(g.target_volts)));
-    }
-    let strip = representative_strip(config, &controllers, &object, &g.joint)?;
-    Ok(ExperimentResult {
-        name: g.name.clone(),
-        table: g.table.clone(),
-        object: g.object.clone(),
-        features,
-        measure: format!(
-            "δ (5.15): {} reading farthest from the target over {window} s after the grasp (V)",
-            g.joint
-        ),
-        target_volts: Some(g.target_volts),
-        learned_vs_pid: learned_vs_pid(&controllers),
-        controllers,
-        gate_weights: Some(weights),
-        joints: names,
-        strip,
+        },
+        scenario,
+        object,
+        joint,
+        traced_joint: g.joint.clone(),
+        measure: Box::new(measure),
+        makers: vec![Box::new(pid), Box::new(vdnn)],
     })
 }
 
-/// Runs the tracking experiment: PID and DNN CT with the rod's own expert.
-pub fn run_tracking(
+/// Prepares the tracking experiment: PID and DNN CT with the rod's own expert.
+fn prepare_tracking<'a>(
     suite: &Suite,
     config: &ArmConfig,
-    t: &TrackingExperiment,
-    progress: &(dyn Fn(&str) + Sync),
-) -> SuiteResult<ExperimentResult> {
+    t: &'a TrackingExperiment,
+) -> SuiteResult<Prepared<'a>> {
     let scenario = Scenario::load(&t.scenario)?;
     let object = rod(&t.object).ok_or_else(|| anyhow::anyhow!("unknown rod {:?}", t.object))?;
     let skip = (t.skip_secs / 0.01).round() as usize;
@@ -688,41 +759,147 @@ pub fn run_tracking(
             &t.expert,
         )?)?))
     };
-    let mut controllers = Vec::new();
-    for (kind, make, seed_figure) in [
-        (ControllerKind::Pid, &pid as &MakeController, t.seed_pid),
-        (ControllerKind::DnnCt, &dnn as &MakeController, t.seed_dnn),
-    ] {
-        progress(&format!(
-            "{}: {} trials of {}",
-            t.name,
-            t.trials,
-            kind.label()
-        ));
-        let plan = TrialPlan {
-            config,
-            scenario: &scenario,
-            object: &object,
+    Ok(Prepared {
+        meta: ExperimentMeta {
+            name: t.name.clone(),
+            table: t.table.clone(),
+            object: t.object.clone(),
+            features: Vec::new(),
+            measure: format!("ρ (5.14): mean squared tracking error over the arm's joints, the hand left out (V²), plus {alpha} per period of delay"),
+            target_volts: None,
+            gate_weights: None,
+            joints: names,
+            controllers: vec![
+                (ControllerKind::Pid, t.seed_pid),
+                (ControllerKind::DnnCt, t.seed_dnn),
+            ],
             trials: t.trials,
             seed: suite.seed,
-            joint: elbow,
-            measure: &measure,
-        };
-        let trials = run_trials(&plan, kind, make)?;
-        controllers.push(summarise(kind, trials, seed_figure, None));
-    }
-    let strip = representative_strip(config, &controllers, &object, "elbow_flexion")?;
-    Ok(ExperimentResult {
-        name: t.name.clone(),
-        table: t.table.clone(),
-        object: t.object.clone(),
-        features: Vec::new(),
-        measure: format!("ρ (5.14): mean squared tracking error over the arm's joints, the hand left out (V²), plus {alpha} per period of delay"),
-        target_volts: None,
-        learned_vs_pid: learned_vs_pid(&controllers),
-        controllers,
-        gate_weights: None,
-        joints: names,
-        strip,
+        },
+        scenario,
+        object,
+        joint: elbow,
+        traced_joint: "elbow_flexion".into(),
+        measure: Box::new(measure),
+        makers: vec![Box::new(pid), Box::new(dnn)],
     })
+}
+
+/// Runs the trials of `suite` that `shard` takes (all of them for [`Shard::WHOLE`]): the
+/// tracking experiment, then the grasp experiments.
+pub fn run_suite(
+    suite: &Suite,
+    config: &ArmConfig,
+    shard: Shard,
+    progress: &(dyn Fn(&str) + Sync),
+) -> SuiteResult<SuitePart> {
+    let mut unit = 0;
+    let mut experiments = Vec::new();
+    if let Some(t) = &suite.tracking {
+        let prepared = prepare_tracking(suite, config, t)?;
+        experiments.push(run_prepared(config, prepared, shard, &mut unit, progress)?);
+    }
+    for g in &suite.grasps {
+        let prepared = prepare_grasp(suite, config, g, progress)?;
+        experiments.push(run_prepared(config, prepared, shard, &mut unit, progress)?);
+    }
+    Ok(SuitePart {
+        suite: suite.name.clone(),
+        experiments,
+    })
+}
+
+/// Runs one grasp experiment of `suite`, all its trials, on its own.
+pub fn run_grasp(
+    suite: &Suite,
+    config: &ArmConfig,
+    g: &GraspExperiment,
+    progress: &(dyn Fn(&str) + Sync),
+) -> SuiteResult<ExperimentResult> {
+    let prepared = prepare_grasp(suite, config, g, progress)?;
+    let experiment = run_prepared(config, prepared, Shard::WHOLE, &mut 0, progress)?;
+    let part = SuitePart {
+        suite: suite.name.clone(),
+        experiments: vec![experiment],
+    };
+    let (_, mut results) = assemble(&[(g.name.clone(), Shard::WHOLE, part)])?;
+    results
+        .pop()
+        .ok_or_else(|| anyhow::anyhow!("{}: no result", g.name))
+}
+
+/// The experiments' results from the parts of every shard of one suite run (one part for a
+/// whole run), each with the name it was read from: trials in seed order, summaries and tests
+/// over all of them. The same trials give the same results, however they were sharded. Parts
+/// from different suites, shard counts or settings, a missing or repeated shard, and a trial
+/// missing or run twice are errors naming the part.
+pub fn assemble(
+    parts: &[(String, Shard, SuitePart)],
+) -> SuiteResult<(String, Vec<ExperimentResult>)> {
+    perceive::shard::check_complete(parts.iter().map(|(name, shard, _)| (name.as_str(), *shard)))?;
+    let Some((first_name, _, first)) = parts.first() else {
+        anyhow::bail!("no parts to merge");
+    };
+    for (name, _, part) in parts {
+        let same = part.suite == first.suite
+            && part.experiments.len() == first.experiments.len()
+            && part
+                .experiments
+                .iter()
+                .zip(&first.experiments)
+                .all(|(a, b)| {
+                    a.meta == b.meta
+                        && a.trials.len() == a.meta.controllers.len()
+                        && a.trials.iter().flatten().all(|t| t.measure.is_finite())
+                });
+        anyhow::ensure!(
+            same,
+            "{name}: its experiments differ from {first_name}'s (another suite file, --trials or \
+             checkpoints?)"
+        );
+    }
+    let mut results = Vec::new();
+    for (e, exp) in first.experiments.iter().enumerate() {
+        let meta = &exp.meta;
+        let mut controllers = Vec::new();
+        for (c, (kind, seed_figure)) in meta.controllers.iter().enumerate() {
+            let mut trials: Vec<Trial> = parts
+                .iter()
+                .flat_map(|(_, _, p)| p.experiments[e].trials[c].iter().cloned())
+                .collect();
+            trials.sort_by_key(|t| t.seed);
+            let seeds_whole = trials
+                .iter()
+                .map(|t| t.seed)
+                .eq(meta.seed..meta.seed + meta.trials as u64)
+                && trials.iter().all(|t| t.controller == *kind);
+            anyhow::ensure!(
+                seeds_whole,
+                "{}: {} has {} trials in the parts where the suite runs {} (a part run with \
+                 other settings?)",
+                meta.name,
+                kind.label(),
+                trials.len(),
+                meta.trials
+            );
+            controllers.push(summarise(*kind, trials, *seed_figure, meta.target_volts));
+        }
+        let strip = parts
+            .iter()
+            .find_map(|(_, _, p)| p.experiments[e].strip.clone());
+        results.push(ExperimentResult {
+            name: meta.name.clone(),
+            table: meta.table.clone(),
+            object: meta.object.clone(),
+            features: meta.features.clone(),
+            measure: meta.measure.clone(),
+            target_volts: meta.target_volts,
+            learned_vs_pid: learned_vs_pid(&controllers),
+            controllers,
+            gate_weights: meta.gate_weights.clone(),
+            joints: meta.joints.clone(),
+            strip,
+        });
+    }
+    Ok((first.suite.clone(), results))
 }

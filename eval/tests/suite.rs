@@ -267,3 +267,308 @@ fn a_killed_suite_run_leaves_only_whole_files() {
     let results = |d: &Path| std::fs::read(d.join("results.json")).expect("results");
     assert!(results(&whole) == results(&killed));
 }
+
+/// Every file under `dir` (relative path → bytes).
+fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for entry in std::fs::read_dir(dir).expect("dir") {
+        let path = entry.expect("entry").path();
+        let name = path
+            .file_name()
+            .expect("name")
+            .to_string_lossy()
+            .to_string();
+        out.insert(name, std::fs::read(&path).expect("file"));
+    }
+    out
+}
+
+#[test]
+fn a_suite_run_as_three_shards_merges_into_the_whole_runs_report() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    stand_in_checkpoints(dir.path());
+    // Two experiments, so the shards' trials cross from one to the next.
+    let decoy = suite_text(dir.path(), 3)
+        .split("[[grasp]]")
+        .nth(1)
+        .expect("grasp")
+        .replace("Experiment 2: anticipatory forces", "Experiment 4: decoy")
+        .replace("object = \"3\"", "object = \"decoy\"");
+    let text = format!("{}[[grasp]]{decoy}", suite_text(dir.path(), 3));
+    let suite = dir.path().join("suite.toml");
+    std::fs::write(&suite, text).expect("suite");
+    let suite_arg = suite.display().to_string();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let ok = |out: std::process::Output| {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out
+    };
+    ok(run(&["run", "--suite", &suite_arg, "-o", &path("whole")]));
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        let out = ok(run(&[
+            "run",
+            "--suite",
+            &suite_arg,
+            "--shard",
+            &shard,
+            "-o",
+            &path("parts"),
+        ]));
+        assert!(String::from_utf8_lossy(&out.stdout).contains(&format!("part-{k}-of-3.json")));
+    }
+    // 2 experiments × 2 controllers × 3 trials = 12 trials, four per shard.
+    for k in 0..3 {
+        let part: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(dir.path().join(format!("parts/part-{k}-of-3.json"))).expect("part"),
+        )
+        .expect("json");
+        let trials: usize = part["part"]["experiments"]
+            .as_array()
+            .expect("experiments")
+            .iter()
+            .flat_map(|e| e["trials"].as_array().expect("trials").iter())
+            .map(|c| c.as_array().expect("trials").len())
+            .sum();
+        assert_eq!(trials, 4, "shard {k}");
+    }
+    ok(run(&["merge", &path("parts"), "-o", &path("merged")]));
+    let (whole, merged) = (
+        tree(&dir.path().join("whole")),
+        tree(&dir.path().join("merged")),
+    );
+    assert_eq!(
+        whole.keys().collect::<Vec<_>>(),
+        merged.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &whole {
+        assert!(
+            merged[name] == *bytes,
+            "{name} differs between the whole and the merged run"
+        );
+    }
+
+    // What merge refuses, naming the problem.
+    let refused = |args: &[&str], expected: &str| {
+        let out = run(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(expected), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    };
+    let part = |k: usize| path(&format!("parts/part-{k}-of-3.json"));
+    refused(
+        &["merge", &part(0), &part(1), "-o", &path("m1")],
+        "shard 2/3 is missing",
+    );
+    refused(
+        &["merge", &part(0), &path("parts"), "-o", &path("m2")],
+        "are both shard 0/3",
+    );
+    ok(run(&[
+        "run",
+        "--suite",
+        &suite_arg,
+        "--trials",
+        "2",
+        "--shard",
+        "1/3",
+        "-o",
+        &path("other"),
+    ]));
+    refused(
+        &[
+            "merge",
+            &part(0),
+            &path("other/part-1-of-3.json"),
+            &part(2),
+            "-o",
+            &path("m3"),
+        ],
+        "differ",
+    );
+    std::fs::write(
+        dir.path().join("torn.json"),
+        b"{\"format\": \"perceive-eval suite",
+    )
+    .expect("torn");
+    refused(
+        &["merge", &path("torn.json"), "-o", &path("m4")],
+        "torn.json",
+    );
+    refused(
+        &["merge", &path("whole"), "-o", &path("m5")],
+        "no part-*.json",
+    );
+    for bad in ["3/3", "1", "a/2", "0/0"] {
+        refused(
+            &[
+                "run",
+                "--suite",
+                &suite_arg,
+                "--shard",
+                bad,
+                "-o",
+                &path("m6"),
+            ],
+            "expected K/N",
+        );
+    }
+    assert!(!dir.path().join("m1").exists() && !dir.path().join("m6").exists());
+}
+
+/// The fenced code block of `docs/cluster.md` whose first line is `# NAME…`.
+fn cluster_example(name: &str) -> String {
+    let doc = std::fs::read_to_string(repo("docs/cluster.md")).expect("docs/cluster.md");
+    let blocks: Vec<&str> = doc.split("```").skip(1).step_by(2).collect();
+    let block = blocks
+        .iter()
+        .find_map(|b| {
+            let body = b.split_once('\n')?.1;
+            let lines: Vec<&str> = body.lines().collect();
+            let first = lines.iter().find(|l| !l.starts_with("#!"))?;
+            first.starts_with(&format!("# {name}")).then_some(body)
+        })
+        .unwrap_or_else(|| panic!("docs/cluster.md has no example {name}"));
+    block.to_string()
+}
+
+/// Runs `script` with `shell` (as the job runner would) in the repository, with the binaries
+/// on PATH and `env` set.
+fn run_example(shell: &str, script: &str, env: &[(&str, String)]) {
+    let bin = Path::new(env!("CARGO_BIN_EXE_perceive-eval"))
+        .parent()
+        .expect("bin dir")
+        .to_path_buf();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let out = std::process::Command::new(shell)
+        .arg("-c")
+        .arg(script)
+        .current_dir(repo(""))
+        .env("PATH", path)
+        .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
+        .output()
+        .expect("bash");
+    assert!(
+        out.status.success(),
+        "{script}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn the_cluster_examples_run_shards_and_merge_into_the_whole_runs_report() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    stand_in_checkpoints(dir.path());
+    let suite = dir.path().join("suite.toml");
+    std::fs::write(&suite, suite_text(dir.path(), 3)).expect("suite");
+    let at = |name: &str| dir.path().join(name).display().to_string();
+    let whole = run(&["run", "--suite", &at("suite.toml"), "-o", &at("whole")]);
+    assert!(
+        whole.status.success(),
+        "{}",
+        String::from_utf8_lossy(&whole.stderr)
+    );
+    let same_as_whole = |report: &str| {
+        let (a, b) = (
+            tree(&dir.path().join("whole")),
+            tree(&dir.path().join(report)),
+        );
+        assert!(a == b, "{report} differs from the whole run's report");
+    };
+
+    // Slurm: the array's size from its #SBATCH line, each task with its id and the count.
+    let shards = cluster_example("suite-shards.sbatch");
+    let array = shards
+        .lines()
+        .find_map(|l| l.strip_prefix("#SBATCH --array="))
+        .expect("an #SBATCH --array line");
+    let (first, last) = array.split_once('-').expect("a range");
+    assert_eq!(first, "0", "Slurm task ids must count from 0 as shards do");
+    let tasks: usize = last.parse::<usize>().expect("a number") + 1;
+    for task in 0..tasks {
+        run_example(
+            "bash",
+            &shards,
+            &[
+                ("SLURM_ARRAY_TASK_ID", task.to_string()),
+                ("SLURM_ARRAY_TASK_COUNT", tasks.to_string()),
+                ("SUITE", at("suite.toml")),
+                ("PARTS", at("slurm_parts")),
+            ],
+        );
+    }
+    run_example(
+        "bash",
+        &cluster_example("suite-merge.sbatch"),
+        &[("PARTS", at("slurm_parts")), ("REPORT", at("slurm_report"))],
+    );
+    same_as_whole("slurm_report");
+    let doc = std::fs::read_to_string(repo("docs/cluster.md")).expect("doc");
+    assert!(doc.contains("sbatch --dependency=afterok:\"$array\" suite-merge.sbatch"));
+
+    // Kubernetes: an indexed Job's pods with JOB_COMPLETION_INDEX, then the merge Job.
+    let job = |name: &str| -> serde_yaml::Value {
+        serde_yaml::from_str(&cluster_example(name)).expect("YAML")
+    };
+    let container = |v: &serde_yaml::Value| v["spec"]["template"]["spec"]["containers"][0].clone();
+    let env_of = |c: &serde_yaml::Value, overrides: &[(&str, String)]| -> Vec<(String, String)> {
+        let mut env: Vec<(String, String)> = c["env"]
+            .as_sequence()
+            .expect("env")
+            .iter()
+            .map(|e| {
+                let name = e["name"].as_str().expect("name").to_string();
+                let value = overrides.iter().find(|(k, _)| *k == name).map_or_else(
+                    || e["value"].as_str().expect("value").to_string(),
+                    |(_, v)| v.clone(),
+                );
+                (name, value)
+            })
+            .collect();
+        env.sort();
+        env
+    };
+    let script_of = |c: &serde_yaml::Value| {
+        assert_eq!(
+            c["command"].as_sequence().map(|s| s.len()),
+            Some(2),
+            "command is a shell and -c"
+        );
+        c["args"][0].as_str().expect("the script").to_string()
+    };
+    let shards = job("suite-shards.yaml");
+    assert_eq!(shards["kind"].as_str(), Some("Job"));
+    assert_eq!(shards["spec"]["completionMode"].as_str(), Some("Indexed"));
+    let completions = shards["spec"]["completions"].as_u64().expect("completions") as usize;
+    let pod = container(&shards);
+    let overrides = [("SUITE", at("suite.toml")), ("PARTS", at("k8s_parts"))];
+    let env = env_of(&pod, &overrides);
+    assert!(
+        env.iter()
+            .any(|(k, v)| k == "SHARDS" && *v == completions.to_string()),
+        "SHARDS must equal completions: {env:?}"
+    );
+    for index in 0..completions {
+        let mut vars: Vec<(&str, String)> =
+            env.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+        vars.push(("JOB_COMPLETION_INDEX", index.to_string()));
+        run_example("sh", &script_of(&pod), &vars);
+    }
+    let merge = job("suite-merge.yaml");
+    let pod = container(&merge);
+    let env = env_of(
+        &pod,
+        &[("PARTS", at("k8s_parts")), ("REPORT", at("k8s_report"))],
+    );
+    let vars: Vec<(&str, String)> = env.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+    run_example("sh", &script_of(&pod), &vars);
+    same_as_whole("k8s_report");
+}

@@ -145,3 +145,8 @@ for p in files("eval/suites", "*.toml"):
     put("suite", p.name, p.read_bytes())
 for p in files("train/configs", "*.toml"):
     put("train_config", p.name, (b"\1" if p.name == "emi.toml" else b"\0") + p.read_bytes())
+
+# The parts of sharded runs (sensitivity_part, suite_part, tune_part) are not written here: their seeds
+# are real parts, `perceive affordance sensitivity --shard 0/1` of a two-level, one-seed sweep,
+# `perceive-eval run --shard 0/1 --trials 2` of a one-experiment suite and `perceive tune --kp 3,9
+# --ki 3 --kd 0.3 --joint 3 --shard 0/2`, kept as committed.

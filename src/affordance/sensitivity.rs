@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use super::arm::{GeometryScope, SensorNoise};
 use super::experiments::{Lab, Sequence, Simulation1};
 use super::AffordanceError;
+use crate::shard::Shard;
 
 /// The signal that gets the noise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -103,6 +104,49 @@ pub fn learning_evidence(sequence: &Sequence) -> f64 {
     }
 }
 
+/// The `format` of the sweep's part files ([`crate::shard`]).
+pub const PART_FORMAT: &str = "perceive affordance sensitivity part 1";
+
+/// What one shard of the analysis found: the noiseless reference (every shard runs it) and the
+/// learning index of its runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensitivityPart {
+    /// The analysis' levels and seeds.
+    pub sensitivity: Sensitivity,
+    /// The seed of its runs.
+    pub seed: u64,
+    /// RMS joint acceleration of the noiseless run (rad/s²).
+    pub acceleration_rms: f64,
+    /// RMS joint torque of the noiseless run (N·m).
+    pub torque_rms: f64,
+    /// The noiseless run's raw learning evidence (m).
+    pub reference_evidence: f64,
+    /// (run number, learning index) of this shard's runs; run `(s·L + l)·S + k` is signal s at
+    /// level l with seed k.
+    pub indices: Vec<(usize, f64)>,
+}
+
+/// The noise of `signal` at power ratio `level` for signals of these RMS values.
+fn noise_for(
+    signal: NoisySignal,
+    level: f64,
+    acceleration_rms: f64,
+    torque_rms: f64,
+) -> SensorNoise {
+    let mut n = SensorNoise::none();
+    match signal {
+        NoisySignal::Acceleration => n.acceleration = level.sqrt() * acceleration_rms,
+        NoisySignal::Torque => n.torque = level.sqrt() * torque_rms,
+        NoisySignal::Geometry => n.geometry = level.sqrt(),
+        NoisySignal::GeometryInEstimator => {
+            n.geometry = level.sqrt();
+            n.geometry_scope = GeometryScope::Estimator;
+        }
+    }
+    n
+}
+
 impl Sensitivity {
     /// Number of Simulation I runs [`Sensitivity::run`] makes besides the noiseless one.
     pub fn runs(&self) -> usize {
@@ -118,6 +162,21 @@ impl Sensitivity {
         seed: u64,
         tick: &(dyn Fn() + Sync),
     ) -> Result<SensitivityResult, AffordanceError> {
+        let part = self.run_shard(lab, sim, seed, Shard::WHOLE, tick)?;
+        assemble(&[("the analysis".into(), Shard::WHOLE, part)])
+    }
+
+    /// Runs the noiseless reference and the runs `shard` takes (of [`Sensitivity::runs`],
+    /// numbered as in [`SensitivityPart::indices`]); each run keeps its own seed, so the parts
+    /// of all shards hold exactly the runs of one whole analysis.
+    pub fn run_shard(
+        &self,
+        lab: &Lab,
+        sim: &Simulation1,
+        seed: u64,
+        shard: Shard,
+        tick: &(dyn Fn() + Sync),
+    ) -> Result<SensitivityPart, AffordanceError> {
         if self.seeds == 0 || self.levels.is_empty() {
             return Err(AffordanceError::config(
                 "sensitivity",
@@ -150,30 +209,18 @@ impl Sensitivity {
         };
         let acceleration_rms = rms(|t| t.acceleration_rms);
         let torque_rms = rms(|t| t.torque_rms);
-        let signals = SIGNALS;
-        let noise_for = |signal: NoisySignal, level: f64| {
-            let mut n = SensorNoise::none();
-            match signal {
-                NoisySignal::Acceleration => n.acceleration = (level).sqrt() * acceleration_rms,
-                NoisySignal::Torque => n.torque = (level).sqrt() * torque_rms,
-                NoisySignal::Geometry => n.geometry = level.sqrt(),
-                NoisySignal::GeometryInEstimator => {
-                    n.geometry = level.sqrt();
-                    n.geometry_scope = GeometryScope::Estimator;
-                }
-            }
-            n
-        };
-        let jobs: Vec<(usize, usize, usize)> = (0..signals.len())
+        let jobs: Vec<(usize, (usize, usize, usize))> = (0..SIGNALS.len())
             .flat_map(|s| {
                 (0..self.levels.len()).flat_map(move |l| (0..self.seeds).map(move |k| (s, l, k)))
             })
+            .enumerate()
+            .filter(|(n, _)| shard.takes(*n))
             .collect();
         let indices = jobs
             .par_iter()
-            .map(|&(s, l, k)| {
+            .map(|&(n, (s, l, k))| {
                 let lab = Lab {
-                    noise: noise_for(signals[s], self.levels[l]),
+                    noise: noise_for(SIGNALS[s], self.levels[l], acceleration_rms, torque_rms),
                     ..quiet.clone()
                 };
                 let job_seed = seed
@@ -185,49 +232,105 @@ impl Sensitivity {
                         AffordanceError::config(
                             format!(
                                 "sensitivity ({:?} noise at level {}, seed {k})",
-                                signals[s], self.levels[l]
+                                SIGNALS[s], self.levels[l]
                             ),
                             e.to_string(),
                         )
                     })?;
                 tick();
-                Ok((learning_evidence(&run) / reference_evidence).clamp(0.0, 1.0))
+                Ok((
+                    n,
+                    (learning_evidence(&run) / reference_evidence).clamp(0.0, 1.0),
+                ))
             })
-            .collect::<Result<Vec<f64>, AffordanceError>>()?;
-        let mut curves = Vec::with_capacity(signals.len());
-        for (s, &signal) in signals.iter().enumerate() {
-            let index: Vec<Vec<f64>> = (0..self.levels.len())
-                .map(|l| {
-                    let base = (s * self.levels.len() + l) * self.seeds;
-                    indices[base..base + self.seeds].to_vec()
-                })
-                .collect();
-            let (mean, sd) = index
-                .iter()
-                .map(|v| crate::metrics::mean_sd(v).unwrap_or((0.0, 0.0)))
-                .unzip();
-            let noise_sd = self
-                .levels
-                .iter()
-                .map(|&l| {
-                    let n = noise_for(signal, l);
-                    n.acceleration + n.torque + n.geometry
-                })
-                .collect();
-            curves.push(IndexCurve {
-                signal,
-                noise_sd,
-                index,
-                mean,
-                sd,
-            });
-        }
-        Ok(SensitivityResult {
-            levels: self.levels.clone(),
+            .collect::<Result<Vec<(usize, f64)>, AffordanceError>>()?;
+        Ok(SensitivityPart {
+            sensitivity: self.clone(),
+            seed,
             acceleration_rms,
             torque_rms,
             reference_evidence,
-            curves,
+            indices,
         })
     }
+}
+
+/// The analysis' curves from the parts of every shard of one run (one part for a whole run),
+/// each with the name it was read from. Parts of different analyses, a missing or repeated
+/// shard and a run missing or made twice are errors naming the part.
+pub fn assemble(
+    parts: &[(String, Shard, SensitivityPart)],
+) -> Result<SensitivityResult, AffordanceError> {
+    let bad = |reason: String| AffordanceError::config("sensitivity parts", reason);
+    crate::shard::check_complete(parts.iter().map(|(name, shard, _)| (name.as_str(), *shard)))
+        .map_err(|e| bad(e.to_string()))?;
+    let (first_name, _, first) = parts
+        .first()
+        .ok_or_else(|| bad("no parts to merge".into()))?;
+    let levels = first.sensitivity.levels.clone();
+    let seeds = first.sensitivity.seeds;
+    let mut indices = vec![None; first.sensitivity.runs()];
+    for (name, _, part) in parts {
+        let same = part.sensitivity == first.sensitivity
+            && part.seed == first.seed
+            && part.acceleration_rms == first.acceleration_rms
+            && part.torque_rms == first.torque_rms
+            && part.reference_evidence == first.reference_evidence;
+        if !same {
+            return Err(bad(format!(
+                "{name} is a part of another analysis than {first_name} (its levels, seeds, seed \
+                 or arm differ)"
+            )));
+        }
+        for &(n, index) in &part.indices {
+            let slot = indices
+                .get_mut(n)
+                .ok_or_else(|| bad(format!("{name}: run {n} is out of range")))?;
+            if slot.is_some() || !(0.0..=1.0).contains(&index) {
+                return Err(bad(format!(
+                    "{name}: run {n} appears twice or has an index {index} outside [0, 1]"
+                )));
+            }
+            *slot = Some(index);
+        }
+    }
+    let indices: Vec<f64> = indices
+        .iter()
+        .enumerate()
+        .map(|(n, v)| v.ok_or_else(|| bad(format!("run {n} is in none of the parts"))))
+        .collect::<Result<_, _>>()?;
+    let mut curves = Vec::with_capacity(SIGNALS.len());
+    for (s, &signal) in SIGNALS.iter().enumerate() {
+        let index: Vec<Vec<f64>> = (0..levels.len())
+            .map(|l| {
+                let base = (s * levels.len() + l) * seeds;
+                indices[base..base + seeds].to_vec()
+            })
+            .collect();
+        let (mean, sd) = index
+            .iter()
+            .map(|v| crate::metrics::mean_sd(v).unwrap_or((0.0, 0.0)))
+            .unzip();
+        let noise_sd = levels
+            .iter()
+            .map(|&l| {
+                let n = noise_for(signal, l, first.acceleration_rms, first.torque_rms);
+                n.acceleration + n.torque + n.geometry
+            })
+            .collect();
+        curves.push(IndexCurve {
+            signal,
+            noise_sd,
+            index,
+            mean,
+            sd,
+        });
+    }
+    Ok(SensitivityResult {
+        levels,
+        acceleration_rms: first.acceleration_rms,
+        torque_rms: first.torque_rms,
+        reference_evidence: first.reference_evidence,
+        curves,
+    })
 }

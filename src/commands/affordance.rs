@@ -4,6 +4,8 @@
 //!   `sim3` / `sim4`: grasp choice for hammering / tapping (Figures 4.10, 4.11); `sensitivity`:
 //!   the learning index under noise (Figure 4.12); `all`: every one of them into one report.
 //! - Each writes `results.json`, `report.md` and its figures as SVG into `--out`.
+//! - On a cluster, `sensitivity --shard K/N -o DIR` runs one shard of the sweep into
+//!   `DIR/part-K-of-N.json`, and `merge DIR -o OUT` writes the same report as one whole run.
 
 use std::path::{Path, PathBuf};
 
@@ -15,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use perceive::affordance::grasp::{Grasp, GraspLearning, TaskLearning};
-use perceive::affordance::sensitivity::{NoisySignal, SensitivityResult};
+use perceive::affordance::sensitivity::{self, NoisySignal, SensitivityResult};
 use perceive::affordance::{AffordanceConfig, Lab, Sequence};
 
 /// Arguments of `perceive affordance`.
@@ -38,9 +40,34 @@ pub enum AffordanceCommand {
     /// Simulation IV: the grasp for tapping with the same tool (Figure 4.11).
     Sim4(RunArgs),
     /// The learning index under acceleration, torque and geometry noise (Figure 4.12).
-    Sensitivity(RunArgs),
+    Sensitivity(SensitivityArgs),
     /// All of the above, with one report.
     All(RunArgs),
+    /// Merge the parts of a sharded `sensitivity` run into its report.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `perceive affordance sensitivity`.
+#[derive(Debug, Args)]
+pub struct SensitivityArgs {
+    /// Configuration, seed and output directory.
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Run only shard K of N (K from 0) and write its part, `OUT/part-K-of-N.json`, for
+    /// `perceive affordance merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+}
+
+/// Arguments of `perceive affordance merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Part files, or directories whose `part-*.json` files are taken.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Output directory of the report.
+    #[arg(short, long)]
+    pub out: PathBuf,
 }
 
 /// Arguments shared by every simulation.
@@ -64,8 +91,15 @@ pub fn run(args: AffordanceArgs) -> Result<()> {
         AffordanceCommand::Sim2(a) => (Which::Sim2, a),
         AffordanceCommand::Sim3(a) => (Which::Sim3, a),
         AffordanceCommand::Sim4(a) => (Which::Sim4, a),
-        AffordanceCommand::Sensitivity(a) => (Which::Sensitivity, a),
+        AffordanceCommand::Sensitivity(SensitivityArgs { run, shard: None }) => {
+            (Which::Sensitivity, run)
+        }
+        AffordanceCommand::Sensitivity(SensitivityArgs {
+            run,
+            shard: Some(shard),
+        }) => return sensitivity_shard(&run, &shard),
         AffordanceCommand::All(a) => (Which::All, a),
+        AffordanceCommand::Merge(m) => return merge(&m),
     };
     let config = match &a.config {
         Some(p) => AffordanceConfig::read(p)?,
@@ -447,7 +481,56 @@ fn sensitivity(config: &AffordanceConfig, lab: &Lab, seed: u64, dir: &Path) -> R
         .run(lab, &config.sim1, seed, &|| bar.inc(1))
         .context("the sensitivity analysis")?;
     bar.finish_and_clear();
-    write_json(dir, &r)?;
+    sensitivity_report(&r, config.sensitivity.seeds, dir)
+}
+
+/// `sensitivity --shard K/N`: this shard's runs into `OUT/part-K-of-N.json`.
+fn sensitivity_shard(a: &RunArgs, shard: &str) -> Result<()> {
+    let shard = perceive::shard::Shard::parse(shard)?;
+    let config = match &a.config {
+        Some(p) => AffordanceConfig::read(p)?,
+        None => AffordanceConfig::default(),
+    };
+    let lab = config.lab()?;
+    let runs = (0..config.sensitivity.runs())
+        .filter(|&n| shard.takes(n))
+        .count();
+    let bar = super::progress_bar(
+        runs as u64,
+        "sensitivity shard [{bar:40}] {pos}/{len} runs of simulation I ETA {eta}",
+    );
+    let part = config
+        .sensitivity
+        .run_shard(&lab, &config.sim1, a.seed, shard, &|| bar.inc(1))
+        .context("the sensitivity analysis")?;
+    bar.finish_and_clear();
+    let path = perceive::shard::write_part(&a.out, sensitivity::PART_FORMAT, shard, &part)?;
+    println!(
+        "shard {shard} of the sensitivity analysis in {}",
+        path.display()
+    );
+    Ok(())
+}
+
+/// `merge PARTS -o OUT`: the sensitivity report of a sharded run.
+fn merge(m: &MergeArgs) -> Result<()> {
+    let parts = perceive::shard::read_parts(&m.parts, sensitivity::PART_FORMAT)?;
+    let r = sensitivity::assemble(&parts)?;
+    let seeds = r
+        .curves
+        .first()
+        .and_then(|c| c.index.first())
+        .map_or(0, Vec::len);
+    std::fs::create_dir_all(&m.out).with_context(|| format!("creating {}", m.out.display()))?;
+    sensitivity_report(&r, seeds, &m.out)?;
+    println!("{}", m.out.join("report.md").display());
+    Ok(())
+}
+
+/// Writes the sensitivity analysis' `results.json`, figure and `report.md` into `dir`; returns
+/// the report's text.
+fn sensitivity_report(r: &SensitivityResult, seeds: usize, dir: &Path) -> Result<String> {
+    write_json(dir, r)?;
     let curves: Vec<Curve> = r
         .curves
         .iter()
@@ -497,7 +580,7 @@ fn sensitivity(config: &AffordanceConfig, lab: &Lab, seed: u64, dir: &Path) -> R
         "# Sensitivity of the learning effect (seed 4.4.5, Figure 4.12)\n\nSimulation I, {} seeds per \
          level; signal RMS of the noiseless run: accelerations {:.3} rad/s², torques {:.3} N·m; its \
          evidence (drop reduction + decoy increase) {:.1} cm.\n\n| noise / signal power |",
-        config.sensitivity.seeds,
+        seeds,
         r.acceleration_rms,
         r.torque_rms,
         r.reference_evidence * 100.0

@@ -3,13 +3,20 @@
 //! their best so far), over trials with rods 1-3 only (never the decoy or rod 4, which the
 //! experiments hold out). Writes the arm configuration with the chosen gains (`arm.toml`,
 //! used by PID and VDNN alike), `report.md` and `gains.json`.
+//!
+//! On a cluster the search runs joint by joint: `perceive tune --joint J --shard K/N [--after
+//! STAGE] -o PARTS` scores shard K's share of joint J's grid, and `perceive tune-merge PARTS
+//! -o STAGE` picks joint J's gains, writing `STAGE/stage.json` for joint J + 1, or after the
+//! last joint the same outputs, byte for byte, as one unsharded `perceive tune`.
 
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use perceive::control::{search_gains, GainGrid};
+use perceive::control::gain_search::{self, merge_parts, score_points, PART_FORMAT};
+use perceive::control::{search_gains, GainGrid, JointGains, TunePart, TuneSettings, TuneStage};
+use perceive::shard::Shard;
 use perceive::sim::{rod, ArmConfig, Rod, Scenario};
 
 /// Arguments of `perceive tune`.
@@ -42,71 +49,217 @@ pub struct TuneArgs {
     /// Seed of the trials.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Output directory.
+    /// Score only shard K of N (K from 0) of one joint's grid and write the part,
+    /// `OUT/part-K-of-N.json`, for `perceive tune-merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// With --shard: the joint whose grid is scored (0 for the first); checked against the
+    /// stage.
+    #[arg(long, requires = "shard")]
+    pub joint: Option<usize>,
+    /// With --shard: the directory whose `stage.json` (written by `tune-merge`) holds the
+    /// gains chosen for the joints before.
+    #[arg(long, requires = "shard")]
+    pub after: Option<PathBuf>,
+    /// Output directory (with --shard, of the part).
     #[arg(short, long)]
     pub out: PathBuf,
 }
 
-/// Runs the subcommand.
-pub fn run(args: TuneArgs) -> Result<()> {
-    for label in &args.objects {
+/// Arguments of `perceive tune-merge`.
+#[derive(Debug, Args)]
+pub struct TuneMergeArgs {
+    /// Part files, or directories whose `part-*.json` files are taken.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Output directory: the next stage, or after the last joint the tuned arm and report.
+    #[arg(short, long)]
+    pub out: PathBuf,
+}
+
+/// The rods, scenario, starting configuration and grid of a search.
+fn load(settings: &TuneSettings) -> Result<(Vec<Rod>, Scenario, ArmConfig, GainGrid)> {
+    for label in &settings.objects {
         if label == "decoy" || label == "4" {
             bail!("--objects {label}: the seed tunes on objects 1-3 only; the decoy and rod 4 are held out");
         }
     }
-    let rods: Vec<Rod> = args
+    let rods: Vec<Rod> = settings
         .objects
         .iter()
         .map(|l| rod(l).with_context(|| format!("--objects {l:?}: not one of 1, 2, 3")))
         .collect::<Result<_>>()?;
-    let scenario = Scenario::load(&args.scenario).context("loading the scenario")?;
-    let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
+    let scenario = Scenario::load(settings.scenario.as_ref()).context("loading the scenario")?;
+    let config = ArmConfig::load(settings.arm.as_ref()).context("loading the arm configuration")?;
     let grid = GainGrid {
+        kp: settings.kp.clone(),
+        ki: settings.ki.clone(),
+        kd: settings.kd.clone(),
+        alpha: settings.alpha,
+        max_delay: settings.max_delay,
+        // From 1 s on: the first second is the arm leaving its rest pose.
+        skip_rows: 100,
+        seed: settings.seed,
+    };
+    gain_search::check_grid(&grid, &rods)?;
+    Ok((rods, scenario, config, grid))
+}
+
+/// Runs the subcommand.
+pub fn run(args: TuneArgs) -> Result<()> {
+    let settings = TuneSettings {
+        arm: args.arm.display().to_string(),
+        scenario: args.scenario.display().to_string(),
+        objects: args.objects.clone(),
         kp: args.kp.clone(),
         ki: args.ki.clone(),
         kd: args.kd.clone(),
         alpha: args.alpha,
         max_delay: args.max_delay,
-        // From 1 s on: the first second is the arm leaving its rest pose.
-        skip_rows: 100,
         seed: args.seed,
     };
-    let joints = config.joint.len();
-    let bar = ProgressBar::new((joints * args.kp.len() * args.ki.len() * args.kd.len()) as u64);
+    let (rods, scenario, config, grid) = load(&settings)?;
+    if let Some(shard) = &args.shard {
+        return run_shard(
+            &args,
+            Shard::parse(shard)?,
+            settings,
+            &rods,
+            &scenario,
+            config,
+            &grid,
+        );
+    }
+    let points = grid.kp.len() * grid.ki.len() * grid.kd.len();
+    let bar = ProgressBar::new((config.joint.len() * points) as u64);
     bar.set_style(
         ProgressStyle::with_template("tune [{bar:40}] {pos}/{len} grid points ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let (mut config, results) = search_gains(&config, &scenario, &rods, &grid, &|| bar.inc(1))?;
+    let (config, results) = search_gains(&config, &scenario, &rods, &grid, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    write_outputs(&settings, config, &results, &args.out)
+}
+
+/// `tune --shard`: this shard's share of the next joint's grid into `OUT/part-K-of-N.json`.
+fn run_shard(
+    args: &TuneArgs,
+    shard: Shard,
+    settings: TuneSettings,
+    rods: &[Rod],
+    scenario: &Scenario,
+    config: ArmConfig,
+    grid: &GainGrid,
+) -> Result<()> {
+    let stage = match &args.after {
+        Some(dir) => {
+            let path = dir.join("stage.json");
+            let bytes =
+                std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+            let stage: TuneStage = serde_json::from_slice(&bytes).map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: not a stage written by `perceive tune-merge`: {e}",
+                    path.display()
+                )
+            })?;
+            anyhow::ensure!(
+                stage.settings == settings,
+                "{}: a stage of another search (its arm, scenario, rods, grid, α or seed differ)",
+                path.display()
+            );
+            stage
+        }
+        None => TuneStage {
+            settings,
+            config,
+            results: Vec::new(),
+        },
+    };
+    let j = stage.results.len();
+    let joints = gain_search::joint_names(&stage.config)?.len();
+    anyhow::ensure!(
+        j < joints,
+        "every joint of the arm is tuned: run `perceive tune-merge`"
+    );
+    if let Some(asked) = args.joint {
+        anyhow::ensure!(
+            asked == j,
+            "--joint {asked}: the stage's next joint is {j} (give --after the stage of joint {})",
+            asked.wrapping_sub(1)
+        );
+    }
+    let indices: Vec<usize> = (0..gain_search::grid_points(grid).len())
+        .filter(|&p| shard.takes(p))
+        .collect();
+    let bar = ProgressBar::new(indices.len() as u64);
+    let (at_before, scored) =
+        score_points(&stage.config, scenario, rods, j, grid, &indices, &|| {
+            bar.inc(1)
+        })?;
+    bar.finish_and_clear();
+    let part = TunePart {
+        stage,
+        at_before,
+        scored,
+    };
+    let path = perceive::shard::write_part(&args.out, PART_FORMAT, shard, &part)?;
+    println!("joint {j}, shard {shard}: {}", path.display());
+    Ok(())
+}
+
+/// Runs `perceive tune-merge`.
+pub fn merge(args: TuneMergeArgs) -> Result<()> {
+    let parts = perceive::shard::read_parts::<TunePart>(&args.parts, PART_FORMAT)?;
+    let stage = merge_parts(&parts)?;
+    let joints = gain_search::joint_names(&stage.config)?.len();
+    let j = stage.results.len();
+    if j < joints {
+        let path = args.out.join("stage.json");
+        perceive::io::write_atomic(&path, &serde_json::to_vec(&stage)?)?;
+        println!(
+            "joint {} tuned; next: perceive tune … --joint {j} --after {}",
+            j - 1,
+            args.out.display()
+        );
+        return Ok(());
+    }
+    write_outputs(&stage.settings, stage.config, &stage.results, &args.out)
+}
+
+/// Writes the tuned arm, `gains.json` and `report.md` into `out`.
+fn write_outputs(
+    settings: &TuneSettings,
+    mut config: ArmConfig,
+    results: &[JointGains],
+    out: &std::path::Path,
+) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let urdf = std::fs::canonicalize(&config.urdf)
         .with_context(|| format!("finding {}", config.urdf.display()))?;
     config.urdf = urdf;
     let mut toml_text = format!(
         "# Written by `perceive tune` from {} on {} with rods {:?}: grid kp {:?}, ki {:?}, kd {:?},\n# α = {}, joint by joint (seed 5.2.3).\n",
-        args.arm.display(),
-        args.scenario.display(),
-        args.objects,
-        args.kp,
-        args.ki,
-        args.kd,
-        args.alpha
+        settings.arm,
+        settings.scenario,
+        settings.objects,
+        settings.kp,
+        settings.ki,
+        settings.kd,
+        settings.alpha
     );
     toml_text.push_str(&toml::to_string(&config).context("writing the tuned configuration")?);
-    perceive::io::write_atomic(&args.out.join("arm.toml"), toml_text.as_bytes())?;
+    perceive::io::write_atomic(&out.join("arm.toml"), toml_text.as_bytes())?;
     perceive::io::write_atomic(
-        &args.out.join("gains.json"),
-        &serde_json::to_vec_pretty(&results)?,
+        &out.join("gains.json"),
+        &serde_json::to_vec_pretty(results)?,
     )?;
     let mut md = format!(
         "# PID gains by grid search (seed 5.2.3)\n\nScenario {}, rods {:?}, ρ of (5.14) with α = {} per control period, joint by joint.\n\n| joint | kp, ki, kd before | ρ before | kp, ki, kd after | ρ after | delay (periods) |\n|---|---|---|---|---|---|\n",
-        args.scenario.display(),
-        args.objects,
-        args.alpha
+        settings.scenario,
+        settings.objects,
+        settings.alpha
     );
-    for r in &results {
+    for r in results {
         md.push_str(&format!(
             "| {} | {}, {}, {} | {:.5} | {}, {}, {} | {:.5} | {} |\n",
             r.joint,
@@ -125,7 +278,7 @@ pub fn run(args: TuneArgs) -> Result<()> {
             r.joint, r.rho_before, r.rho_after, r.after.kp, r.after.ki, r.after.kd
         );
     }
-    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
-    println!("tuned arm in {}", args.out.join("arm.toml").display());
+    perceive::io::write_atomic(&out.join("report.md"), md.as_bytes())?;
+    println!("tuned arm in {}", out.join("arm.toml").display());
     Ok(())
 }

@@ -2,9 +2,13 @@
 //! delay penalty α, joint by joint: each joint's grid is searched with the other joints at
 //! their best so far, over seeded trials of one scenario with each training rod. `perceive
 //! tune` runs it and writes the tuned arm configuration.
+//!
+//! The search is sequential over joints, so a sharded run ([`crate::shard`]) goes joint by
+//! joint: each joint's grid points are split over the shards ([`score_points`]) and a merge
+//! picks the best ([`choose`]) before the next joint's shards start.
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::PidGains;
 use crate::sim::scenario::run_scenario_observed;
@@ -30,7 +34,7 @@ pub struct GainGrid {
 }
 
 /// One joint's outcome.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct JointGains {
     /// Joint.
     pub joint: String,
@@ -38,12 +42,27 @@ pub struct JointGains {
     pub before: PidGains,
     /// Gains chosen.
     pub after: PidGains,
-    /// ρ before.
+    /// ρ before (infinite, written as null, when a trial blew up).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub rho_before: f64,
     /// ρ after.
+    #[serde(deserialize_with = "null_as_infinity")]
     pub rho_after: f64,
     /// The delay s of (5.14) at the chosen gains (control periods).
     pub delay_after: usize,
+}
+
+/// Reads a ρ written by serde_json, which writes an infinite one as null.
+fn null_as_infinity<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v: Option<f64> = Deserialize::deserialize(d)?;
+    Ok(v.unwrap_or(f64::INFINITY))
+}
+
+/// A score of (5.14): ρ (`None` when a trial blew up: infinite) and its delay.
+pub type Score = (Option<f64>, usize);
+
+fn score_of((rho, delay): (f64, usize)) -> Score {
+    (rho.is_finite().then_some(rho), delay)
 }
 
 /// ρ of joint `j` averaged over `rods`; infinity if a trial fails (a blow-up).
@@ -83,6 +102,136 @@ fn objective(
     (total / rods.len() as f64, delay)
 }
 
+/// The grid's points (k_p, k_i, k_d) in search order.
+pub fn grid_points(grid: &GainGrid) -> Vec<(f64, f64, f64)> {
+    let mut points = Vec::new();
+    for &kp in &grid.kp {
+        for &ki in &grid.ki {
+            for &kd in &grid.kd {
+                points.push((kp, ki, kd));
+            }
+        }
+    }
+    points
+}
+
+fn bad_grid(reason: String) -> SimError {
+    SimError::Config {
+        what: "gain grid".into(),
+        reason,
+    }
+}
+
+/// Checks the grid and the rods.
+pub fn check_grid(grid: &GainGrid, rods: &[Rod]) -> Result<(), SimError> {
+    for (name, values) in [("kp", &grid.kp), ("ki", &grid.ki), ("kd", &grid.kd)] {
+        if values.is_empty() || values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(bad_grid(format!(
+                "{name} {values:?} needs finite values of at least 0"
+            )));
+        }
+    }
+    if rods.is_empty() || !(grid.alpha.is_finite() && grid.alpha >= 0.0) {
+        return Err(bad_grid("needs rods and a finite α of at least 0".into()));
+    }
+    Ok(())
+}
+
+/// The arm's joint names in search order.
+pub fn joint_names(config: &ArmConfig) -> Result<Vec<String>, SimError> {
+    Ok(PneumaticArm::new(config.clone(), 0)?.joint_names().to_vec())
+}
+
+/// The `[[joint]]` entry of joint `name`.
+fn entry_of(config: &ArmConfig, name: &str) -> Result<usize, SimError> {
+    config
+        .joint
+        .iter()
+        .position(|c| c.name == name)
+        .ok_or_else(|| bad_grid(format!("joint {name:?} has no [[joint]] entry")))
+}
+
+/// Joint `j`'s score at `config`'s gains, and at each grid point of `indices` (into
+/// [`grid_points`]) with the other joints as in `config`; `progress` is called per point.
+pub fn score_points(
+    config: &ArmConfig,
+    scenario: &Scenario,
+    rods: &[Rod],
+    j: usize,
+    grid: &GainGrid,
+    indices: &[usize],
+    progress: &(dyn Fn() + Sync),
+) -> Result<(Score, Vec<(usize, Score)>), SimError> {
+    let names = joint_names(config)?;
+    let name = names
+        .get(j)
+        .ok_or_else(|| bad_grid(format!("the arm has no joint {j}")))?;
+    let entry = entry_of(config, name)?;
+    let before = config.joint[entry].pid;
+    let points = grid_points(grid);
+    let at_before = score_of(objective(config, scenario, rods, j, grid));
+    let scored = indices
+        .par_iter()
+        .map(|&p| {
+            let (kp, ki, kd) = points[p];
+            let mut trial = config.clone();
+            trial.joint[entry].pid = PidGains {
+                kp,
+                ki,
+                kd,
+                ..before
+            };
+            let score = score_of(objective(&trial, scenario, rods, j, grid));
+            progress();
+            (p, score)
+        })
+        .collect();
+    Ok((at_before, scored))
+}
+
+/// Sets joint `j`'s gains in `config` to the best of `scored` (every grid point, in point
+/// order), keeping the current gains when no point beats `at_before`; returns the outcome.
+pub fn choose(
+    config: &mut ArmConfig,
+    j: usize,
+    grid: &GainGrid,
+    at_before: Score,
+    scored: &[(usize, Score)],
+) -> Result<JointGains, SimError> {
+    let names = joint_names(config)?;
+    let name = names
+        .get(j)
+        .ok_or_else(|| bad_grid(format!("the arm has no joint {j}")))?;
+    let entry = entry_of(config, name)?;
+    let before = config.joint[entry].pid;
+    let points = grid_points(grid);
+    let rho = |s: Score| s.0.unwrap_or(f64::INFINITY);
+    let mut best = (at_before, before);
+    for &(p, score) in scored {
+        if rho(score) < rho(best.0) {
+            let (kp, ki, kd) = points[p];
+            best = (
+                score,
+                PidGains {
+                    kp,
+                    ki,
+                    kd,
+                    ..before
+                },
+            );
+        }
+    }
+    config.joint[entry].pid = best.1;
+    Ok(JointGains {
+        joint: name.clone(),
+        before,
+        after: best.1,
+        rho_before: rho(at_before),
+        rho_after: rho(best.0),
+        delay_after: best.0 .1,
+    })
+}
+
 /// Searches `grid` joint by joint from `config`'s gains; returns the tuned configuration and
 /// each joint's outcome. `progress` is called once per grid point tried.
 pub fn search_gains(
@@ -92,71 +241,120 @@ pub fn search_gains(
     grid: &GainGrid,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(ArmConfig, Vec<JointGains>), SimError> {
-    let bad = |reason: String| SimError::Config {
-        what: "gain grid".into(),
-        reason,
-    };
-    for (name, values) in [("kp", &grid.kp), ("ki", &grid.ki), ("kd", &grid.kd)] {
-        if values.is_empty() || values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(bad(format!(
-                "{name} {values:?} needs finite values of at least 0"
-            )));
-        }
-    }
-    if rods.is_empty() || !(grid.alpha.is_finite() && grid.alpha >= 0.0) {
-        return Err(bad("needs rods and a finite α of at least 0".into()));
-    }
+    check_grid(grid, rods)?;
     let mut config = config.clone();
-    let names = PneumaticArm::new(config.clone(), 0)?.joint_names().to_vec();
-    let mut points = Vec::new();
-    for &kp in &grid.kp {
-        for &ki in &grid.ki {
-            for &kd in &grid.kd {
-                points.push((kp, ki, kd));
-            }
-        }
-    }
+    let all: Vec<usize> = (0..grid_points(grid).len()).collect();
     let mut results = Vec::new();
-    for (j, name) in names.iter().enumerate() {
-        let entry = config
-            .joint
-            .iter()
-            .position(|c| &c.name == name)
-            .ok_or_else(|| bad(format!("joint {name:?} has no [[joint]] entry")))?;
-        let before = config.joint[entry].pid;
-        let (rho_before, delay_before) = objective(&config, scenario, rods, j, grid);
-        let scored: Vec<((f64, usize), PidGains)> = points
-            .par_iter()
-            .map(|&(kp, ki, kd)| {
-                let gains = PidGains {
-                    kp,
-                    ki,
-                    kd,
-                    ..before
-                };
-                let mut trial = config.clone();
-                trial.joint[entry].pid = gains;
-                let score = objective(&trial, scenario, rods, j, grid);
-                progress();
-                (score, gains)
-            })
-            .collect();
-        // The best grid point; the current gains stay when nothing on the grid beats them.
-        let mut best = ((rho_before, delay_before), before);
-        for (score, gains) in scored {
-            if score.0 < best.0 .0 {
-                best = (score, gains);
-            }
-        }
-        config.joint[entry].pid = best.1;
-        results.push(JointGains {
-            joint: name.clone(),
-            before,
-            after: best.1,
-            rho_before,
-            rho_after: best.0 .0,
-            delay_after: best.0 .1,
-        });
+    for j in 0..joint_names(&config)?.len() {
+        let (at_before, scored) = score_points(&config, scenario, rods, j, grid, &all, progress)?;
+        results.push(choose(&mut config, j, grid, at_before, &scored)?);
     }
     Ok((config, results))
+}
+
+/// The `format` of the part files of a sharded search ([`crate::shard`]).
+pub const PART_FORMAT: &str = "perceive tune part 1";
+
+/// What a sharded search was asked: every part and stage of one search carries the same.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneSettings {
+    /// The arm configuration file the search starts from, as given.
+    pub arm: String,
+    /// The scenario file, as given.
+    pub scenario: String,
+    /// The rods' labels.
+    pub objects: Vec<String>,
+    /// Values of k_p.
+    pub kp: Vec<f64>,
+    /// Values of k_i.
+    pub ki: Vec<f64>,
+    /// Values of k_d.
+    pub kd: Vec<f64>,
+    /// Delay penalty α.
+    pub alpha: f64,
+    /// Longest delay tried.
+    pub max_delay: usize,
+    /// Seed of the trials.
+    pub seed: u64,
+}
+
+/// Where a search stands after its first joints: the configuration with their gains chosen
+/// and their outcomes. A merge of joint j's parts writes the stage that joint j + 1's shards
+/// start from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneStage {
+    /// The search.
+    pub settings: TuneSettings,
+    /// The arm with the gains chosen so far.
+    pub config: ArmConfig,
+    /// The outcomes of joints 0..results.len().
+    pub results: Vec<JointGains>,
+}
+
+/// One shard's share of one joint's grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TunePart {
+    /// The stage the shard started from (its next joint is the one scored).
+    pub stage: TuneStage,
+    /// The joint's score at the stage's gains.
+    pub at_before: Score,
+    /// (grid point, score) of this shard's points.
+    pub scored: Vec<(usize, Score)>,
+}
+
+/// The stage after the joint the parts score, from every shard's part (each with the name it
+/// was read from). Parts of different searches or stages, a missing or repeated shard and a
+/// grid point missing or scored twice are errors naming the part.
+pub fn merge_parts(parts: &[(String, crate::shard::Shard, TunePart)]) -> anyhow::Result<TuneStage> {
+    crate::shard::check_complete(parts.iter().map(|(name, shard, _)| (name.as_str(), *shard)))?;
+    let (first_name, _, first) = parts
+        .first()
+        .ok_or_else(|| anyhow::anyhow!("no parts to merge"))?;
+    let s = &first.stage.settings;
+    let grid = GainGrid {
+        kp: s.kp.clone(),
+        ki: s.ki.clone(),
+        kd: s.kd.clone(),
+        alpha: s.alpha,
+        max_delay: s.max_delay,
+        skip_rows: 100,
+        seed: s.seed,
+    };
+    let n = grid_points(&grid).len();
+    let mut scored: Vec<Option<Score>> = vec![None; n];
+    for (name, _, part) in parts {
+        anyhow::ensure!(
+            part.stage == first.stage && part.at_before == first.at_before,
+            "{name} belongs to another search or joint than {first_name} (its settings, stage \
+             or starting gains differ)"
+        );
+        for &(p, score) in &part.scored {
+            let slot = scored
+                .get_mut(p)
+                .ok_or_else(|| anyhow::anyhow!("{name}: grid point {p} is out of range"))?;
+            anyhow::ensure!(slot.is_none(), "{name}: grid point {p} is scored twice");
+            anyhow::ensure!(
+                score.0.is_none_or(|r| r.is_finite() && r >= 0.0),
+                "{name}: grid point {p} has a score {:?}",
+                score.0
+            );
+            *slot = Some(score);
+        }
+    }
+    let scored: Vec<(usize, Score)> = scored
+        .into_iter()
+        .enumerate()
+        .map(|(p, s)| {
+            s.map(|s| (p, s))
+                .ok_or_else(|| anyhow::anyhow!("grid point {p} is in none of the parts"))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let mut stage = first.stage.clone();
+    let j = stage.results.len();
+    let outcome = choose(&mut stage.config, j, &grid, first.at_before, &scored)?;
+    stage.results.push(outcome);
+    Ok(stage)
 }

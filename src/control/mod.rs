@@ -9,6 +9,7 @@ pub mod pid;
 pub mod trajectory;
 
 pub use gain_search::{search_gains, GainGrid, JointGains};
+pub use gain_search::{TunePart, TuneSettings, TuneStage};
 pub use inverse_model::{InverseModel, ModelRequest, PidOnly};
 pub use physics_model::{PhysicsInverseModel, PhysicsModelError};
 pub use pid::{CascadedPid, PidGains};

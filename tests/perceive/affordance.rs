@@ -6,6 +6,8 @@
 
 use std::process::Command;
 
+use super::common::{cluster_example, run_cluster_script, slurm_tasks};
+
 use perceive::affordance::grasp::Grasp;
 use perceive::affordance::sensitivity::{NoisySignal, Sensitivity};
 use perceive::affordance::{AffordanceConfig, Lab};
@@ -259,4 +261,140 @@ fn bad_configurations_are_named() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("no/such.toml"), "{err}");
+}
+
+/// Every file in `dir` by name.
+fn files(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().to_string(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn the_sensitivity_sweep_as_three_shards_merges_into_the_whole_runs_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("small.toml");
+    std::fs::write(&config, "[sensitivity]\nlevels = [0.0, 10.0]\nseeds = 2\n").unwrap();
+    let config = config.to_str().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let ok = |o: std::process::Output| {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let sweep = [
+        "affordance",
+        "sensitivity",
+        "--config",
+        config,
+        "--seed",
+        "3",
+    ];
+    ok(perceive(&[&sweep[..], &["-o", &path("whole")]].concat()));
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        ok(perceive(
+            &[&sweep[..], &["--shard", &shard, "-o", &path("parts")]].concat(),
+        ));
+    }
+    ok(perceive(&[
+        "affordance",
+        "merge",
+        &path("parts"),
+        "-o",
+        &path("merged"),
+    ]));
+    let (whole, merged) = (
+        files(&dir.path().join("whole")),
+        files(&dir.path().join("merged")),
+    );
+    assert_eq!(
+        whole.keys().collect::<Vec<_>>(),
+        merged.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &whole {
+        assert!(merged[name] == *bytes, "{name} differs");
+    }
+    // A missing shard, and a shard of another sweep, are named.
+    let refused = |args: &[&str], expected: &str| {
+        let o = perceive(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains(expected) && !err.contains("panicked"),
+            "{err}"
+        );
+    };
+    let part = |k: usize| path(&format!("parts/part-{k}-of-3.json"));
+    refused(
+        &["affordance", "merge", &part(0), &part(2), "-o", &path("m")],
+        "shard 1/3 is missing",
+    );
+    ok(perceive(&[
+        "affordance",
+        "sensitivity",
+        "--config",
+        config,
+        "--seed",
+        "4",
+        "--shard",
+        "1/3",
+        "-o",
+        &path("other"),
+    ]));
+    refused(
+        &[
+            "affordance",
+            "merge",
+            &part(0),
+            &path("other/part-1-of-3.json"),
+            &part(2),
+            "-o",
+            &path("m"),
+        ],
+        "another analysis",
+    );
+    assert!(!dir.path().join("m").exists());
+}
+
+#[test]
+fn the_slurm_example_of_the_sweep_runs_its_shards_and_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("small.toml");
+    std::fs::write(&config, "[sensitivity]\nlevels = [0.0, 10.0]\nseeds = 1\n").unwrap();
+    let at = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let shards = cluster_example("sensitivity-shards.sbatch");
+    let tasks = slurm_tasks(&shards);
+    for task in 0..tasks {
+        run_cluster_script(
+            &shards,
+            &[
+                ("SLURM_ARRAY_TASK_ID", task.to_string()),
+                ("SLURM_ARRAY_TASK_COUNT", tasks.to_string()),
+                ("CONFIG", at("small.toml")),
+                ("SEED", "3".into()),
+                ("PARTS", at("parts")),
+            ],
+        );
+    }
+    run_cluster_script(
+        &cluster_example("sensitivity-merge.sbatch"),
+        &[("PARTS", at("parts")), ("REPORT", at("merged"))],
+    );
+    let whole = perceive(&[
+        "affordance",
+        "sensitivity",
+        "--config",
+        &at("small.toml"),
+        "--seed",
+        "3",
+        "-o",
+        &at("whole"),
+    ]);
+    assert!(whole.status.success());
+    assert!(files(&dir.path().join("whole")) == files(&dir.path().join("merged")));
 }

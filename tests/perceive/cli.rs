@@ -4,7 +4,7 @@
 
 use std::process::Command;
 
-use super::common::repo_path;
+use super::common::{cluster_example, repo_path, run_cluster_script, slurm_tasks};
 
 fn perceive() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_perceive"));
@@ -167,6 +167,108 @@ fn tune_writes_a_loadable_arm_with_gains_from_its_grid_and_refuses_held_out_rods
     );
 }
 
+#[test]
+fn tune_sharded_joint_by_joint_writes_the_whole_searchs_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid = [
+        "--objects",
+        "2",
+        "--kp",
+        "4,8",
+        "--ki",
+        "1,3",
+        "--kd",
+        "0.3",
+    ];
+    let at = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let ok = |args: &[&str]| {
+        let out = perceive().args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    ok(&[&["tune"], &grid[..], &["-o", &at("whole")]].concat());
+    let joints = perceive::sim::ArmConfig::load(&repo_path("robots/pneumatic_arm.toml"))
+        .unwrap()
+        .joint
+        .len();
+    for j in 0..joints {
+        let (joint, parts) = (j.to_string(), at(&format!("parts{j}")));
+        let after = at(&format!("stage{}", j.wrapping_sub(1)));
+        for k in 0..3 {
+            let shard = format!("{k}/3");
+            let mut args = vec!["tune"];
+            args.extend(grid);
+            args.extend(["--joint", &joint, "--shard", &shard, "-o", &parts]);
+            if j > 0 {
+                args.extend(["--after", &after]);
+            }
+            ok(&args);
+        }
+        ok(&["tune-merge", &parts, "-o", &at(&format!("stage{j}"))]);
+    }
+    let last = dir.path().join(format!("stage{}", joints - 1));
+    for f in ["arm.toml", "gains.json", "report.md"] {
+        let whole = std::fs::read(dir.path().join("whole").join(f)).unwrap();
+        assert!(std::fs::read(last.join(f)).unwrap() == whole, "{f} differs");
+    }
+    // Refused: a joint out of turn, a stage of another grid, a missing shard.
+    let refused = |args: &[&str], expected: &str| {
+        let out = perceive().args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains(expected) && !err.contains("panicked"),
+            "{err}"
+        );
+    };
+    let stage0 = at("stage0");
+    refused(
+        &[
+            &["tune"],
+            &grid[..],
+            &[
+                "--joint",
+                "3",
+                "--shard",
+                "0/2",
+                "--after",
+                &stage0,
+                "-o",
+                &at("x"),
+            ],
+        ]
+        .concat(),
+        "next joint is 1",
+    );
+    refused(
+        &[
+            "tune",
+            "--objects",
+            "2",
+            "--kp",
+            "5",
+            "--ki",
+            "1",
+            "--kd",
+            "0.3",
+            "--shard",
+            "0/2",
+            "--after",
+            &stage0,
+            "-o",
+            &at("x"),
+        ],
+        "another search",
+    );
+    refused(
+        &["tune-merge", &at("parts0/part-0-of-3.json"), "-o", &at("x")],
+        "shard 1/3 is missing",
+    );
+    assert!(!dir.path().join("x").exists());
+}
+
 /// Printing into a closed pipe ends the process quietly (no panic message).
 #[cfg(unix)]
 #[test]
@@ -229,4 +331,63 @@ fn a_killed_recording_leaves_no_half_written_file() {
         );
     }
     assert!(kills >= 1, "no recording was killed (one takes {took:?})");
+}
+
+#[test]
+fn the_slurm_example_of_the_gain_search_tunes_joint_by_joint_to_the_whole_searchs_arm() {
+    let doc = std::fs::read_to_string(repo_path("docs/cluster.md")).unwrap();
+    let (shards, merge) = (
+        cluster_example("tune-shards.sbatch"),
+        cluster_example("tune-merge.sbatch"),
+    );
+    let tasks = slurm_tasks(&shards);
+    let dir = tempfile::tempdir().unwrap();
+    let work = dir.path().join("work").to_str().unwrap().to_string();
+    let grid = "--objects 2 --kp 4,8 --ki 3 --kd 0.3";
+    let run = |script: &str, env: &[(&str, String)]| {
+        let mut all = vec![("WORK", work.clone()), ("GRID", grid.to_string())];
+        all.extend(env.iter().cloned());
+        run_cluster_script(script, &all);
+    };
+    let joints = perceive::sim::ArmConfig::load(&repo_path("robots/pneumatic_arm.toml"))
+        .unwrap()
+        .joint
+        .len();
+    assert!(
+        doc.contains(&format!("for joint in $(seq 0 {})", joints - 1)),
+        "the chain covers every joint"
+    );
+    for joint in 0..joints {
+        for task in 0..tasks {
+            run(
+                &shards,
+                &[
+                    ("JOINT", joint.to_string()),
+                    ("SLURM_ARRAY_TASK_ID", task.to_string()),
+                    ("SLURM_ARRAY_TASK_COUNT", tasks.to_string()),
+                ],
+            );
+        }
+        run(&merge, &[("JOINT", joint.to_string())]);
+    }
+    let whole = dir.path().join("whole");
+    let out = perceive()
+        .arg("tune")
+        .args(grid.split(' '))
+        .arg("-o")
+        .arg(&whole)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let last = dir.path().join(format!("work/stage{}", joints - 1));
+    for f in ["arm.toml", "gains.json", "report.md"] {
+        assert!(
+            std::fs::read(last.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap(),
+            "{f}"
+        );
+    }
 }

@@ -147,3 +147,59 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
 }
+
+/// The fenced example of `docs/cluster.md` whose comment line (after the shebang) starts with
+/// `# NAME`.
+pub fn cluster_example(name: &str) -> String {
+    let doc = std::fs::read_to_string(repo_path("docs/cluster.md")).unwrap();
+    doc.split("```")
+        .skip(1)
+        .step_by(2)
+        .filter_map(|b| b.split_once('\n').map(|(_, body)| body))
+        .find(|body| {
+            body.lines()
+                .nth(1)
+                .is_some_and(|l| l.starts_with(&format!("# {name}")))
+        })
+        .unwrap_or_else(|| panic!("docs/cluster.md has no {name}"))
+        .to_string()
+}
+
+/// The number of tasks of a Slurm script's `#SBATCH --array=0-M` line (counted from 0, as
+/// shards are).
+pub fn slurm_tasks(script: &str) -> usize {
+    script
+        .lines()
+        .find_map(|l| l.strip_prefix("#SBATCH --array=0-"))
+        .expect("an array counted from 0")
+        .parse::<usize>()
+        .unwrap()
+        + 1
+}
+
+/// Runs a cluster example with bash in the repository, with `perceive` on PATH and `env` set,
+/// as the job runner would; fails the test when it fails.
+pub fn run_cluster_script(script: &str, env: &[(&str, String)]) {
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_perceive"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let o = std::process::Command::new("bash")
+        .arg("-c")
+        .arg(script)
+        .current_dir(repo_path(""))
+        .env("PATH", path)
+        .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{script}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

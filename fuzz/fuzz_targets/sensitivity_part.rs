@@ -1,0 +1,3 @@
+//! libFuzzer target `sensitivity_part` (the harness of the same name in perceive_fuzz::TARGETS).
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| perceive_fuzz::run("sensitivity_part", data));

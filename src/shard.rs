@@ -1,0 +1,236 @@
+//! Sharded runs for cluster job runners (Slurm array jobs, Kubernetes indexed Jobs): a run's
+//! independent work items are numbered, shard `K/N` takes the items whose number leaves K on
+//! division by N, writes what it found as a *part* (`part-K-of-N.json`), and a merge of all N
+//! parts gives the same result as one run over everything. Used by `perceive-eval run
+//! --shard` (experiment suites) and `perceive affordance sensitivity --shard` (the Chapter 4
+//! sensitivity sweep).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, ensure, Context, Result};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+/// Which share of a run's work items a process takes (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which shard, from 0 (a Kubernetes `JOB_COMPLETION_INDEX`, a Slurm array task id
+    /// counted from 0).
+    pub index: usize,
+    /// How many shards.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole run in one process.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `K/N` (0 ≤ K < N).
+    pub fn parse(text: &str) -> Result<Self> {
+        let bad = || {
+            anyhow::anyhow!(
+                "--shard {text:?}: expected K/N with 0 <= K < N, e.g. 0/4 (shards count from 0)"
+            )
+        };
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let index: usize = k.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+
+    /// Whether work item `item` is this shard's.
+    pub fn takes(self, item: usize) -> bool {
+        item % self.count == self.index
+    }
+
+    /// The part file's name: `part-K-of-N.json`.
+    pub fn file_name(self) -> String {
+        format!("part-{}-of-{}.json", self.index, self.count)
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// A part file: what kind of run wrote it, which shard, and what the shard found.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartFile<T> {
+    format: String,
+    shard: Shard,
+    part: T,
+}
+
+/// Writes `part`, shard `shard` of a run of kind `format`, atomically into `dir` (created when
+/// missing) as `part-K-of-N.json`; returns its path.
+pub fn write_part<T: Serialize>(
+    dir: &Path,
+    format: &str,
+    shard: Shard,
+    part: &T,
+) -> Result<PathBuf> {
+    let path = dir.join(shard.file_name());
+    let bytes = serde_json::to_vec(&PartFile {
+        format: format.to_string(),
+        shard,
+        part,
+    })?;
+    crate::io::write_atomic(&path, &bytes)?;
+    Ok(path)
+}
+
+/// Reads a part written by [`write_part`] with the same `format`; anything else is an error
+/// naming the file.
+pub fn read_part<T: DeserializeOwned>(path: &Path, format: &str) -> Result<(Shard, T)> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading part {}", path.display()))?;
+    let file: PartFile<T> = serde_json::from_slice(&bytes).map_err(|e| {
+        anyhow::anyhow!(
+            "part {}: not a {format:?} part written with --shard: {e}",
+            path.display()
+        )
+    })?;
+    ensure!(
+        file.format == format,
+        "part {}: a {:?} part, expected {format:?}",
+        path.display(),
+        file.format
+    );
+    ensure!(
+        file.shard.count > 0 && file.shard.index < file.shard.count,
+        "part {}: shard {} is not K/N with K < N",
+        path.display(),
+        file.shard
+    );
+    Ok((file.shard, file.part))
+}
+
+/// `path` itself when it is not a directory, else the `part-*.json` files in it, by name.
+pub fn part_files(path: &Path) -> Result<Vec<PathBuf>> {
+    if !path.is_dir() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let mut files: Vec<PathBuf> = std::fs::read_dir(path)
+        .with_context(|| format!("reading {}", path.display()))?
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("part-") && n.ends_with(".json"))
+        })
+        .collect();
+    files.sort();
+    ensure!(
+        !files.is_empty(),
+        "{} holds no part-*.json files",
+        path.display()
+    );
+    Ok(files)
+}
+
+/// Reads every part named by `paths` (files, or directories of parts), in order, each with
+/// the name it is read from.
+pub fn read_parts<T: DeserializeOwned>(
+    paths: &[PathBuf],
+    format: &str,
+) -> Result<Vec<(String, Shard, T)>> {
+    let mut parts = Vec::new();
+    for path in paths {
+        for file in part_files(path)? {
+            let (shard, part) = read_part(&file, format)?;
+            parts.push((file.display().to_string(), shard, part));
+        }
+    }
+    Ok(parts)
+}
+
+/// Checks that `shards` (each with the name of its part) are shards 0..N of one N, each once.
+pub fn check_complete<'a>(shards: impl IntoIterator<Item = (&'a str, Shard)>) -> Result<()> {
+    let mut seen: Vec<Option<&str>> = Vec::new();
+    let mut first: Option<(&str, Shard)> = None;
+    for (name, shard) in shards {
+        let (first_name, first_shard) = *first.get_or_insert((name, shard));
+        ensure!(
+            shard.count == first_shard.count,
+            "{name} is shard {shard} but {first_name} is shard {first_shard}: parts of one run \
+             share their shard count"
+        );
+        seen.resize(shard.count, None);
+        if let Some(other) = seen[shard.index] {
+            bail!("{name} and {other} are both shard {shard}");
+        }
+        seen[shard.index] = Some(name);
+    }
+    ensure!(first.is_some(), "no parts to merge");
+    if let Some(missing) = seen.iter().position(Option::is_none) {
+        bail!("shard {missing}/{} is missing from the parts", seen.len());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse_and_split_the_items() {
+        let s = Shard::parse("2/3").expect("parses");
+        assert_eq!((s.index, s.count), (2, 3));
+        assert_eq!(s.to_string(), "2/3");
+        assert_eq!(s.file_name(), "part-2-of-3.json");
+        let taken: Vec<usize> = (0..10).filter(|&i| s.takes(i)).collect();
+        assert_eq!(taken, [2, 5, 8]);
+        for bad in ["3/3", "1", "a/2", "0/0", "-1/2", "1/2/3"] {
+            let e = Shard::parse(bad).expect_err(bad).to_string();
+            assert!(e.contains("expected K/N"), "{e}");
+        }
+        // Every item in exactly one shard.
+        for item in 0..20 {
+            assert_eq!(
+                (0..4)
+                    .filter(|&k| Shard { index: k, count: 4 }.takes(item))
+                    .count(),
+                1
+            );
+        }
+    }
+
+    #[test]
+    fn parts_round_trip_and_bad_ones_are_named() {
+        let dir = tempfile::tempdir().expect("dir");
+        let shard = Shard { index: 1, count: 2 };
+        let path = write_part(dir.path(), "test run", shard, &vec![0.1f64, 1e-300]).expect("write");
+        let (back, values): (Shard, Vec<f64>) = read_part(&path, "test run").expect("read");
+        assert_eq!((back, values), (shard, vec![0.1, 1e-300]));
+        let e = read_part::<Vec<f64>>(&path, "other run")
+            .expect_err("format")
+            .to_string();
+        assert!(e.contains("other run") && e.contains("part-1-of-2"), "{e}");
+        std::fs::write(dir.path().join("part-0-of-2.json"), b"{\"format\"").expect("write");
+        let e = read_parts::<Vec<f64>>(&[dir.path().to_path_buf()], "test run")
+            .expect_err("torn")
+            .to_string();
+        assert!(e.contains("part-0-of-2.json"), "{e}");
+    }
+
+    #[test]
+    fn incomplete_or_repeated_shards_are_refused() {
+        let s = |index, count| Shard { index, count };
+        assert!(check_complete([("a", s(0, 2)), ("b", s(1, 2))]).is_ok());
+        let e = check_complete([("a", s(0, 3)), ("b", s(1, 3))]).expect_err("missing");
+        assert!(e.to_string().contains("shard 2/3 is missing"), "{e}");
+        let e = check_complete([("a", s(0, 2)), ("b", s(0, 2))]).expect_err("twice");
+        assert!(
+            e.to_string().contains("a and b") || e.to_string().contains("b and a"),
+            "{e}"
+        );
+        let e = check_complete([("a", s(0, 2)), ("b", s(1, 3))]).expect_err("counts");
+        assert!(e.to_string().contains("shard count"), "{e}");
+        assert!(check_complete([]).is_err());
+    }
+}
