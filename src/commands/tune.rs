@@ -182,10 +182,13 @@ fn run_shard(
         "every joint of the arm is tuned: run `perceive tune-merge`"
     );
     if let Some(asked) = args.joint {
+        let hint = match asked.checked_sub(1) {
+            Some(before) => format!("give --after the stage tune-merge wrote for joint {before}"),
+            None => "joint 0 takes no --after".into(),
+        };
         anyhow::ensure!(
             asked == j,
-            "--joint {asked}: the stage's next joint is {j} (give --after the stage of joint {})",
-            asked.wrapping_sub(1)
+            "--joint {asked}: the stage's next joint is {j} ({hint})"
         );
     }
     let indices: Vec<usize> = (0..gain_search::grid_points(grid).len())
