@@ -91,16 +91,7 @@ fn load(settings: &TuneSettings) -> Result<(Vec<Rod>, Scenario, ArmConfig, GainG
         .collect::<Result<_>>()?;
     let scenario = Scenario::load(settings.scenario.as_ref()).context("loading the scenario")?;
     let config = ArmConfig::load(settings.arm.as_ref()).context("loading the arm configuration")?;
-    let grid = GainGrid {
-        kp: settings.kp.clone(),
-        ki: settings.ki.clone(),
-        kd: settings.kd.clone(),
-        alpha: settings.alpha,
-        max_delay: settings.max_delay,
-        // From 1 s on: the first second is the arm leaving its rest pose.
-        skip_rows: 100,
-        seed: settings.seed,
-    };
+    let grid = settings.grid();
     gain_search::check_grid(&grid, &rods)?;
     Ok((rods, scenario, config, grid))
 }

@@ -279,6 +279,22 @@ pub struct TuneSettings {
     pub seed: u64,
 }
 
+impl TuneSettings {
+    /// The grid these settings search, scoring each trial from 1 s on (the first second is
+    /// the arm leaving its rest pose).
+    pub fn grid(&self) -> GainGrid {
+        GainGrid {
+            kp: self.kp.clone(),
+            ki: self.ki.clone(),
+            kd: self.kd.clone(),
+            alpha: self.alpha,
+            max_delay: self.max_delay,
+            skip_rows: 100,
+            seed: self.seed,
+        }
+    }
+}
+
 /// Where a search stands after its first joints: the configuration with their gains chosen
 /// and their outcomes. A merge of joint j's parts writes the stage that joint j + 1's shards
 /// start from.
@@ -313,16 +329,7 @@ pub fn merge_parts(parts: &[(String, crate::shard::Shard, TunePart)]) -> anyhow:
     let (first_name, _, first) = parts
         .first()
         .ok_or_else(|| anyhow::anyhow!("no parts to merge"))?;
-    let s = &first.stage.settings;
-    let grid = GainGrid {
-        kp: s.kp.clone(),
-        ki: s.ki.clone(),
-        kd: s.kd.clone(),
-        alpha: s.alpha,
-        max_delay: s.max_delay,
-        skip_rows: 100,
-        seed: s.seed,
-    };
+    let grid = first.stage.settings.grid();
     let n = grid_points(&grid).len();
     let mut scored: Vec<Option<Score>> = vec![None; n];
     for (name, _, part) in parts {
