@@ -132,6 +132,9 @@ pub struct TrainingConfig {
     pub threads: usize,
     /// Compute device: `flex` (CPU), `wgpu[:N]` or `cuda[:N]` (built with those features).
     pub device: String,
+    /// Devices of data-parallel training (e.g. `["cuda:0", "cuda:1"]`; `["flex", "flex"]` runs
+    /// two CPU workers); the first holds the model. Empty: `device` alone.
+    pub devices: Vec<String>,
 }
 
 impl Default for TrainingConfig {
@@ -147,11 +150,21 @@ impl Default for TrainingConfig {
             patience: 12,
             threads: 1,
             device: "flex".into(),
+            devices: Vec::new(),
         }
     }
 }
 
 impl TrainingConfig {
+    /// The devices to train on: `devices`, or `device` when that list is empty.
+    pub fn device_names(&self) -> Vec<String> {
+        if self.devices.is_empty() {
+            vec![self.device.clone()]
+        } else {
+            self.devices.clone()
+        }
+    }
+
     /// The learning rate of `epoch` (0-based).
     pub fn learning_rate_at(&self, epoch: usize) -> f64 {
         match self.schedule {
@@ -198,6 +211,12 @@ impl RunConfig {
         anyhow::ensure!(t.epochs > 0, "training.epochs must be positive");
         anyhow::ensure!(t.batch > 0, "training.batch must be positive");
         anyhow::ensure!(t.threads > 0, "training.threads must be positive");
+        anyhow::ensure!(
+            t.devices.len() <= t.batch,
+            "training.devices lists {} devices, more than a minibatch of {} rows can use",
+            t.devices.len(),
+            t.batch
+        );
         anyhow::ensure!(
             t.learning_rate.is_finite() && t.learning_rate > 0.0,
             "training.learning_rate must be positive, got {}",

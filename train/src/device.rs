@@ -1,7 +1,25 @@
 //! The compute device a run trains on: `flex` (burn's pure-Rust CPU backend, always built),
-//! `wgpu` (Vulkan/Metal/DX12 GPUs, feature `wgpu`) or `cuda[:N]` (feature `cuda`).
+//! `wgpu` (Vulkan/Metal/DX12 GPUs, feature `wgpu`) or `cuda[:N]` (feature `cuda`), and the
+//! device list of a data-parallel run (`training.devices`, `--devices`).
 
 use burn::tensor::Device;
+
+use crate::config::TrainingConfig;
+
+/// The devices a run trains on: its evaluation device (the first, without autodiff) and every
+/// training device with autodiff, in order (`training.devices`, else `training.device`).
+pub fn training_devices(config: &TrainingConfig) -> anyhow::Result<(Device, Vec<Device>)> {
+    let names = config.device_names();
+    let devices = names
+        .iter()
+        .map(|n| parse_device(n))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let eval = devices
+        .first()
+        .cloned()
+        .ok_or_else(|| anyhow::anyhow!("training.devices is empty"))?;
+    Ok((eval, devices.into_iter().map(Device::autodiff).collect()))
+}
 
 /// Parses a device name into a burn device (without autodiff).
 pub fn parse_device(name: &str) -> anyhow::Result<Device> {

@@ -185,20 +185,21 @@ pub fn train_expert(
         epochs: 0,
         metrics: BTreeMap::new(),
     };
-    let eval_device = crate::device::parse_device(&config.training.device)?;
-    let train_device = eval_device.clone().autodiff();
+    let (eval_device, train_devices) = crate::device::training_devices(&config.training)?;
+    let train_device = train_devices[0].clone();
     let model =
         ExpertNet::from_values(&arch, &initial_values(&arch.tensors(), seed), &train_device);
     let outcome: FitOutcome = fit(
         model,
         &config.training,
+        &train_devices,
         &data.train,
         out,
         session,
-        |m: &ExpertNet, rows: &[usize]| {
-            let x = data.input_batch(rows, &train_device);
-            let f = (data.feature_count() > 0).then(|| data.feature_batch(rows, &train_device));
-            mse(m.forward(x, f), data.target_batch(rows, &train_device))
+        |m: &ExpertNet, rows: &[usize], device: &Device| {
+            let x = data.input_batch(rows, device);
+            let f = (data.feature_count() > 0).then(|| data.feature_batch(rows, device));
+            mse(m.forward(x, f), data.target_batch(rows, device))
         },
         |m: &ExpertNet| validation_loss(m, &data, &data.validation, &eval_device),
         |m: &ExpertNet, record| save_best(out, &manifest, record, &named_values(m)),

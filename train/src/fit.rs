@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use burn::module::Module;
 use burn::optim::grad_clipping::GradientClippingConfig;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
-use burn::tensor::Tensor;
+use burn::optim::{AdamConfig, GradientsAccumulator, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor};
 use indicatif::{ProgressBar, ProgressStyle};
 use perceive::checkpoint::StoredTensor;
 use rand::seq::SliceRandom;
@@ -171,9 +171,10 @@ pub fn read_tensors(path: &Path) -> anyhow::Result<BTreeMap<String, StoredTensor
     Ok(perceive::checkpoint::tensors_from_bytes(path, &bytes)?)
 }
 
-/// Trains `model`.
+/// Trains `model` on `devices` (autodiff devices; the model lives on the first).
 ///
-/// - `loss(model, rows)`: the minibatch loss (on the autodiff device);
+/// - `loss(model, rows, device)`: the minibatch loss of `rows`, with the batch made on
+///   `device` (the model's);
 /// - `validate(model)`: the validation loss of an inference copy;
 /// - `on_best(model, record)`: called with an inference copy whenever validation improves
 ///   (writes the checkpoint);
@@ -182,19 +183,25 @@ pub fn read_tensors(path: &Path) -> anyhow::Result<BTreeMap<String, StoredTensor
 /// With `session.resume` set and state present in `run_dir/resume`, training continues after
 /// the last finished epoch with the saved weights and optimiser state; `session.pause_after`
 /// stops after that many epochs of this call (a preemptible job's slice), keeping the state.
+///
+/// With more than one device every minibatch is trained data-parallel ([`data_parallel_step`]).
 #[allow(clippy::too_many_arguments)]
 pub fn fit<M: Module>(
     mut model: M,
     config: &TrainingConfig,
+    devices: &[Device],
     train_rows: &[usize],
     run_dir: &Path,
     session: Session,
-    loss: impl Fn(&M, &[usize]) -> Tensor<1>,
+    loss: impl Fn(&M, &[usize], &Device) -> Tensor<1> + Sync,
     validate: impl Fn(&M) -> f64,
     mut on_best: impl FnMut(&M, &EpochRecord) -> anyhow::Result<()>,
     rebuild: impl Fn(&BTreeMap<String, StoredTensor>) -> M,
     mut log: impl FnMut(&str) -> anyhow::Result<()>,
 ) -> anyhow::Result<FitOutcome> {
+    let main_device = devices
+        .first()
+        .context("training needs at least one device")?;
     let mut adam = AdamConfig::new();
     if config.clip_norm > 0.0 {
         adam = adam.with_grad_clipping(Some(GradientClippingConfig::Norm(config.clip_norm as f32)));
@@ -260,14 +267,23 @@ pub fn fit<M: Module>(
         ));
         let mut sum = 0.0;
         for (step, rows) in order.chunks(config.batch).enumerate() {
-            let l = loss(&model, rows);
-            let value = l.clone().into_scalar::<f32>() as f64;
-            if !value.is_finite() {
+            let (value, grads) = if devices.len() > 1 {
+                data_parallel_step(&model, rows, devices, &loss)?
+            } else {
+                let l = loss(&model, rows, main_device);
+                let value = l.clone().into_scalar::<f32>() as f64;
+                (
+                    value,
+                    value
+                        .is_finite()
+                        .then(|| GradientsParams::from_grads(l.backward(), &model)),
+                )
+            };
+            let Some(grads) = grads.filter(|_| value.is_finite()) else {
                 stop = Stop::Diverged { epoch, step };
                 break;
-            }
+            };
             sum += value * rows.len() as f64;
-            let grads = GradientsParams::from_grads(l.backward(), &model);
             model = optim.step(lr, model, grads);
             bar.inc(1);
         }
@@ -335,6 +351,82 @@ pub fn fit<M: Module>(
         stop,
         resumed_from,
     })
+}
+
+/// The contiguous parts of a minibatch for `parts` devices: sizes differ by at most one, the
+/// larger first, and a batch smaller than the device count leaves the last devices idle.
+pub fn split_rows(rows: &[usize], parts: usize) -> Vec<&[usize]> {
+    let parts = parts.clamp(1, rows.len().max(1));
+    let (size, extra) = (rows.len() / parts, rows.len() % parts);
+    let mut out = Vec::with_capacity(parts);
+    let mut start = 0;
+    for k in 0..parts {
+        let end = start + size + usize::from(k < extra);
+        out.push(&rows[start..end]);
+        start = end;
+    }
+    out
+}
+
+/// One data-parallel minibatch step with burn's multi-device mechanism, the one burn-train's
+/// `MultiDeviceOptim::OptimMainDevice` strategy uses: the batch is split over the devices
+/// ([`split_rows`]); on its own thread each device trains a replica made by `Module::fork`
+/// on its part, with the part's loss weighted by its share of the batch; the gradients are
+/// moved to the main device (`GradientsParams::to_device`) and summed there in device order
+/// (`GradientsAccumulator`). The sum is the whole batch's mean-loss gradient, so one step on
+/// D devices equals one step on one device up to float rounding, and the summing order makes
+/// it the same bytes every time. (burn's collective all-reduce, its other mechanism, is not
+/// implemented by the Flex CPU backend.)
+///
+/// Returns the batch loss and, when it is finite, the gradients on the main device.
+pub fn data_parallel_step<M: Module>(
+    model: &M,
+    rows: &[usize],
+    devices: &[Device],
+    loss: &(impl Fn(&M, &[usize], &Device) -> Tensor<1> + Sync),
+) -> anyhow::Result<(f64, Option<GradientsParams>)> {
+    let main_device = devices
+        .first()
+        .context("training needs at least one device")?;
+    let parts = split_rows(rows, devices.len());
+    let total = rows.len().max(1) as f64;
+    let outputs: Vec<_> = std::thread::scope(|scope| {
+        let workers: Vec<_> = parts
+            .iter()
+            .zip(devices)
+            .map(|(part, device)| {
+                let replica = model.clone();
+                scope.spawn(move || {
+                    let replica = replica.fork(device);
+                    let l = loss(&replica, part, device).mul_scalar(part.len() as f64 / total);
+                    let value = l.clone().into_scalar::<f32>() as f64;
+                    let grads = value.is_finite().then(|| {
+                        GradientsParams::from_grads(l.backward(), &replica)
+                            .to_device(main_device, &replica)
+                    });
+                    (value, grads)
+                })
+            })
+            .collect();
+        workers.into_iter().map(|w| w.join()).collect()
+    });
+    let mut accumulator = GradientsAccumulator::<M>::new();
+    let mut value = 0.0;
+    let mut finite = true;
+    for (k, output) in outputs.into_iter().enumerate() {
+        let (part_value, grads) = output.map_err(|_| {
+            anyhow::anyhow!(
+                "the training worker on device {k} ({:?}) panicked",
+                devices[k]
+            )
+        })?;
+        value += part_value;
+        match grads {
+            Some(g) => accumulator.accumulate(model, g),
+            None => finite = false,
+        }
+    }
+    Ok((value, finite.then(|| accumulator.grads())))
 }
 
 /// Mean squared error of `[B, J]` predictions.

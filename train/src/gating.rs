@@ -182,7 +182,7 @@ pub fn train_gating(
     session: Session,
 ) -> anyhow::Result<GatingResult> {
     let mut log = RunLog::start(out, config, session.resume)?;
-    let eval_device = crate::device::parse_device(&config.training.device)?;
+    let (eval_device, train_devices) = crate::device::training_devices(&config.training)?;
     let frozen = load_experts(experts, &eval_device)?;
     let first = &frozen[0].file.manifest;
     let data_cfg = DataConfig {
@@ -280,17 +280,18 @@ pub fn train_gating(
         epochs: 0,
         metrics: BTreeMap::new(),
     };
-    let train_device = eval_device.clone().autodiff();
+    let train_device = train_devices[0].clone();
     let output = config.gate.output;
     let gate = GatingNet::from_values(&arch, &initial_values(&arch.tensors(), seed), &train_device);
     let outcome = fit(
         gate,
         &config.training,
+        &train_devices,
         &data.train,
         out,
         session,
-        |g: &GatingNet, rows: &[usize]| {
-            let (f, p, y) = gd.batch(rows, &train_device);
+        |g: &GatingNet, rows: &[usize], device: &Device| {
+            let (f, p, y) = gd.batch(rows, device);
             mse(mix(g.weights(f, output), p), y)
         },
         |g: &GatingNet| {

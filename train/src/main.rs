@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
 use perceive_train::config::RunConfig;
 use perceive_train::fit::Session;
@@ -37,8 +38,12 @@ struct RunArgs {
     #[arg(long)]
     pause_after: Option<usize>,
     /// Compute device (flex, wgpu[:N], cuda[:N]); overrides training.device.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "devices")]
     device: Option<String>,
+    /// Data-parallel training on these devices, comma-separated (cuda:0,cuda:1; flex,flex
+    /// runs CPU workers); the first holds the model. Overrides training.devices.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    devices: Vec<String>,
 }
 
 impl RunArgs {
@@ -47,7 +52,17 @@ impl RunArgs {
         let mut cfg = RunConfig::load(&self.config)?;
         if let Some(d) = &self.device {
             cfg.training.device = d.clone();
+            cfg.training.devices.clear();
         }
+        if !self.devices.is_empty() {
+            cfg.training.devices = self.devices.clone();
+        }
+        cfg.validate().with_context(|| {
+            format!(
+                "config {} with the command line's devices",
+                self.config.display()
+            )
+        })?;
         perceive_train::set_threads(cfg.training.threads);
         Ok(cfg)
     }
