@@ -110,8 +110,123 @@ pub fn fit_metrics(predicted: &[f64], target: &[f64], columns: usize) -> FitMetr
     }
 }
 
+/// [`FitMetrics`] accumulated one row at a time (Welford's co-moments), for validation sets
+/// streamed from files rather than held in memory. Agrees with [`fit_metrics`] to rounding.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitAccumulator {
+    rows: usize,
+    mean_predicted: Vec<f64>,
+    mean_target: Vec<f64>,
+    cxy: Vec<f64>,
+    cxx: Vec<f64>,
+    cyy: Vec<f64>,
+    squared_error: Vec<f64>,
+}
+
+impl FitAccumulator {
+    /// No rows yet, `columns` columns.
+    pub fn new(columns: usize) -> Self {
+        let zeros = vec![0.0; columns];
+        Self {
+            rows: 0,
+            mean_predicted: zeros.clone(),
+            mean_target: zeros.clone(),
+            cxy: zeros.clone(),
+            cxx: zeros.clone(),
+            cyy: zeros.clone(),
+            squared_error: zeros,
+        }
+    }
+
+    /// Adds rows of predictions and targets (row-major, `columns` per row).
+    pub fn add(&mut self, predicted: &[f64], target: &[f64]) {
+        let columns = self.mean_predicted.len();
+        for (p_row, t_row) in predicted
+            .chunks_exact(columns.max(1))
+            .zip(target.chunks_exact(columns.max(1)))
+        {
+            self.rows += 1;
+            let n = self.rows as f64;
+            for c in 0..columns {
+                let (p, t) = (p_row[c], t_row[c]);
+                let dp = p - self.mean_predicted[c];
+                let dt = t - self.mean_target[c];
+                self.mean_predicted[c] += dp / n;
+                self.mean_target[c] += dt / n;
+                self.cxx[c] += dp * (p - self.mean_predicted[c]);
+                self.cyy[c] += dt * (t - self.mean_target[c]);
+                self.cxy[c] += dp * (t - self.mean_target[c]);
+                self.squared_error[c] += (p - t) * (p - t);
+            }
+        }
+    }
+
+    /// Rows added.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The metrics of the rows added, by [`fit_metrics`]'s rules.
+    pub fn finish(&self) -> FitMetrics {
+        let n = self.rows.max(1) as f64;
+        let columns = self.mean_predicted.len();
+        let (mut pearson_r, mut nmse) = (Vec::with_capacity(columns), Vec::with_capacity(columns));
+        let (mut r_sum, mut varying) = (0.0f64, 0usize);
+        for c in 0..columns {
+            let (cxx, cyy) = (self.cxx[c], self.cyy[c]);
+            let r = if cxx > 0.0 && cyy > 0.0 {
+                self.cxy[c] / (cxx * cyy).sqrt()
+            } else {
+                0.0
+            };
+            pearson_r.push(r);
+            let var = if cyy > 0.0 { cyy / n } else { 1.0 };
+            nmse.push(self.squared_error[c] / n / var);
+            if cxx > 0.0 && cyy > 0.0 {
+                r_sum += r;
+                varying += 1;
+            }
+        }
+        FitMetrics {
+            overall_r: if varying > 0 {
+                r_sum / varying as f64
+            } else {
+                0.0
+            },
+            overall_nmse: nmse.iter().sum::<f64>() / columns.max(1) as f64,
+            pearson_r,
+            nmse,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_streamed_metrics_agree_with_the_whole_set() {
+        let columns = 3;
+        let target: Vec<f64> = (0..600)
+            .map(|i| ((i * 37) % 101) as f64 * 0.1 - 3.0)
+            .collect();
+        let predicted: Vec<f64> = target
+            .iter()
+            .enumerate()
+            .map(|(i, t)| 0.8 * t + ((i * 13) % 7) as f64 * 0.05 + 100.0)
+            .collect();
+        let whole = fit_metrics(&predicted, &target, columns);
+        let mut acc = FitAccumulator::new(columns);
+        for (p, t) in predicted.chunks(45).zip(target.chunks(45)) {
+            acc.add(p, t);
+        }
+        assert_eq!(acc.rows(), 200);
+        let streamed = acc.finish();
+        for c in 0..columns {
+            assert!((whole.pearson_r[c] - streamed.pearson_r[c]).abs() < 1e-12);
+            assert!((whole.nmse[c] - streamed.nmse[c]).abs() < 1e-9, "{c}");
+        }
+        assert!(whole.overall_r > 0.5 && whole.overall_r < 1.0);
+    }
+
     use super::*;
 
     #[test]

@@ -216,15 +216,61 @@ impl Recording {
         Ok(rec)
     }
 
+    /// Streams `path` in segments of `/joint_states` samples, for recordings too long to hold
+    /// whole: `visit(segment, first)` gets a [`Recording`] of `segment_len + overlap`
+    /// consecutive samples (fewer in the last segment) starting at sample `first` of the file,
+    /// with every `/object` and `/desired` message read so far; consecutive segments share
+    /// `overlap` samples, so a window of up to `overlap + 1` samples lies whole in the segment
+    /// where it starts. The checks and errors are [`Recording::read_with`]'s; memory stays
+    /// bounded by one chunk and one segment (plus the small topics). Returns the number of
+    /// samples and the recording's last segment.
+    pub fn stream_segments<E: From<DatasetError>>(
+        path: &Path,
+        options: ReadOptions,
+        segment_len: usize,
+        overlap: usize,
+        mut visit: impl FnMut(&Recording, usize) -> Result<(), E>,
+    ) -> Result<(usize, Recording), E> {
+        let segment_len = segment_len.max(1);
+        let mut first = 0usize;
+        let mut rec = Self::scan::<E>(path, open_file(path)?, options, |rec: &mut Recording| {
+            if rec.time_ns.len() >= segment_len + overlap {
+                visit(rec, first)?;
+                rec.time_ns.drain(..segment_len);
+                rec.position.drain(..segment_len);
+                rec.effort.drain(..segment_len);
+                rec.velocity.drain(..segment_len);
+                first += segment_len;
+            }
+            Ok(())
+        })?;
+        rec.metadata = read_metadata(open_file(path)?);
+        if first == 0 || rec.time_ns.len() > overlap {
+            visit(&rec, first)?;
+        }
+        Ok((first + rec.time_ns.len(), rec))
+    }
+
     /// The messages of a stream, checked (metadata not included).
     fn from_reader(
         path: &Path,
         source: (impl std::io::Read, usize),
         options: ReadOptions,
     ) -> Result<Self, DatasetError> {
+        Self::scan(path, source, options, |_| Ok(()))
+    }
+
+    /// [`Recording::from_reader`] calling `on_sample` after every `/joint_states` sample kept.
+    fn scan<E: From<DatasetError>>(
+        path: &Path,
+        source: (impl std::io::Read, usize),
+        options: ReadOptions,
+        mut on_sample: impl FnMut(&mut Recording) -> Result<(), E>,
+    ) -> Result<Self, E> {
         let mut rec = Recording::default();
+        let mut kept = 0usize;
         let mut last_time: BTreeMap<String, u64> = BTreeMap::new();
-        for_each_message(path, source, |read, message| {
+        for_each_message::<E>(path, source, |read, message| {
             let topic = message.channel.topic.clone();
             let schema = message
                 .channel
@@ -250,7 +296,8 @@ impl Recording {
                             "timestamp {} ns does not follow {prev} ns (timestamps must increase)",
                             message.log_time
                         ),
-                    });
+                    }
+                    .into());
                 }
             }
             last_time.insert(topic.clone(), message.log_time);
@@ -290,7 +337,7 @@ impl Recording {
                             *rec.skipped.entry(skip_reason(&e)).or_default() += 1;
                             return Ok(());
                         }
-                        Err(e) => return Err(e),
+                        Err(e) => return Err(e.into()),
                     };
                     if rec.joint_names.is_empty() {
                         rec.joint_names = msg.name.clone();
@@ -299,6 +346,8 @@ impl Recording {
                     rec.position.push(msg.position);
                     rec.velocity.push(msg.velocity);
                     rec.effort.push(msg.effort);
+                    kept += 1;
+                    on_sample(&mut rec)?;
                 }
                 topics::DESIRED => {
                     expect("sensor_msgs/msg/JointState")?;
@@ -316,11 +365,12 @@ impl Recording {
             }
             Ok(())
         })?;
-        if rec.time_ns.is_empty() {
+        if kept == 0 {
             return Err(DatasetError::MissingTopic {
                 path: path.display().to_string(),
                 topic: topics::JOINT_STATES.to_string(),
-            });
+            }
+            .into());
         }
         Ok(rec)
     }

@@ -39,6 +39,23 @@ impl Windows {
         before: usize,
         after: usize,
     ) -> Result<Self, DatasetError> {
+        let period = if rec.position.len() > 1 {
+            sample_period(rec)?
+        } else {
+            f64::INFINITY
+        };
+        Self::from_recording_with_period(rec, before, after, period)
+    }
+
+    /// [`Windows::from_recording`] with the sample period (s) that gaps are judged by given,
+    /// for a segment of a longer recording ([`Recording::stream_segments`]) to judge them as
+    /// the whole recording does.
+    pub fn from_recording_with_period(
+        rec: &Recording,
+        before: usize,
+        after: usize,
+        period: f64,
+    ) -> Result<Self, DatasetError> {
         let n = rec.position.len();
         let j = rec.joint_names.len();
         let w = before + after + 1;
@@ -60,23 +77,13 @@ impl Windows {
         let mut inputs = Vec::with_capacity(count * j * w);
         let mut targets = Vec::with_capacity(count * j);
         let mut centers = Vec::with_capacity(count);
-        // A window never spans a gap (a step over 1.5 sample periods, where a reader skipped
-        // messages): gaps[i] counts the gaps among the first i steps.
-        let period_ns = if n > 1 {
-            sample_period(rec)? * 1e9
-        } else {
-            f64::INFINITY
-        };
-        let mut gaps = vec![0usize; n];
-        for i in 1..n {
-            let step = rec.time_ns.get(i).zip(rec.time_ns.get(i - 1));
-            let gap = step.is_some_and(|(b, a)| (b - a) as f64 > 1.5 * period_ns);
-            gaps[i] = gaps[i - 1] + usize::from(gap);
-        }
-        for t in before..n - after {
-            if gaps[t + after] != gaps[t - before] {
-                continue;
-            }
+        // A window never spans a gap in the sample times.
+        for t in gap_free_centers(
+            &rec.time_ns[..n.min(rec.time_ns.len())],
+            before,
+            after,
+            period,
+        ) {
             for joint in 0..j {
                 for s in t - before..=t + after {
                     inputs.push(rec.position[s][joint]);
@@ -108,15 +115,43 @@ impl Windows {
     ) -> Result<Self, DatasetError> {
         match form {
             InputForm::Potentiometer => Self::from_recording(rec, before, after),
-            InputForm::PositionVelocityAcceleration => Self::position_velocity_acceleration(rec),
+            InputForm::PositionVelocityAcceleration => {
+                Self::position_velocity_acceleration(rec, sample_period(rec)?)
+            }
         }
     }
 
-    fn position_velocity_acceleration(rec: &Recording) -> Result<Self, DatasetError> {
-        let mut w = Self::from_recording(rec, 1, 1)?;
+    /// [`Windows::from_recording_as`] with the sample period given (see
+    /// [`Windows::from_recording_with_period`]).
+    pub fn from_recording_as_with_period(
+        rec: &Recording,
+        form: InputForm,
+        before: usize,
+        after: usize,
+        period: f64,
+    ) -> Result<Self, DatasetError> {
+        match form {
+            InputForm::Potentiometer => {
+                Self::from_recording_with_period(rec, before, after, period)
+            }
+            InputForm::PositionVelocityAcceleration => {
+                Self::position_velocity_acceleration(rec, period)
+            }
+        }
+    }
+
+    /// Samples before and after the centre that windows of `form` span.
+    pub fn span(form: InputForm, before: usize, after: usize) -> (usize, usize) {
+        match form {
+            InputForm::Potentiometer => (before, after),
+            InputForm::PositionVelocityAcceleration => (1, 1),
+        }
+    }
+
+    fn position_velocity_acceleration(rec: &Recording, dt: f64) -> Result<Self, DatasetError> {
+        let mut w = Self::from_recording_with_period(rec, 1, 1, dt)?;
         let n = rec.position.len();
         let j = w.joints;
-        let dt = sample_period(rec)?;
         let has_velocity = rec.velocity.len() == n && rec.velocity.iter().all(|v| v.len() == j);
         w.inputs.clear();
         for &t in &w.centers {
@@ -201,39 +236,116 @@ impl Windows {
         validation_fraction: f64,
         seed: u64,
     ) -> (Vec<usize>, Vec<usize>) {
-        let block_len = block_len.max(1);
         let last = self.centers.last().copied().unwrap_or(0);
-        let blocks = last / block_len + 1;
-        let mut order: Vec<usize> = (0..blocks).collect();
-        order.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
-        let n_val = ((blocks as f64 * validation_fraction).round() as usize).min(blocks);
-        let mut is_val = vec![false; blocks];
-        for &b in order.iter().take(n_val) {
-            is_val[b] = true;
-        }
-        let guard = self.before + self.after;
+        let split = BlockSplit::new(
+            last,
+            block_len,
+            validation_fraction,
+            seed,
+            self.before + self.after,
+        );
         let (mut train, mut val) = (Vec::new(), Vec::new());
         for (i, &c) in self.centers.iter().enumerate() {
-            let b = c / block_len;
-            let lo = c.saturating_sub(guard) / block_len;
-            let hi = (c + guard) / block_len;
-            let pure = (lo..=hi.min(blocks - 1)).all(|k| is_val[k] == is_val[b]);
-            if !pure {
-                continue;
-            }
-            if is_val[b] {
-                val.push(i);
-            } else {
-                train.push(i);
+            match split.role(c) {
+                Some(Role::Train) => train.push(i),
+                Some(Role::Validation) => val.push(i),
+                None => {}
             }
         }
         (train, val)
     }
 }
 
+/// Which set a window belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// A training window.
+    Train,
+    /// A validation window.
+    Validation,
+}
+
+/// The time-block split of [`Windows::block_split`], as a rule on a window's centre sample,
+/// so windows streamed one segment at a time ([`Recording::stream_segments`]) get the roles
+/// they would get in the whole recording.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BlockSplit {
+    block_len: usize,
+    guard: usize,
+    is_validation: Vec<bool>,
+}
+
+impl BlockSplit {
+    /// The split of windows whose last centre is `last_center`: blocks of `block_len`
+    /// samples, `validation_fraction` of them (chosen with `seed`) validating, and windows
+    /// within `guard` samples (b + f) of a block of the other set dropped.
+    pub fn new(
+        last_center: usize,
+        block_len: usize,
+        validation_fraction: f64,
+        seed: u64,
+        guard: usize,
+    ) -> Self {
+        let block_len = block_len.max(1);
+        let blocks = last_center / block_len + 1;
+        let mut order: Vec<usize> = (0..blocks).collect();
+        order.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
+        let n_val = ((blocks as f64 * validation_fraction).round() as usize).min(blocks);
+        let mut is_validation = vec![false; blocks];
+        for &b in order.iter().take(n_val) {
+            is_validation[b] = true;
+        }
+        Self {
+            block_len,
+            guard,
+            is_validation,
+        }
+    }
+
+    /// The role of the window centred on sample `center`, or `None` when it is dropped (or
+    /// lies past the last centre the split was made for).
+    pub fn role(&self, center: usize) -> Option<Role> {
+        let blocks = self.is_validation.len();
+        let b = center / self.block_len;
+        let here = *self.is_validation.get(b)?;
+        let lo = center.saturating_sub(self.guard) / self.block_len;
+        let hi = (center + self.guard) / self.block_len;
+        let pure = (lo..=hi.min(blocks - 1)).all(|k| self.is_validation[k] == here);
+        match (pure, here) {
+            (false, _) => None,
+            (true, true) => Some(Role::Validation),
+            (true, false) => Some(Role::Train),
+        }
+    }
+}
+
+/// The centres t of the windows `t − before … t + after` of samples taken at `time_ns` that
+/// span no gap (a step over 1.5 sample periods of `period` s, where a reader skipped messages).
+pub fn gap_free_centers(time_ns: &[u64], before: usize, after: usize, period: f64) -> Vec<usize> {
+    let n = time_ns.len();
+    if n < before + after + 1 {
+        return Vec::new();
+    }
+    let period_ns = period * 1e9;
+    // gaps[i] counts the gaps among the first i steps.
+    let mut gaps = vec![0usize; n];
+    for i in 1..n {
+        let gap = time_ns[i].saturating_sub(time_ns[i - 1]) as f64 > 1.5 * period_ns;
+        gaps[i] = gaps[i - 1] + usize::from(gap);
+    }
+    (before..n - after)
+        .filter(|&t| gaps[t + after] == gaps[t - before])
+        .collect()
+}
+
 /// The median sample period of `/joint_states` (s).
 pub fn sample_period(rec: &Recording) -> Result<f64, DatasetError> {
-    let mut steps: Vec<u64> = rec.time_ns.windows(2).map(|p| p[1] - p[0]).collect();
+    median_period(&rec.time_ns)
+}
+
+/// The median step (s) of sample times `time_ns` (ns).
+pub fn median_period(time_ns: &[u64]) -> Result<f64, DatasetError> {
+    let mut steps: Vec<u64> = time_ns.windows(2).map(|p| p[1] - p[0]).collect();
     if steps.is_empty() {
         return Err(DatasetError::Invalid {
             at: "/joint_states".into(),

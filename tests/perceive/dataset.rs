@@ -559,3 +559,61 @@ for name in sorted(parent):
         );
     }
 }
+
+/// Streaming a recording in short segments gives each window of the whole recording exactly
+/// once, with the same readings, in both input forms.
+#[test]
+fn segments_stream_the_whole_recordings_windows() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = record(dir.path(), "obj3.mcap", "2");
+    let whole = Recording::read(&path).unwrap();
+    let period = perceive::dataset::windows::sample_period(&whole).unwrap();
+    for form in [
+        perceive::checkpoint::InputForm::Potentiometer,
+        perceive::checkpoint::InputForm::PositionVelocityAcceleration,
+    ] {
+        let expected = Windows::from_recording_as(&whole, form, 2, 2).unwrap();
+        let (before, after) = Windows::span(form, 2, 2);
+        let segment = 97;
+        let (mut centers, mut inputs, mut targets) = (Vec::new(), Vec::new(), Vec::new());
+        let mut segments = 0;
+        let (samples, last) = Recording::stream_segments::<DatasetError>(
+            &path,
+            Default::default(),
+            segment,
+            before + after,
+            |seg, first| {
+                segments += 1;
+                assert!(seg.time_ns.len() <= segment + before + after);
+                assert_eq!(seg.time_ns[0], whole.time_ns[first]);
+                let w = Windows::from_recording_as_with_period(seg, form, 2, 2, period)?;
+                let len = w.input_len();
+                for (i, &c) in w.centers.iter().enumerate() {
+                    if c - before < segment {
+                        centers.push(first + c);
+                        inputs.extend_from_slice(&w.inputs[i * len..(i + 1) * len]);
+                        targets.extend_from_slice(&w.targets[i * 9..(i + 1) * 9]);
+                    }
+                }
+                Ok(())
+            },
+        )
+        .unwrap();
+        assert_eq!(samples, 1000);
+        assert_eq!(segments, 1000usize.div_ceil(segment));
+        assert_eq!(last.joint_names, whole.joint_names);
+        assert_eq!(last.objects, whole.objects);
+        assert_eq!(centers, expected.centers, "{form:?}");
+        assert!(inputs == expected.inputs, "{form:?}: inputs differ");
+        assert!(targets == expected.targets, "{form:?}: targets differ");
+    }
+    // A cut file fails as the whole read does, naming it.
+    let cut = dir.path().join("cut.mcap");
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let e =
+        Recording::stream_segments::<DatasetError>(&cut, Default::default(), 97, 4, |_, _| Ok(()))
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("cut.mcap") && e.contains("truncated"), "{e}");
+}

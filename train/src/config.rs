@@ -44,6 +44,12 @@ pub struct DataConfig {
     /// Skip and count unusable `/joint_states` samples instead of refusing the recording
     /// (`perceive::dataset::ReadOptions::skip_bad_samples`): for robot logs with glitches.
     pub skip_bad_samples: bool,
+    /// Stream the windows from the recordings each epoch instead of loading them
+    /// (`crate::stream`): for datasets larger than memory. Expert runs only.
+    pub stream: bool,
+    /// Windows in the shuffle buffer of a streamed run; at least the training set's size
+    /// gives a uniform shuffle.
+    pub shuffle_buffer: usize,
 }
 
 impl Default for DataConfig {
@@ -55,6 +61,8 @@ impl Default for DataConfig {
             validation_fraction: 0.2,
             block_seconds: 5.0,
             skip_bad_samples: false,
+            stream: false,
+            shuffle_buffer: 1 << 16,
         }
     }
 }
@@ -235,6 +243,7 @@ impl RunConfig {
             "data.validation_fraction must be in (0, 1), got {}",
             d.validation_fraction
         );
+        anyhow::ensure!(d.shuffle_buffer > 0, "data.shuffle_buffer must be positive");
         anyhow::ensure!(
             d.block_seconds.is_finite() && d.block_seconds > 0.0,
             "data.block_seconds must be positive"

@@ -41,39 +41,180 @@ pub struct TrainingData {
     pub dt: f64,
 }
 
-fn mean_std(
-    columns: usize,
-    rows: &[usize],
-    value: impl Fn(usize, usize) -> f64,
-) -> (Vec<f64>, Vec<f64>) {
-    let n = rows.len().max(1) as f64;
-    let mut mean = vec![0.0; columns];
-    let mut var = vec![0.0; columns];
-    for &r in rows {
-        for (c, m) in mean.iter_mut().enumerate() {
-            *m += value(r, c);
+/// Means and standard deviations of columns over training rows, accumulated in two passes
+/// (sums, then squared deviations from the means) in row order, so rows visited in memory and
+/// rows streamed from files give the same bits.
+#[derive(Debug, Clone)]
+pub struct ColumnMoments {
+    sums: Vec<f64>,
+    means: Vec<f64>,
+    squares: Vec<f64>,
+    rows: usize,
+}
+
+impl ColumnMoments {
+    /// No rows yet, `columns` columns.
+    pub fn new(columns: usize) -> Self {
+        Self {
+            sums: vec![0.0; columns],
+            means: Vec::new(),
+            squares: vec![0.0; columns],
+            rows: 0,
         }
     }
-    mean.iter_mut().for_each(|m| *m /= n);
-    for &r in rows {
-        for (c, v) in var.iter_mut().enumerate() {
-            let d = value(r, c) - mean[c];
+
+    /// First pass: adds a row, `value(c)` being column c.
+    pub fn add_to_means(&mut self, value: impl Fn(usize) -> f64) {
+        for (c, m) in self.sums.iter_mut().enumerate() {
+            *m += value(c);
+        }
+        self.rows += 1;
+    }
+
+    /// Ends the first pass.
+    pub fn end_means(&mut self) {
+        let n = self.rows.max(1) as f64;
+        self.means = self.sums.iter().map(|m| m / n).collect();
+    }
+
+    /// Second pass: adds the same row again.
+    pub fn add_to_variances(&mut self, value: impl Fn(usize) -> f64) {
+        for (c, v) in self.squares.iter_mut().enumerate() {
+            let d = value(c) - self.means[c];
             *v += d * d;
         }
     }
-    // A constant column keeps a unit scale rather than dividing by zero.
-    let std = var
-        .iter()
-        .map(|v| {
-            let s = (v / n).sqrt();
-            if s > 1e-9 {
-                s
-            } else {
-                1.0
+
+    /// The means and standard deviations; a constant column keeps a unit scale rather than
+    /// dividing by zero.
+    pub fn finish(self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.rows.max(1) as f64;
+        let std = self
+            .squares
+            .iter()
+            .map(|v| {
+                let s = (v / n).sqrt();
+                if s > 1e-9 {
+                    s
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        (self.means, std)
+    }
+}
+
+/// The normalisation of training rows, built from their raw values in two passes. Potentiometer
+/// windows share one scale per joint (a differentiating filter must see the same units at
+/// every tap), taken at the centre sample; the q/q̇/q̈ form scales each channel.
+#[derive(Debug, Clone)]
+pub struct NormalisationBuilder {
+    form: InputForm,
+    width: usize,
+    before: usize,
+    inputs: ColumnMoments,
+    targets: ColumnMoments,
+    features: ColumnMoments,
+}
+
+impl NormalisationBuilder {
+    /// For windows of `joints` × `width` readings (`before` samples before the centre) and
+    /// `features` features per row.
+    pub fn new(
+        form: InputForm,
+        joints: usize,
+        width: usize,
+        before: usize,
+        features: usize,
+    ) -> Self {
+        let input_columns = match form {
+            InputForm::Potentiometer => joints,
+            InputForm::PositionVelocityAcceleration => joints * width,
+        };
+        Self {
+            form,
+            width,
+            before,
+            inputs: ColumnMoments::new(input_columns),
+            targets: ColumnMoments::new(joints),
+            features: ColumnMoments::new(features),
+        }
+    }
+
+    /// Adds a training row (raw input window, targets, features) in the first pass (`first`)
+    /// or the second.
+    pub fn add(&mut self, first: bool, input: &[f64], target: &[f64], features: &[f64]) {
+        let (form, width, before) = (self.form, self.width, self.before);
+        let column = move |c: usize| match form {
+            InputForm::Potentiometer => input[c * width + before],
+            InputForm::PositionVelocityAcceleration => input[c],
+        };
+        if first {
+            self.inputs.add_to_means(column);
+            self.targets.add_to_means(|c| target[c]);
+            self.features.add_to_means(|c| features[c]);
+        } else {
+            self.inputs.add_to_variances(column);
+            self.targets.add_to_variances(|c| target[c]);
+            self.features.add_to_variances(|c| features[c]);
+        }
+    }
+
+    /// Ends the first pass.
+    pub fn end_first_pass(&mut self) {
+        self.inputs.end_means();
+        self.targets.end_means();
+        self.features.end_means();
+    }
+
+    /// The normalisation.
+    pub fn finish(self) -> Normalisation {
+        let width = self.width;
+        let (input_mean, input_std) = match self.form {
+            InputForm::Potentiometer => {
+                let (m, s) = self.inputs.finish();
+                let expand = |v: Vec<f64>| {
+                    v.iter()
+                        .flat_map(|x| std::iter::repeat_n(*x, width))
+                        .collect::<Vec<_>>()
+                };
+                (expand(m), expand(s))
             }
-        })
-        .collect();
-    (mean, std)
+            InputForm::PositionVelocityAcceleration => self.inputs.finish(),
+        };
+        let (target_mean, target_std) = self.targets.finish();
+        let (feature_mean, feature_std) = self.features.finish();
+        Normalisation {
+            input_mean,
+            input_std,
+            target_mean,
+            target_std,
+            feature_mean,
+            feature_std,
+        }
+    }
+}
+
+/// Keeps the first dataset's joint names in `first` (dataset `k` = 0) and refuses a later
+/// dataset whose `names` differ.
+pub fn same_joints(
+    first: &mut Vec<String>,
+    k: usize,
+    path: &std::path::Path,
+    names: &[String],
+) -> anyhow::Result<()> {
+    if k == 0 {
+        *first = names.to_vec();
+    } else if names != first.as_slice() {
+        anyhow::bail!(
+            "dataset {} has joints {:?}, the first dataset {:?}",
+            path.display(),
+            names,
+            first
+        );
+    }
+    Ok(())
 }
 
 impl TrainingData {
@@ -102,16 +243,7 @@ impl TrainingData {
             if rec.position.is_empty() {
                 anyhow::bail!("dataset {} has no /joint_states messages", path.display());
             }
-            if k == 0 {
-                joint_names = rec.joint_names.clone();
-            } else if rec.joint_names != joint_names {
-                anyhow::bail!(
-                    "dataset {} has joints {:?}, the first dataset {:?}",
-                    path.display(),
-                    rec.joint_names,
-                    joint_names
-                );
-            }
+            same_joints(&mut joint_names, k, path, &rec.joint_names)?;
             if rec.effort.iter().any(|e| e.is_empty()) {
                 anyhow::bail!(
                     "dataset {}: /joint_states messages without efforts (the targets)",
@@ -245,49 +377,34 @@ impl TrainingData {
     }
 }
 
-/// The normalisation of the training rows `train`. Potentiometer windows share one scale per
-/// joint (a differentiating filter must see the same units at every tap); the q/q̇/q̈ form
-/// scales each channel.
+/// The normalisation of the training rows `train` ([`NormalisationBuilder`]).
 fn statistics(
     windows: &Windows,
     features: &[f64],
     train: &[usize],
     form: InputForm,
 ) -> Normalisation {
-    let j = windows.joints;
-    let width = windows.width();
-    let len = windows.input_len();
-    let (input_mean, input_std) = match form {
-        InputForm::Potentiometer => {
-            let (m, s) = mean_std(j, train, |r, c| {
-                windows.inputs[r * len + c * width + windows.before]
-            });
-            let expand = |v: Vec<f64>| {
-                v.iter()
-                    .flat_map(|x| std::iter::repeat_n(*x, width))
-                    .collect::<Vec<_>>()
-            };
-            (expand(m), expand(s))
-        }
-        InputForm::PositionVelocityAcceleration => {
-            mean_std(len, train, |r, c| windows.inputs[r * len + c])
-        }
-    };
-    let (target_mean, target_std) = mean_std(j, train, |r, c| windows.targets[r * j + c]);
+    let (j, len) = (windows.joints, windows.input_len());
     let f = if features.is_empty() {
         0
     } else {
         OBJECT_FEATURES.len()
     };
-    let (feature_mean, feature_std) = mean_std(f, train, |r, c| features[r * f + c]);
-    Normalisation {
-        input_mean,
-        input_std,
-        target_mean,
-        target_std,
-        feature_mean,
-        feature_std,
+    let mut builder = NormalisationBuilder::new(form, j, windows.width(), windows.before, f);
+    for first in [true, false] {
+        for &r in train {
+            builder.add(
+                first,
+                &windows.inputs[r * len..(r + 1) * len],
+                &windows.targets[r * j..(r + 1) * j],
+                &features[r * f..(r + 1) * f],
+            );
+        }
+        if first {
+            builder.end_first_pass();
+        }
     }
+    builder.finish()
 }
 
 /// `(x − mean) / std` elementwise, cycling the statistics over rows.
@@ -326,4 +443,150 @@ fn gather_rows(values: &[f32], rows: &[usize], columns: usize, device: &Device) 
         out.extend_from_slice(&values[r * columns..(r + 1) * columns]);
     }
     Tensor::from_data(TensorData::new(out, [rows.len(), columns]), device)
+}
+
+/// A minibatch of windows held by value: normalised inputs (per row `J × w`, joint-major),
+/// targets and features, and for evaluation the targets in physical units. Made from rows in
+/// memory ([`TrainingData::block`]) or from windows streamed off the files
+/// ([`crate::stream::StreamingData`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RowBlock {
+    /// Joints J.
+    pub joints: usize,
+    /// Inputs per joint w.
+    pub width: usize,
+    /// Features per row F (0 without).
+    pub feature_count: usize,
+    /// Normalised inputs, rows × J × w.
+    pub inputs: Vec<f32>,
+    /// Normalised targets, rows × J.
+    pub targets: Vec<f32>,
+    /// Normalised features, rows × F.
+    pub features: Vec<f32>,
+    /// Targets in physical units, rows × J (evaluation blocks; empty in training).
+    pub raw_targets: Vec<f64>,
+}
+
+impl RowBlock {
+    /// An empty block of this shape.
+    pub fn empty(joints: usize, width: usize, feature_count: usize) -> Self {
+        Self {
+            joints,
+            width,
+            feature_count,
+            ..Self::default()
+        }
+    }
+
+    /// Rows B.
+    pub fn rows(&self) -> usize {
+        self.targets.len() / self.joints.max(1)
+    }
+
+    /// `[J, B, w]` inputs.
+    pub fn input_tensor(&self, device: &Device) -> Tensor<3> {
+        let (j, w, b) = (self.joints, self.width, self.rows());
+        let all: Vec<usize> = (0..b).collect();
+        Tensor::from_data(
+            TensorData::new(gather_joint_major(&self.inputs, &all, j, w), [j, b, w]),
+            device,
+        )
+    }
+
+    /// `[B, J]` targets.
+    pub fn target_tensor(&self, device: &Device) -> Tensor<2> {
+        Tensor::from_data(
+            TensorData::new(self.targets.clone(), [self.rows(), self.joints]),
+            device,
+        )
+    }
+
+    /// `[B, F]` features, or `None` without features.
+    pub fn feature_tensor(&self, device: &Device) -> Option<Tensor<2>> {
+        (self.feature_count > 0).then(|| {
+            Tensor::from_data(
+                TensorData::new(self.features.clone(), [self.rows(), self.feature_count]),
+                device,
+            )
+        })
+    }
+
+    /// `parts` contiguous blocks of near-equal size (data-parallel training).
+    pub fn split(&self, parts: usize) -> Vec<RowBlock> {
+        let all: Vec<usize> = (0..self.rows()).collect();
+        crate::fit::split_rows(&all, parts)
+            .into_iter()
+            .map(|rows| {
+                let (lo, hi) = (rows.first().copied().unwrap_or(0), rows.len());
+                let take = |v: &[f32], n: usize| v[lo * n..(lo + hi) * n].to_vec();
+                RowBlock {
+                    inputs: take(&self.inputs, self.joints * self.width),
+                    targets: take(&self.targets, self.joints),
+                    features: take(&self.features, self.feature_count),
+                    raw_targets: if self.raw_targets.is_empty() {
+                        Vec::new()
+                    } else {
+                        self.raw_targets[lo * self.joints..(lo + hi) * self.joints].to_vec()
+                    },
+                    ..RowBlock::empty(self.joints, self.width, self.feature_count)
+                }
+            })
+            .collect()
+    }
+}
+
+impl TrainingData {
+    /// `rows` as a block (in this order), with their physical targets when `raw` is set.
+    pub fn block(&self, rows: &[usize], raw: bool) -> RowBlock {
+        let (j, len, f) = (
+            self.joints(),
+            self.joints() * self.width(),
+            self.feature_count(),
+        );
+        let mut block = RowBlock::empty(j, self.width(), f);
+        for &r in rows {
+            block
+                .inputs
+                .extend_from_slice(&self.inputs[r * len..(r + 1) * len]);
+            block
+                .targets
+                .extend_from_slice(&self.targets[r * j..(r + 1) * j]);
+            block
+                .features
+                .extend_from_slice(&self.features_normalised[r * f..(r + 1) * f]);
+            if raw {
+                block
+                    .raw_targets
+                    .extend_from_slice(&self.windows.targets[r * j..(r + 1) * j]);
+            }
+        }
+        block
+    }
+}
+
+impl crate::fit::Batches for TrainingData {
+    type Batch = RowBlock;
+    fn rows(&self) -> usize {
+        self.train.len()
+    }
+    fn epoch(
+        &self,
+        epoch: usize,
+        seed: u64,
+        batch: usize,
+    ) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_> {
+        let order = crate::fit::epoch_order(&self.train, seed, epoch);
+        let chunks: Vec<Vec<usize>> = order.chunks(batch.max(1)).map(<[usize]>::to_vec).collect();
+        Box::new(
+            chunks
+                .into_iter()
+                .map(move |rows| Ok(self.block(&rows, false))),
+        )
+    }
+    fn batch_rows(batch: &RowBlock) -> usize {
+        batch.rows()
+    }
+    fn split(batch: &RowBlock, parts: usize) -> Vec<RowBlock> {
+        batch.split(parts)
+    }
 }

@@ -9,21 +9,22 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use burn::tensor::{Device, Tensor, TensorData};
 use perceive::checkpoint::{
-    Architecture, ExpertArchitecture, Manifest, ModelKind, Normalisation, FORMAT,
+    Architecture, DatasetDigest, ExpertArchitecture, Manifest, ModelKind, Normalisation, FORMAT,
 };
 use perceive::control::PhysicsInverseModel;
 use perceive::dataset::windows::OBJECT_FEATURES;
 use perceive::dataset::Windows;
-use perceive::metrics::{fit_metrics, FitMetrics};
+use perceive::metrics::{fit_metrics, FitAccumulator, FitMetrics};
 use perceive::sim::ArmConfig;
 use serde::Serialize;
 
 use crate::checkpoint::{git_revision, load_expert, save, save_best};
 use crate::config::RunConfig;
-use crate::data::{gather_joint_major, normalise, TrainingData};
-use crate::fit::{fit, mse, FitOutcome, Session, Stop};
+use crate::data::{gather_joint_major, normalise, RowBlock, TrainingData};
+use crate::fit::{fit, mse, Batches, FitOutcome, Session, Stop};
 use crate::network::{initial_values, named_values, ExpertNet};
 use crate::report::RunLog;
+use crate::stream::StreamingData;
 
 /// Rows evaluated per forward pass outside training.
 const EVAL_CHUNK: usize = 4096;
@@ -87,23 +88,6 @@ pub fn predict_windows(
     out
 }
 
-/// Normalised validation loss of `net`.
-pub fn validation_loss(
-    net: &ExpertNet,
-    data: &TrainingData,
-    rows: &[usize],
-    device: &Device,
-) -> f64 {
-    let mut total = 0.0;
-    for chunk in rows.chunks(EVAL_CHUNK) {
-        let x = data.input_batch(chunk, device);
-        let f = (data.feature_count() > 0).then(|| data.feature_batch(chunk, device));
-        let l = mse(net.forward(x, f), data.target_batch(chunk, device));
-        total += l.into_scalar::<f32>() as f64 * chunk.len() as f64;
-    }
-    total / rows.len().max(1) as f64
-}
-
 /// Targets of `rows` in physical units.
 pub fn targets(data: &TrainingData, rows: &[usize]) -> Vec<f64> {
     let j = data.joints();
@@ -131,8 +115,188 @@ pub struct ExpertResult {
     pub stop: Stop,
 }
 
+/// What an expert run needs of its data: windows held in memory ([`TrainingData`]) or
+/// streamed from the recordings ([`StreamingData`]).
+pub trait ExpertData: Batches<Batch = RowBlock> {
+    /// Joint names.
+    fn joint_names(&self) -> &[String];
+    /// Digests of the datasets.
+    fn digests(&self) -> &[DatasetDigest];
+    /// Statistics of the training windows.
+    fn normalisation(&self) -> &Normalisation;
+    /// Samples before and after a window's centre.
+    fn window(&self) -> (usize, usize);
+    /// Joints J.
+    fn joints(&self) -> usize;
+    /// Inputs per joint w.
+    fn width(&self) -> usize;
+    /// Features per window F (0 without).
+    fn feature_count(&self) -> usize;
+    /// All windows of the datasets.
+    fn window_count(&self) -> usize;
+    /// Validation windows.
+    fn validation_rows(&self) -> usize;
+    /// The validation windows in blocks of [`EVAL_CHUNK`] rows, with physical targets.
+    fn validation_blocks(&self) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_>;
+    /// The physics baseline's validation metrics, when configured and possible.
+    fn physics(&self, config: &RunConfig, log: &mut RunLog) -> anyhow::Result<Option<FitMetrics>>;
+
+    /// Normalised validation loss of `net`.
+    fn validation_loss(&self, net: &ExpertNet, device: &Device) -> anyhow::Result<f64> {
+        let mut total = 0.0;
+        for block in self.validation_blocks() {
+            let block = block?;
+            let l = mse(
+                net.forward(block.input_tensor(device), block.feature_tensor(device)),
+                block.target_tensor(device),
+            );
+            total += l.into_scalar::<f32>() as f64 * block.rows() as f64;
+        }
+        Ok(total / self.validation_rows().max(1) as f64)
+    }
+
+    /// Pearson r and nMSE of `net` on the validation windows, in physical units.
+    fn validation_metrics(&self, net: &ExpertNet, device: &Device) -> anyhow::Result<FitMetrics> {
+        let norm = self.normalisation();
+        let j = self.joints();
+        let mut metrics = FitAccumulator::new(j);
+        for block in self.validation_blocks() {
+            let block = block?;
+            let y = net
+                .forward(block.input_tensor(device), block.feature_tensor(device))
+                .into_data();
+            let values = y.as_slice::<f32>().map(|s| s.to_vec()).unwrap_or_default();
+            let predicted: Vec<f64> = values
+                .iter()
+                .enumerate()
+                .map(|(i, v)| *v as f64 * norm.target_std[i % j] + norm.target_mean[i % j])
+                .collect();
+            metrics.add(&predicted, &block.raw_targets);
+        }
+        Ok(metrics.finish())
+    }
+}
+
+impl ExpertData for TrainingData {
+    fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+    fn digests(&self) -> &[DatasetDigest] {
+        &self.digests
+    }
+    fn normalisation(&self) -> &Normalisation {
+        &self.normalisation
+    }
+    fn window(&self) -> (usize, usize) {
+        (self.windows.before, self.windows.after)
+    }
+    fn joints(&self) -> usize {
+        TrainingData::joints(self)
+    }
+    fn width(&self) -> usize {
+        TrainingData::width(self)
+    }
+    fn feature_count(&self) -> usize {
+        TrainingData::feature_count(self)
+    }
+    fn window_count(&self) -> usize {
+        self.windows.len()
+    }
+    fn validation_rows(&self) -> usize {
+        self.validation.len()
+    }
+    fn validation_blocks(&self) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_> {
+        Box::new(
+            self.validation
+                .chunks(EVAL_CHUNK)
+                .map(|rows| Ok(self.block(rows, true))),
+        )
+    }
+    /// The whole validation set at once ([`fit_metrics`]).
+    fn validation_metrics(&self, net: &ExpertNet, device: &Device) -> anyhow::Result<FitMetrics> {
+        let predicted = predict(net, self, &self.validation, device);
+        let measured = targets(self, &self.validation);
+        Ok(fit_metrics(
+            &predicted,
+            &measured,
+            TrainingData::joints(self),
+        ))
+    }
+    fn physics(&self, config: &RunConfig, log: &mut RunLog) -> anyhow::Result<Option<FitMetrics>> {
+        match (&config.physics, config.data.input_form) {
+            (Some(p), perceive::checkpoint::InputForm::Potentiometer) => {
+                let arm = ArmConfig::load(&p.robot)
+                    .with_context(|| format!("physics baseline robot {}", p.robot.display()))?;
+                let mut model = PhysicsInverseModel::fit(
+                    &arm,
+                    &self.joint_names,
+                    &self.windows,
+                    &self.train,
+                    self.dt,
+                )?;
+                let predicted = model.predict_rows(&self.windows, &self.validation)?;
+                let measured = targets(self, &self.validation);
+                Ok(Some(fit_metrics(
+                    &predicted,
+                    &measured,
+                    TrainingData::joints(self),
+                )))
+            }
+            (Some(_), form) => {
+                log.line(&format!(
+                    "physics baseline skipped: it needs potentiometer windows, not {form:?}"
+                ))?;
+                Ok(None)
+            }
+            (None, _) => Ok(None),
+        }
+    }
+}
+
+impl ExpertData for StreamingData {
+    fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+    fn digests(&self) -> &[DatasetDigest] {
+        &self.digests
+    }
+    fn normalisation(&self) -> &Normalisation {
+        &self.normalisation
+    }
+    fn window(&self) -> (usize, usize) {
+        StreamingData::window(self)
+    }
+    fn joints(&self) -> usize {
+        StreamingData::joints(self)
+    }
+    fn width(&self) -> usize {
+        StreamingData::width(self)
+    }
+    fn feature_count(&self) -> usize {
+        StreamingData::feature_count(self)
+    }
+    fn window_count(&self) -> usize {
+        self.windows
+    }
+    fn validation_rows(&self) -> usize {
+        self.validation_rows
+    }
+    fn validation_blocks(&self) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_> {
+        Box::new(StreamingData::validation_blocks(self, EVAL_CHUNK))
+    }
+    fn physics(&self, config: &RunConfig, log: &mut RunLog) -> anyhow::Result<Option<FitMetrics>> {
+        if config.physics.is_some() {
+            log.line(
+                "physics baseline skipped: its least-squares fit holds the training windows in memory, and this run streams them (data.stream)",
+            )?;
+        }
+        Ok(None)
+    }
+}
+
 /// Trains an expert on `datasets` into `out` (see the module docs). `with_features` trains the
-/// baseline that takes the rod's length and radius as extra inputs.
+/// baseline that takes the rod's length and radius as extra inputs. With `data.stream` the
+/// windows are streamed from the recordings ([`StreamingData`]) instead of loaded.
 pub fn train_expert(
     config: &RunConfig,
     datasets: &[PathBuf],
@@ -142,13 +306,57 @@ pub fn train_expert(
 ) -> anyhow::Result<ExpertResult> {
     let mut log = RunLog::start(out, config, session.resume)?;
     let seed = config.training.seed;
-    let data = TrainingData::load(datasets, &config.data, seed, with_features)?;
+    if config.data.stream {
+        let data = StreamingData::prepare(datasets, &config.data, seed, with_features)?;
+        log.line(&format!(
+            "streaming the windows from the recordings, shuffle buffer {} windows",
+            config.data.shuffle_buffer
+        ))?;
+        let result = train_on(
+            config,
+            &data,
+            datasets.len(),
+            out,
+            session,
+            with_features,
+            &mut log,
+        )?;
+        log.line(&format!(
+            "streamed: at most {} windows held at once in training, blocks of {EVAL_CHUNK} in validation",
+            data.peak_rows()
+        ))?;
+        Ok(result)
+    } else {
+        let data = TrainingData::load(datasets, &config.data, seed, with_features)?;
+        train_on(
+            config,
+            &data,
+            datasets.len(),
+            out,
+            session,
+            with_features,
+            &mut log,
+        )
+    }
+}
+
+/// [`train_expert`] on prepared data.
+fn train_on(
+    config: &RunConfig,
+    data: &impl ExpertData,
+    dataset_count: usize,
+    out: &Path,
+    session: Session,
+    with_features: bool,
+    log: &mut RunLog,
+) -> anyhow::Result<ExpertResult> {
+    let seed = config.training.seed;
     log.line(&format!(
         "{} windows from {} dataset(s): {} training, {} validation; J = {}, w = {}",
-        data.windows.len(),
-        datasets.len(),
-        data.train.len(),
-        data.validation.len(),
+        data.window_count(),
+        dataset_count,
+        data.rows(),
+        data.validation_rows(),
         data.joints(),
         data.width()
     ))?;
@@ -159,6 +367,7 @@ pub fn train_expert(
         trunk: config.network.trunk.clone(),
         features: data.feature_count(),
     };
+    let (window_before, window_after) = data.window();
     let mut manifest = Manifest {
         format: FORMAT.into(),
         kind: if with_features {
@@ -168,16 +377,16 @@ pub fn train_expert(
         },
         architecture: Architecture::Expert(arch.clone()),
         input_form: config.data.input_form,
-        window_before: data.windows.before,
-        window_after: data.windows.after,
-        joint_names: data.joint_names.clone(),
+        window_before,
+        window_after,
+        joint_names: data.joint_names().to_vec(),
         feature_names: if with_features {
             OBJECT_FEATURES.iter().map(|s| s.to_string()).collect()
         } else {
             Vec::new()
         },
-        normalisation: data.normalisation.clone(),
-        datasets: data.digests.clone(),
+        normalisation: data.normalisation().clone(),
+        datasets: data.digests().to_vec(),
         experts: Vec::new(),
         git_revision: git_revision(),
         software_version: env!("CARGO_PKG_VERSION").into(),
@@ -193,47 +402,25 @@ pub fn train_expert(
         model,
         &config.training,
         &train_devices,
-        &data.train,
+        data,
         out,
         session,
-        |m: &ExpertNet, rows: &[usize], device: &Device| {
-            let x = data.input_batch(rows, device);
-            let f = (data.feature_count() > 0).then(|| data.feature_batch(rows, device));
-            mse(m.forward(x, f), data.target_batch(rows, device))
+        |m: &ExpertNet, block: &RowBlock, device: &Device| {
+            mse(
+                m.forward(block.input_tensor(device), block.feature_tensor(device)),
+                block.target_tensor(device),
+            )
         },
-        |m: &ExpertNet| validation_loss(m, &data, &data.validation, &eval_device),
+        |m: &ExpertNet| data.validation_loss(m, &eval_device),
         |m: &ExpertNet, record| save_best(out, &manifest, record, &named_values(m)),
         |values| ExpertNet::from_values(&arch, values, &train_device),
         |line| log.line(line),
     )?;
-    finish(out, &mut log, &outcome)?;
+    finish(out, log, &outcome)?;
     let best_epoch = outcome.best_epoch.context("no epoch finished")?;
     let (net, file) = load_expert(out, &eval_device)?;
-    let predicted = predict(&net, &data, &data.validation, &eval_device);
-    let measured = targets(&data, &data.validation);
-    let network = fit_metrics(&predicted, &measured, data.joints());
-    let physics = match (&config.physics, config.data.input_form) {
-        (Some(p), perceive::checkpoint::InputForm::Potentiometer) => {
-            let arm = ArmConfig::load(&p.robot)
-                .with_context(|| format!("physics baseline robot {}", p.robot.display()))?;
-            let mut model = PhysicsInverseModel::fit(
-                &arm,
-                &data.joint_names,
-                &data.windows,
-                &data.train,
-                data.dt,
-            )?;
-            let predicted = model.predict_rows(&data.windows, &data.validation)?;
-            Some(fit_metrics(&predicted, &measured, data.joints()))
-        }
-        (Some(_), form) => {
-            log.line(&format!(
-                "physics baseline skipped: it needs potentiometer windows, not {form:?}"
-            ))?;
-            None
-        }
-        (None, _) => None,
-    };
+    let network = data.validation_metrics(&net, &eval_device)?;
+    let physics = data.physics(config, log)?;
     manifest = file.manifest.clone();
     manifest
         .metrics
@@ -253,11 +440,11 @@ pub fn train_expert(
         physics,
         best_epoch,
         epochs: outcome.history.len(),
-        validation_rows: data.validation.len(),
-        training_rows: data.train.len(),
+        validation_rows: data.validation_rows(),
+        training_rows: data.rows(),
         stop: outcome.stop.clone(),
     };
-    crate::report::write_expert_report(out, &data, &result, &outcome)?;
+    crate::report::write_expert_report(out, data.digests(), data.joint_names(), &result, &outcome)?;
     log.line(&format!(
         "validation Pearson r {:.4} (nMSE {:.4}){}",
         result.network.overall_r,

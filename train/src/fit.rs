@@ -186,15 +186,15 @@ pub fn read_tensors(path: &Path) -> anyhow::Result<BTreeMap<String, StoredTensor
 ///
 /// With more than one device every minibatch is trained data-parallel ([`data_parallel_step`]).
 #[allow(clippy::too_many_arguments)]
-pub fn fit<M: Module>(
+pub fn fit<M: Module, S: Batches>(
     mut model: M,
     config: &TrainingConfig,
     devices: &[Device],
-    train_rows: &[usize],
+    batches: &S,
     run_dir: &Path,
     session: Session,
-    loss: impl Fn(&M, &[usize], &Device) -> Tensor<1> + Sync,
-    validate: impl Fn(&M) -> f64,
+    loss: impl Fn(&M, &S::Batch, &Device) -> Tensor<1> + Sync,
+    validate: impl Fn(&M) -> anyhow::Result<f64>,
     mut on_best: impl FnMut(&M, &EpochRecord) -> anyhow::Result<()>,
     rebuild: impl Fn(&BTreeMap<String, StoredTensor>) -> M,
     mut log: impl FnMut(&str) -> anyhow::Result<()>,
@@ -246,7 +246,8 @@ pub fn fit<M: Module>(
         resumed_from = Some(state.epochs_done);
         log(&format!("resumed after epoch {}", state.epochs_done))?;
     }
-    let steps_per_epoch = train_rows.len().div_ceil(config.batch);
+    let train_rows = batches.rows();
+    let steps_per_epoch = train_rows.div_ceil(config.batch);
     let remaining = config.epochs.saturating_sub(state.epochs_done);
     let bar = ProgressBar::new((remaining * steps_per_epoch) as u64);
     bar.set_style(
@@ -258,19 +259,14 @@ pub fn fit<M: Module>(
     let mut stop = Stop::Completed;
     for epoch in state.epochs_done..config.epochs {
         let lr = config.learning_rate_at(epoch);
-        let mut order = train_rows.to_vec();
-        order.shuffle(&mut ChaCha8Rng::seed_from_u64(
-            config
-                .seed
-                .wrapping_mul(0x9E37_79B9)
-                .wrapping_add(epoch as u64),
-        ));
-        let mut sum = 0.0;
-        for (step, rows) in order.chunks(config.batch).enumerate() {
+        let (mut sum, mut seen) = (0.0, 0usize);
+        for (step, batch) in batches.epoch(epoch, config.seed, config.batch).enumerate() {
+            let batch = batch?;
+            seen += S::batch_rows(&batch);
             let (value, grads) = if devices.len() > 1 {
-                data_parallel_step(&model, rows, devices, &loss)?
+                data_parallel_step::<M, S>(&model, &batch, devices, &loss)?
             } else {
-                let l = loss(&model, rows, main_device);
+                let l = loss(&model, &batch, main_device);
                 let value = l.clone().into_scalar::<f32>() as f64;
                 (
                     value,
@@ -283,16 +279,21 @@ pub fn fit<M: Module>(
                 stop = Stop::Diverged { epoch, step };
                 break;
             };
-            sum += value * rows.len() as f64;
+            sum += value * S::batch_rows(&batch) as f64;
             model = optim.step(lr, model, grads);
             bar.inc(1);
         }
         if stop != Stop::Completed {
             break;
         }
-        let train_loss = sum / train_rows.len().max(1) as f64;
+        anyhow::ensure!(
+            seen == train_rows,
+            "epoch {} gave {seen} training rows, not the {train_rows} the data holds",
+            epoch + 1
+        );
+        let train_loss = sum / train_rows.max(1) as f64;
         let inference = model.valid();
-        let validation_loss = validate(&inference);
+        let validation_loss = validate(&inference)?;
         if !validation_loss.is_finite() {
             stop = Stop::Diverged {
                 epoch,
@@ -353,6 +354,69 @@ pub fn fit<M: Module>(
     })
 }
 
+/// Where a run's minibatches come from, epoch by epoch: rows held in memory
+/// ([`ShuffledRows`], [`crate::data::TrainingData`]) or windows streamed from the recordings
+/// ([`crate::stream::StreamingData`]).
+pub trait Batches: Sync {
+    /// A minibatch.
+    type Batch: Send + Sync;
+    /// Training rows per epoch.
+    fn rows(&self) -> usize;
+    /// The minibatches of `epoch`, `batch` rows each (the last may be short), shuffled with
+    /// `seed`.
+    fn epoch(
+        &self,
+        epoch: usize,
+        seed: u64,
+        batch: usize,
+    ) -> Box<dyn Iterator<Item = anyhow::Result<Self::Batch>> + '_>;
+    /// Rows of a minibatch.
+    fn batch_rows(batch: &Self::Batch) -> usize;
+    /// `parts` contiguous parts of a minibatch ([`split_rows`]).
+    fn split(batch: &Self::Batch, parts: usize) -> Vec<Self::Batch>;
+}
+
+/// The seed of `epoch`'s shuffle.
+pub fn epoch_seed(seed: u64, epoch: usize) -> u64 {
+    seed.wrapping_mul(0x9E37_79B9).wrapping_add(epoch as u64)
+}
+
+/// Rows in memory in `epoch`'s order: all of them shuffled with [`epoch_seed`].
+pub fn epoch_order(rows: &[usize], seed: u64, epoch: usize) -> Vec<usize> {
+    let mut order = rows.to_vec();
+    order.shuffle(&mut ChaCha8Rng::seed_from_u64(epoch_seed(seed, epoch)));
+    order
+}
+
+/// Training rows held in memory; a minibatch is their indices.
+pub struct ShuffledRows<'a>(pub &'a [usize]);
+
+impl Batches for ShuffledRows<'_> {
+    type Batch = Vec<usize>;
+    fn rows(&self) -> usize {
+        self.0.len()
+    }
+    fn epoch(
+        &self,
+        epoch: usize,
+        seed: u64,
+        batch: usize,
+    ) -> Box<dyn Iterator<Item = anyhow::Result<Vec<usize>>> + '_> {
+        let order = epoch_order(self.0, seed, epoch);
+        let chunks: Vec<Vec<usize>> = order.chunks(batch.max(1)).map(<[usize]>::to_vec).collect();
+        Box::new(chunks.into_iter().map(Ok))
+    }
+    fn batch_rows(batch: &Vec<usize>) -> usize {
+        batch.len()
+    }
+    fn split(batch: &Vec<usize>, parts: usize) -> Vec<Vec<usize>> {
+        split_rows(batch, parts)
+            .into_iter()
+            .map(<[usize]>::to_vec)
+            .collect()
+    }
+}
+
 /// The contiguous parts of a minibatch for `parts` devices: sizes differ by at most one, the
 /// larger first, and a batch smaller than the device count leaves the last devices idle.
 pub fn split_rows(rows: &[usize], parts: usize) -> Vec<&[usize]> {
@@ -379,17 +443,17 @@ pub fn split_rows(rows: &[usize], parts: usize) -> Vec<&[usize]> {
 /// implemented by the Flex CPU backend.)
 ///
 /// Returns the batch loss and, when it is finite, the gradients on the main device.
-pub fn data_parallel_step<M: Module>(
+pub fn data_parallel_step<M: Module, S: Batches>(
     model: &M,
-    rows: &[usize],
+    batch: &S::Batch,
     devices: &[Device],
-    loss: &(impl Fn(&M, &[usize], &Device) -> Tensor<1> + Sync),
+    loss: &(impl Fn(&M, &S::Batch, &Device) -> Tensor<1> + Sync),
 ) -> anyhow::Result<(f64, Option<GradientsParams>)> {
     let main_device = devices
         .first()
         .context("training needs at least one device")?;
-    let parts = split_rows(rows, devices.len());
-    let total = rows.len().max(1) as f64;
+    let parts = S::split(batch, devices.len());
+    let total = S::batch_rows(batch).max(1) as f64;
     let outputs: Vec<_> = std::thread::scope(|scope| {
         let workers: Vec<_> = parts
             .iter()
@@ -398,7 +462,8 @@ pub fn data_parallel_step<M: Module>(
                 let replica = model.clone();
                 scope.spawn(move || {
                     let replica = replica.fork(device);
-                    let l = loss(&replica, part, device).mul_scalar(part.len() as f64 / total);
+                    let share = S::batch_rows(part) as f64 / total;
+                    let l = loss(&replica, part, device).mul_scalar(share);
                     let value = l.clone().into_scalar::<f32>() as f64;
                     let grads = value.is_finite().then(|| {
                         GradientsParams::from_grads(l.backward(), &replica)

@@ -23,7 +23,7 @@ use crate::checkpoint::{git_revision, load_expert, load_gating, save, save_best}
 use crate::config::{DataConfig, RunConfig};
 use crate::data::{normalise, TrainingData};
 use crate::expert::{finish, predict_windows};
-use crate::fit::{fit, mse, Session};
+use crate::fit::{fit, mse, Session, ShuffledRows};
 use crate::network::{initial_values, named_values, ExpertNet, GatingNet};
 use crate::report::RunLog;
 
@@ -182,6 +182,10 @@ pub fn train_gating(
     session: Session,
 ) -> anyhow::Result<GatingResult> {
     let mut log = RunLog::start(out, config, session.resume)?;
+    anyhow::ensure!(
+        !config.data.stream,
+        "data.stream is for expert runs: the gate trains on its experts' predictions of the windows, held in memory"
+    );
     let (eval_device, train_devices) = crate::device::training_devices(&config.training)?;
     let frozen = load_experts(experts, &eval_device)?;
     let first = &frozen[0].file.manifest;
@@ -287,16 +291,16 @@ pub fn train_gating(
         gate,
         &config.training,
         &train_devices,
-        &data.train,
+        &ShuffledRows(&data.train),
         out,
         session,
-        |g: &GatingNet, rows: &[usize], device: &Device| {
+        |g: &GatingNet, rows: &Vec<usize>, device: &Device| {
             let (f, p, y) = gd.batch(rows, device);
             mse(mix(g.weights(f, output), p), y)
         },
         |g: &GatingNet| {
             let (f, p, y) = gd.batch(&data.validation, &eval_device);
-            mse(mix(g.weights(f, output), p), y).into_scalar::<f32>() as f64
+            Ok(mse(mix(g.weights(f, output), p), y).into_scalar::<f32>() as f64)
         },
         |g: &GatingNet, record| save_best(out, &manifest, record, &named_values(g)),
         |values| GatingNet::from_values(&arch, values, &train_device),

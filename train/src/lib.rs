@@ -18,6 +18,7 @@ pub mod kernels;
 pub mod network;
 pub mod oculomotor;
 pub mod report;
+pub mod stream;
 
 /// Sets the number of CPU threads for training (rayon's global pool); the first call wins.
 pub fn set_threads(threads: usize) {

@@ -87,6 +87,10 @@ enum Command {
         /// Give the network the rod's length and radius as extra inputs (the baseline to gating).
         #[arg(long)]
         with_features: bool,
+        /// Stream the windows from the recordings each epoch (datasets larger than memory);
+        /// sets data.stream.
+        #[arg(long)]
+        stream: bool,
     },
     /// Train the vision gating network over frozen experts (seed Figure 5.7).
     Gating {
@@ -171,8 +175,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             run,
             dataset,
             with_features,
+            stream,
         } => {
-            let (cfg, out) = (run.config()?, &run.out);
+            let (mut cfg, out) = (run.config()?, &run.out);
+            cfg.data.stream |= stream;
             let r = perceive_train::expert::train_expert(
                 &cfg,
                 &dataset,

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use plotters::prelude::*;
 
-use crate::data::TrainingData;
 use crate::expert::ExpertResult;
 use crate::fit::{EpochRecord, FitOutcome};
+use perceive::checkpoint::DatasetDigest;
 
 /// The run's `train.log` (appended; a resumed run continues it).
 pub struct RunLog {
@@ -184,7 +184,8 @@ pub fn plot_named_series(
 /// `report.md`, `metrics.json` and `loss.svg` of an expert run.
 pub fn write_expert_report(
     dir: &Path,
-    data: &TrainingData,
+    digests: &[DatasetDigest],
+    joint_names: &[String],
     result: &ExpertResult,
     outcome: &FitOutcome,
 ) -> anyhow::Result<()> {
@@ -197,7 +198,7 @@ pub fn write_expert_report(
     md.push_str("# Inverse-dynamics expert\n\n");
     md.push_str(&format!(
         "Datasets: {}. Windows: {} training, {} validation (time blocks). Best epoch {} of {} ({:?}).\n\n",
-        data.digests
+        digests
             .iter()
             .map(|d| format!("`{}`", d.path))
             .collect::<Vec<_>>()
@@ -214,7 +215,7 @@ pub fn write_expert_report(
     md.push_str(
         "| joint | network r | network nMSE | physics r | physics nMSE |\n|---|---|---|---|---|\n",
     );
-    for (k, name) in data.joint_names.iter().enumerate() {
+    for (k, name) in joint_names.iter().enumerate() {
         let (pr, pn) = result
             .physics
             .as_ref()

@@ -56,6 +56,7 @@ pub fn record(path: &Path, object: &str, seconds: f64, seed: u64) {
 
 /// Records `seconds` with each of `rods` in `dir` and trains one expert per recording with
 /// `config`: (expert directories, recordings), in the order of `rods`.
+#[allow(dead_code)] // not every test file trains experts
 pub fn experts_of(
     dir: &Path,
     rods: &[&str],
