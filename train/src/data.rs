@@ -196,6 +196,23 @@ impl NormalisationBuilder {
     }
 }
 
+/// The time-block split of the recording at `path` sampled every `dt` s: its SHA-256, the
+/// block length in samples and the split's seed. The split depends on the seed and the file
+/// only, so a recording keeps its validation blocks whether it is trained alone (an expert)
+/// or in a union (the gate), in memory or streamed: no expert's training windows leak into the
+/// gate's validation.
+pub fn split_of(
+    path: &std::path::Path,
+    config: &DataConfig,
+    seed: u64,
+    dt: f64,
+) -> anyhow::Result<(String, usize, u64)> {
+    let block = ((config.block_seconds / dt).round() as usize).max(1);
+    let sha256 = file_sha256(path)?;
+    let file_seed = u64::from_str_radix(&sha256[..16], 16).unwrap_or(0);
+    Ok((sha256, block, seed ^ file_seed))
+}
+
 /// Keeps the first dataset's joint names in `first` (dataset `k` = 0) and refuses a later
 /// dataset whose `names` differ.
 pub fn same_joints(
@@ -259,13 +276,8 @@ impl TrainingData {
                 config.window_after,
             )
             .with_context(|| format!("dataset {}", path.display()))?;
-            let block = ((config.block_seconds / dt).round() as usize).max(1);
-            // The split depends on the seed and the file only, so a recording keeps its
-            // validation blocks whether it is trained alone (an expert) or in a union (the
-            // gate): no expert's training windows leak into the gate's validation.
-            let sha256 = file_sha256(path)?;
-            let file_seed = u64::from_str_radix(&sha256[..16], 16).unwrap_or(0);
-            let (tr, va) = w.block_split(block, config.validation_fraction, seed ^ file_seed);
+            let (sha256, block, split_seed) = split_of(path, config, seed, dt)?;
+            let (tr, va) = w.block_split(block, config.validation_fraction, split_seed);
             anyhow::ensure!(
                 !tr.is_empty() && !va.is_empty(),
                 "dataset {}: {} windows give {} training and {} validation rows with {} s blocks; record longer or shorten data.block_seconds",

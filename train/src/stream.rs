@@ -23,7 +23,7 @@ use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
 
 use anyhow::Context;
-use perceive::checkpoint::{file_sha256, DatasetDigest, InputForm, Normalisation};
+use perceive::checkpoint::{DatasetDigest, InputForm, Normalisation};
 use perceive::dataset::messages::ObjectInfo;
 use perceive::dataset::windows::{
     gap_free_centers, median_period, BlockSplit, Role, OBJECT_FEATURES,
@@ -34,7 +34,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::DataConfig;
-use crate::data::{normalise, same_joints, NormalisationBuilder, RowBlock};
+use crate::data::{normalise, same_joints, split_of, NormalisationBuilder, RowBlock};
 use crate::fit::{epoch_seed, Batches};
 
 /// Samples per segment read at a time (plus the window's overlap).
@@ -212,15 +212,12 @@ impl StreamingData {
                 path.display(),
                 times.len()
             );
-            let block = ((config.block_seconds / period).round() as usize).max(1);
-            // The in-memory split's seed (`TrainingData::load`).
-            let sha256 = file_sha256(path)?;
-            let file_seed = u64::from_str_radix(&sha256[..16], 16).unwrap_or(0);
+            let (sha256, block, split_seed) = split_of(path, config, seed, period)?;
             let split = BlockSplit::new(
                 centers.last().copied().unwrap_or(0),
                 block,
                 config.validation_fraction,
-                seed ^ file_seed,
+                split_seed,
                 before + after,
             );
             let (mut tr, mut va) = (0usize, 0usize);
