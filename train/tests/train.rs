@@ -22,7 +22,7 @@ fn small_config() -> RunConfig {
 fn expert_runs_are_reproducible_and_resumable() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("obj1.mcap");
-    record(&data, "1", 40.0, 1);
+    record(&data, "1", 60.0, 1);
     let config = small_config();
     let a = dir.path().join("a");
     let r = perceive_train::expert::train_expert(
