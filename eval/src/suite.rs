@@ -817,15 +817,37 @@ pub fn run_grasp(
     progress: &(dyn Fn(&str) + Sync),
 ) -> SuiteResult<ExperimentResult> {
     let prepared = prepare_grasp(suite, config, g, progress)?;
+    run_alone(&suite.name, config, prepared, progress)
+}
+
+/// Runs a tracking experiment of `suite`, all its trials, on its own.
+pub fn run_tracking(
+    suite: &Suite,
+    config: &ArmConfig,
+    t: &TrackingExperiment,
+    progress: &(dyn Fn(&str) + Sync),
+) -> SuiteResult<ExperimentResult> {
+    let prepared = prepare_tracking(suite, config, t)?;
+    run_alone(&suite.name, config, prepared, progress)
+}
+
+/// The result of one prepared experiment run whole.
+fn run_alone(
+    suite: &str,
+    config: &ArmConfig,
+    prepared: Prepared<'_>,
+    progress: &(dyn Fn(&str) + Sync),
+) -> SuiteResult<ExperimentResult> {
+    let name = prepared.meta.name.clone();
     let experiment = run_prepared(config, prepared, Shard::WHOLE, &mut 0, progress)?;
     let part = SuitePart {
-        suite: suite.name.clone(),
+        suite: suite.to_string(),
         experiments: vec![experiment],
     };
-    let (_, mut results) = assemble(&[(g.name.clone(), Shard::WHOLE, part)])?;
+    let (_, mut results) = assemble(&[(name.clone(), Shard::WHOLE, part)])?;
     results
         .pop()
-        .ok_or_else(|| anyhow::anyhow!("{}: no result", g.name))
+        .ok_or_else(|| anyhow::anyhow!("{name}: no result"))
 }
 
 /// The experiments' results from the parts of every shard of one suite run (one part for a

@@ -1,16 +1,17 @@
 //! The seed's findings on a reduced count (seed 5.4): experts of rods 1 and 3 trained on short
 //! simulated recordings, a gate over them, then the Mounoud & Bower trial: VDNN holds rod 3 and
 //! the novel rod 4 nearer the 1.4 V target than PID does, and lifts the decoy (rod 3's look, a
-//! quarter of its mass) higher than PID does, which sags.
+//! quarter of its mass) higher than PID does, which sags. And Experiment 1: DNN CT with an
+//! expert of rod 4 tracks the free-holding trajectory better than PID.
 
 use perceive::sim::ArmConfig;
-use perceive_eval::suite::{run_grasp, GraspExperiment, Suite};
+use perceive_eval::suite::{run_grasp, run_tracking, GraspExperiment, Suite, TrackingExperiment};
 use perceive_train::config::RunConfig;
 use perceive_train::fit::Session;
 
 #[path = "../../train/tests/support/record.rs"]
 mod support;
-use support::{experts_of, repo};
+use support::{experts_of, record, repo};
 
 fn config() -> RunConfig {
     let mut c: RunConfig = toml::from_str(
@@ -95,4 +96,49 @@ fn vdnn_anticipates_rods_3_and_4_and_over_lifts_the_decoy() {
     let (pid, vdnn) = (delta(&decoy, 0), delta(&decoy, 1));
     assert!(vdnn > pid, "decoy: VDNN δ {vdnn} vs PID δ {pid}");
     assert!(pid < 1.4, "PID sags with the decoy: {pid}");
+}
+
+#[test]
+fn dnn_ct_tracks_rod_4_better_than_pid() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let data = dir.path().join("obj4.mcap");
+    record(&data, "4", 90.0, 4);
+    let expert = dir.path().join("expert4");
+    perceive_train::expert::train_expert(
+        &config(),
+        std::slice::from_ref(&data),
+        &expert,
+        Session::default(),
+        false,
+    )
+    .expect("expert");
+    let suite = Suite {
+        name: "reduced".into(),
+        arm: repo("robots/pneumatic_arm.toml"),
+        gating: dir.path().join("no-gate"),
+        empty_hand_expert: None,
+        before_grasp: Default::default(),
+        seed: 11,
+        camera_frames: 0,
+        grasps: Vec::new(),
+        tracking: None,
+    };
+    let arm = ArmConfig::load(&suite.arm).expect("arm");
+    let tracking = TrackingExperiment {
+        name: "tracking".into(),
+        table: String::new(),
+        scenario: repo("scenarios/free_holding_120s.toml"),
+        object: "4".into(),
+        expert,
+        trials: 2,
+        alpha: 0.01,
+        max_delay: 50,
+        skip_secs: 3.0,
+        seed_dnn: None,
+        seed_pid: None,
+    };
+    let e = run_tracking(&suite, &arm, &tracking, &|_| {}).expect("tracking");
+    let rho = |c: usize| e.controllers[c].sample.expect("trials").mean;
+    let (pid, dnn) = (rho(0), rho(1));
+    assert!(dnn < 0.7 * pid, "ρ: DNN CT {dnn} vs PID {pid}");
 }
