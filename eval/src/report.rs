@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::stats::{Sample, TTest};
-use crate::suite::{ArmStrip, ControllerKind, ExperimentResult};
+use crate::suite::{ArmStrip, ControllerKind, ExperimentResult, TRACKING_TRACE_SECS};
 
 /// Everything a suite run found.
 #[derive(Debug, Clone, Serialize)]
@@ -157,6 +157,18 @@ pub fn write(dir: &Path, report: &SuiteReport) -> anyhow::Result<()> {
         if e.target_volts.is_none() && !e.joints.is_empty() {
             md.push_str(&joint_error_table(e));
         }
+        if e.controllers
+            .iter()
+            .any(|c| c.trials.iter().any(|t| !t.tracking_trace.is_empty()))
+        {
+            let name = format!("tracking_{}_{}.svg", i + 1, e.object);
+            let svg = plot_tracking(e)?;
+            perceive::io::write_atomic(&dir.join(&name), svg.as_bytes())?;
+            let _ = writeln!(
+                md,
+                "\n![the elbow tracking its desired trajectory]({name})\n\nThe elbow's desired and measured readings over {TRACKING_TRACE_SECS} s of the first trial under each controller (seed Figure 5.11).\n"
+            );
+        }
         if let Some(strip) = &e.strip {
             let name = format!("arm_{}_{}.svg", i + 1, e.object);
             let svg = plot_arm_strip(strip)?;
@@ -175,6 +187,10 @@ pub fn write(dir: &Path, report: &SuiteReport) -> anyhow::Result<()> {
         }
         md.push('\n');
     }
+    md.push_str(&feature_table(&report.experiments));
+    let (fits, fit_findings) = model_fit_table(&report.experiments);
+    md.push_str(&fits);
+    all.extend(fit_findings);
     let held = all.iter().filter(|f| f.holds).count();
     let _ = writeln!(
         md,
@@ -187,6 +203,80 @@ pub fn write(dir: &Path, report: &SuiteReport) -> anyhow::Result<()> {
         &serde_json::to_vec_pretty(report)?,
     )?;
     Ok(())
+}
+
+/// Table 5.3: each grasp experiment's rod as the camera measured it, beside its true size, and
+/// the gate's weights for it.
+fn feature_table(experiments: &[ExperimentResult]) -> String {
+    let rows: Vec<&ExperimentResult> = experiments
+        .iter()
+        .filter(|e| e.features.len() >= 2)
+        .collect();
+    if rows.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from(
+        "## Visual features (Table 5.3)\n\nThe rods as the camera pipeline measured them (the features VDNN's gate was given), beside their true sizes.\n\n| rod | measured length (cm) | true length (cm) | measured radius (cm) | true radius (cm) | gate weights |\n|---|---|---|---|---|---|\n",
+    );
+    for e in rows {
+        let truth = perceive::sim::rod(&e.object);
+        let cm = |v: Option<f64>| v.map_or("–".into(), |v| format!("{:.2}", 100.0 * v));
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} |",
+            e.object,
+            cm(Some(e.features[0])),
+            cm(truth.as_ref().map(|r| r.length_m)),
+            cm(Some(e.features[1])),
+            cm(truth.as_ref().map(|r| r.radius_m)),
+            e.gate_weights
+                .as_ref()
+                .map_or("–".into(), |w| format!("{w:.3?}"))
+        );
+    }
+    md.push('\n');
+    md
+}
+
+/// The learned models' validation fits (seed 5.2.2: network r 0.97 against the physics
+/// model's 0.91), each model once, with the finding that the network fits better.
+fn model_fit_table(experiments: &[ExperimentResult]) -> (String, Vec<Finding>) {
+    let mut seen = std::collections::BTreeSet::new();
+    let mut md = String::new();
+    let mut found = Vec::new();
+    for fit in experiments.iter().flat_map(|e| &e.model_fits) {
+        if !seen.insert(fit.checkpoint.clone()) {
+            continue;
+        }
+        if md.is_empty() {
+            md.push_str("## The models' fit (seed 5.2.2)\n\nValidation Pearson r of the predicted pressure differences, from each checkpoint's manifest (the seed: network 0.97, physics model 0.91).\n\n| checkpoint | network r | physics model r |\n|---|---|---|\n");
+        }
+        let r = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.4}"));
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {} |",
+            fit.checkpoint,
+            r(fit.network_r),
+            r(fit.physics_r)
+        );
+        if let (Some(n), Some(p)) = (fit.network_r, fit.physics_r) {
+            found.push(Finding {
+                claim: format!(
+                    "the network fits better than the physics model ({}: r {n:.3} > {p:.3})",
+                    fit.checkpoint
+                ),
+                holds: n > p,
+            });
+        }
+    }
+    if !md.is_empty() {
+        md.push('\n');
+        for f in &found {
+            let _ = writeln!(md, "- {} {}", if f.holds { "✓" } else { "✗" }, f.claim);
+        }
+        md.push('\n');
+    }
+    (md, found)
 }
 
 /// Per joint, each controller's mean squared tracking error over its trials (V²).
@@ -226,6 +316,111 @@ fn mean_sd_rows(rows: &[&Vec<f64>]) -> Vec<(f64, f64)> {
 
 /// The measured joint from 1 s before to 2 s after the grasp: mean and ± sd per controller,
 /// the target as a black line (Figures 5.14, 5.17, 5.20).
+/// A chart of the report's size and style in SVG: `draw` adds the series to the axes.
+fn line_chart(
+    caption: String,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    (x_desc, y_desc): (&str, &str),
+    draw: impl FnOnce(
+        &mut ChartContext<
+            '_,
+            SVGBackend<'_>,
+            Cartesian2d<
+                plotters::coord::types::RangedCoordf64,
+                plotters::coord::types::RangedCoordf64,
+            >,
+        >,
+    ) -> anyhow::Result<()>,
+) -> anyhow::Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 450)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x, y)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()?;
+        draw(&mut chart)?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+/// The tracking traces of each controller's first trial: desired (black) and measured readings.
+fn plot_tracking(e: &ExperimentResult) -> anyhow::Result<String> {
+    let traces: Vec<(ControllerKind, &Vec<[f64; 2]>)> = e
+        .controllers
+        .iter()
+        .filter_map(|c| {
+            c.trials
+                .iter()
+                .find(|t| !t.tracking_trace.is_empty())
+                .map(|t| (c.controller, &t.tracking_trace))
+        })
+        .collect();
+    let (lo, hi) = traces
+        .iter()
+        .flat_map(|(_, t)| t.iter().flatten().copied())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let pad = 0.05 * (hi - lo).max(0.1);
+    let at = |i: usize| i as f64 * 0.01;
+    line_chart(
+        format!("{}: elbow tracking (first trial)", e.name),
+        0.0..TRACKING_TRACE_SECS,
+        (lo - pad)..(hi + pad),
+        (
+            "time after the skipped start (s)",
+            "elbow potentiometer (V)",
+        ),
+        |chart| {
+            if let Some((_, first)) = traces.first() {
+                chart
+                    .draw_series(LineSeries::new(
+                        first.iter().enumerate().map(|(i, p)| (at(i), p[0])),
+                        BLACK.stroke_width(3),
+                    ))?
+                    .label("desired")
+                    .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+            }
+            for (kind, trace) in &traces {
+                let colour = controller_colour(*kind);
+                chart
+                    .draw_series(LineSeries::new(
+                        trace.iter().enumerate().map(|(i, p)| (at(i), p[1])),
+                        colour.stroke_width(2),
+                    ))?
+                    .label(kind.label())
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+            }
+            Ok(())
+        },
+    )
+}
+
+/// PID blue, the learned controller red.
+fn controller_colour(kind: ControllerKind) -> RGBColor {
+    if kind == ControllerKind::Pid {
+        BLUE
+    } else {
+        RED
+    }
+}
+
 fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
     let series: Vec<(ControllerKind, Vec<(f64, f64)>)> = e
         .controllers
@@ -244,64 +439,43 @@ fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
             (a.min(v), b.max(v))
         });
     let pad = 0.05 * (hi - lo).max(0.1);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 450)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{}: elbow around the grasp", e.name),
-                ("sans-serif", 18),
-            )
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(-1.0..2.0, (lo - pad)..(hi + pad))?;
-        chart
-            .configure_mesh()
-            .x_desc("time from the grasp (s)")
-            .y_desc("elbow potentiometer (V)")
-            .draw()?;
-        chart
-            .draw_series(LineSeries::new(
-                [(-1.0, target), (2.0, target)],
-                BLACK.stroke_width(3),
-            ))?
-            .label("target")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
-        for (kind, s) in &series {
-            let colour = if *kind == ControllerKind::Pid {
-                BLUE
-            } else {
-                RED
-            };
-            let at = |i: usize| -1.0 + i as f64 * 0.01;
+    line_chart(
+        format!("{}: elbow around the grasp", e.name),
+        -1.0..2.0,
+        (lo - pad)..(hi + pad),
+        ("time from the grasp (s)", "elbow potentiometer (V)"),
+        |chart| {
             chart
                 .draw_series(LineSeries::new(
-                    s.iter().enumerate().map(|(i, (m, _))| (at(i), *m)),
-                    colour.stroke_width(2),
+                    [(-1.0, target), (2.0, target)],
+                    BLACK.stroke_width(3),
                 ))?
-                .label(kind.label())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
-            for sign in [-1.0, 1.0] {
-                chart.draw_series(DashedLineSeries::new(
-                    s.iter()
-                        .enumerate()
-                        .map(|(i, (m, sd))| (at(i), m + sign * sd)),
-                    4,
-                    3,
-                    colour.into(),
-                ))?;
+                .label("target")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+            for (kind, s) in &series {
+                let colour = controller_colour(*kind);
+                let at = |i: usize| -1.0 + i as f64 * 0.01;
+                chart
+                    .draw_series(LineSeries::new(
+                        s.iter().enumerate().map(|(i, (m, _))| (at(i), *m)),
+                        colour.stroke_width(2),
+                    ))?
+                    .label(kind.label())
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+                for sign in [-1.0, 1.0] {
+                    chart.draw_series(DashedLineSeries::new(
+                        s.iter()
+                            .enumerate()
+                            .map(|(i, (m, sd))| (at(i), m + sign * sd)),
+                        4,
+                        3,
+                        colour.into(),
+                    ))?;
+                }
             }
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    Ok(svg)
+            Ok(())
+        },
+    )
 }
 
 /// The two world axes the strip spreads most along, as (horizontal, vertical): vertical is z

@@ -184,6 +184,11 @@ pub struct Trial {
     pub fallbacks: usize,
     /// The measured joint's readings from 1 s before to 2 s after the grasp (V), one per period.
     pub around_grasp: Vec<f64>,
+    /// For a tracking experiment's first trial (the report's Figure 5.11), the measured
+    /// joint's desired and measured readings (V), one pair per period over
+    /// [`TRACKING_TRACE_SECS`] after the skipped start; empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tracking_trace: Vec<[f64; 2]>,
     /// Per joint, the mean squared tracking error (V²) after the first second, no delay
     /// (NaN, written as null, where a trace has none).
     #[serde(deserialize_with = "null_as_nan")]
@@ -357,6 +362,8 @@ pub struct ExperimentResult {
     pub gate_weights: Option<Vec<f64>>,
     /// Joint names, in the order of each trial's `joint_errors`.
     pub joints: Vec<String>,
+    /// The learned controller's models and their validation fits.
+    pub model_fits: Vec<ModelFit>,
     /// The learned controller's first trial drawn as keyframes (not written to `results.json`).
     #[serde(skip)]
     pub strip: Option<ArmStrip>,
@@ -473,6 +480,20 @@ fn around_grasp(trace: &Trace, j: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Seconds of the tracking trace a tracking experiment's first trial keeps.
+pub const TRACKING_TRACE_SECS: f64 = 20.0;
+
+/// The desired and measured readings of joint `j` from `from` s over [`TRACKING_TRACE_SECS`].
+fn tracking_trace(trace: &Trace, j: usize, from: f64) -> Vec<[f64; 2]> {
+    trace
+        .time_secs
+        .iter()
+        .zip(trace.q_desired_volts.iter().zip(&trace.q_volts))
+        .filter(|(t, _)| **t >= from - 1e-9 && **t < from + TRACKING_TRACE_SECS - 1e-9)
+        .map(|(_, (d, q))| [d[j], q[j]])
+        .collect()
+}
+
 /// Builds a trial's controller; models are loaded per trial so trials run in parallel.
 type MakeController<'a> = dyn Fn() -> SuiteResult<Box<dyn InverseModel>> + Sync + 'a;
 
@@ -511,6 +532,46 @@ pub struct ExperimentMeta {
     pub trials: usize,
     /// The seed of trial 0 (trial k uses seed + k).
     pub seed: u64,
+    /// The learned controller's models and their validation fits.
+    #[serde(default)]
+    pub model_fits: Vec<ModelFit>,
+}
+
+/// A learned model's validation fit from its checkpoint's manifest (seed 5.2.2: the network's
+/// Pearson r against the physics model's, fitted on the same windows).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelFit {
+    /// The checkpoint (run directory).
+    pub checkpoint: String,
+    /// The network's validation r.
+    pub network_r: Option<f64>,
+    /// The physics model's validation r, where the run fitted one.
+    pub physics_r: Option<f64>,
+}
+
+impl ModelFit {
+    fn of(checkpoint: impl Into<String>, manifest: &perceive::checkpoint::Manifest) -> Self {
+        Self {
+            checkpoint: checkpoint.into(),
+            network_r: manifest.metrics.get("pearson_r").copied(),
+            physics_r: manifest.metrics.get("physics_pearson_r").copied(),
+        }
+    }
+}
+
+/// An expert's run directory as the gate at `gating` names it (relative to the gate's run
+/// directory, or absolute), with `dir/..` steps folded.
+fn expert_dir(gating: &Path, dir: &str) -> String {
+    let mut out = PathBuf::new();
+    for c in gating.join(dir).components() {
+        match c {
+            std::path::Component::ParentDir if out.file_name().is_some() => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out.display().to_string()
 }
 
 /// The trials of one experiment that one shard ran.
@@ -544,6 +605,8 @@ struct Prepared<'a> {
     joint: usize,
     /// The joint whose link the keyframes trace.
     traced_joint: String,
+    /// Where a tracking experiment's first trial starts its tracking trace (s).
+    trace_from: Option<f64>,
     measure: Box<MeasureFn<'a>>,
     makers: Vec<Box<MakeController<'a>>>,
 }
@@ -624,6 +687,12 @@ fn run_trial(
         grasp_secs: trace.grasp_time_secs,
         fallbacks: trace.feed_forward_fallbacks,
         around_grasp: around_grasp(&trace, prepared.joint),
+        tracking_trace: match prepared.trace_from {
+            Some(from) if trial_seed == prepared.meta.seed => {
+                tracking_trace(&trace, prepared.joint, from)
+            }
+            _ => Vec::new(),
+        },
         window: TrialWindow::of(&trace),
         joint_errors: (0..trace.joints.len())
             .map(|j| {
@@ -699,9 +768,18 @@ fn prepare_grasp<'a>(
             suite.before_grasp,
         )?))
     };
-    let weights = {
+    let (weights, model_fits) = {
         let gating = CandleGating::load(&suite.gating)?;
-        VisualComputedTorque::new(gating, features.clone(), None, BeforeGrasp::Pid)?.weights()?
+        let fits = gating
+            .manifest
+            .experts
+            .iter()
+            .zip(&gating.experts)
+            .map(|(r, e)| ModelFit::of(expert_dir(&suite.gating, &r.dir), &e.manifest))
+            .collect::<Vec<_>>();
+        let weights = VisualComputedTorque::new(gating, features.clone(), None, BeforeGrasp::Pid)?
+            .weights()?;
+        (weights, fits)
     };
     Ok(Prepared {
         meta: ExperimentMeta {
@@ -722,11 +800,13 @@ fn prepare_grasp<'a>(
             ],
             trials: g.trials,
             seed: suite.seed,
+            model_fits,
         },
         scenario,
         object,
         joint,
         traced_joint: g.joint.clone(),
+        trace_from: None,
         measure: Box::new(measure),
         makers: vec![Box::new(pid), Box::new(vdnn)],
     })
@@ -753,6 +833,7 @@ fn prepare_tracking<'a>(
             .map(|(rho, s)| (rho, Some(s)))
     };
     let elbow = joint_index(&names, "elbow_flexion")?;
+    let tracking_expert = CandleExpert::load(&t.expert)?;
     let pid = || -> SuiteResult<Box<dyn InverseModel>> { Ok(Box::new(PidOnly)) };
     let dnn = || -> SuiteResult<Box<dyn InverseModel>> {
         Ok(Box::new(DnnComputedTorque::new(CandleExpert::load(
@@ -775,11 +856,13 @@ fn prepare_tracking<'a>(
             ],
             trials: t.trials,
             seed: suite.seed,
+            model_fits: vec![ModelFit::of(t.expert.display().to_string(), &tracking_expert.manifest)],
         },
         scenario,
         object,
         joint: elbow,
         traced_joint: "elbow_flexion".into(),
+        trace_from: Some(t.skip_secs),
         measure: Box::new(measure),
         makers: vec![Box::new(pid), Box::new(dnn)],
     })
@@ -920,6 +1003,7 @@ pub fn assemble(
             controllers,
             gate_weights: meta.gate_weights.clone(),
             joints: meta.joints.clone(),
+            model_fits: meta.model_fits.clone(),
             strip,
         });
     }

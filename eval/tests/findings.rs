@@ -141,4 +141,27 @@ fn dnn_ct_tracks_rod_4_better_than_pid() {
     let rho = |c: usize| e.controllers[c].sample.expect("trials").mean;
     let (pid, dnn) = (rho(0), rho(1));
     assert!(dnn < 0.7 * pid, "ρ: DNN CT {dnn} vs PID {pid}");
+    // The report draws the first trials' tracking (Figure 5.11) and lists the expert's fit.
+    let out = dir.path().join("report");
+    let report = perceive_eval::report::SuiteReport {
+        suite: "reduced".into(),
+        experiments: vec![e],
+    };
+    perceive_eval::report::write(&out, &report).expect("report");
+    let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    let svg = std::fs::read_to_string(out.join("tracking_1_4.svg")).expect("tracking plot");
+    assert!(svg.contains("desired") && svg.contains("DNN CT"), "{svg}");
+    assert!(md.contains("tracking_1_4.svg"), "{md}");
+    // (On 90 s of data the network need not beat the physics model yet; the demo's experts,
+    // trained on 600 s, do.)
+    assert!(
+        md.contains("The models' fit")
+            && md.contains("the network fits better than the physics model"),
+        "{md}"
+    );
+    let trace = &report.experiments[0].controllers[1].trials[0].tracking_trace;
+    assert_eq!(trace.len(), 2000, "20 s at 100 Hz");
+    assert!(report.experiments[0].controllers[1].trials[1]
+        .tracking_trace
+        .is_empty());
 }

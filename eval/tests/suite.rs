@@ -160,6 +160,10 @@ fn a_suite_runs_pid_and_vdnn_trials_and_reports_them_the_same_twice() {
         );
         let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report");
         assert!(md.contains("Table 5.6") && md.contains("| VDNN |"), "{md}");
+        assert!(
+            md.contains("## Visual features (Table 5.3)") && md.contains("| 3 | 2"),
+            "{md}"
+        );
         assert!(out_dir.join("elbow_1_3.svg").is_file());
         // the arm strip: six keyframes, the rod drawn once it is held
         let strip = std::fs::read_to_string(out_dir.join("arm_1_3.svg")).expect("arm strip");
