@@ -346,3 +346,36 @@ fn emi_fit_lowers_its_loss_and_writes_core_settings() {
         "{e:#}"
     );
 }
+
+/// Seed 5.2.2: on enough data the network fits the pressure differences better than the
+/// parametric physics model fitted on the same windows (the seed: r 0.97 against 0.91).
+#[test]
+fn the_network_fits_better_than_the_physics_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("obj3.mcap");
+    record(&data, "3", 300.0, 3);
+    let mut config: RunConfig = toml::from_str(&small_config_text(20)).unwrap();
+    config.network.branch = vec![10, 5];
+    config.network.trunk = vec![240, 70];
+    config.data.block_seconds = 5.0;
+    config.training.batch = 256;
+    config.training.patience = 6;
+    let r = perceive_train::expert::train_expert(
+        &config,
+        std::slice::from_ref(&data),
+        &dir.path().join("expert"),
+        Session::default(),
+        false,
+    )
+    .unwrap();
+    let physics = r.physics.as_ref().unwrap().overall_r;
+    eprintln!(
+        "network r {:.3}, physics r {physics:.3}",
+        r.network.overall_r
+    );
+    assert!(
+        r.network.overall_r > physics,
+        "network r {} against the physics model's {physics}",
+        r.network.overall_r
+    );
+}
