@@ -219,7 +219,8 @@ impl Recording {
     /// Streams `path` in segments of `/joint_states` samples, for recordings too long to hold
     /// whole: `visit(segment, first)` gets a [`Recording`] of `segment_len + overlap`
     /// consecutive samples (fewer in the last segment) starting at sample `first` of the file,
-    /// with every `/object` and `/desired` message read so far; consecutive segments share
+    /// with the `/desired` messages from the segment's first sample on and every `/object`
+    /// message read so far; consecutive segments share
     /// `overlap` samples, so a window of up to `overlap + 1` samples lies whole in the segment
     /// where it starts. The checks and errors are [`Recording::read_with`]'s; memory stays
     /// bounded by one chunk and one segment (plus the small topics). Returns the number of
@@ -240,6 +241,10 @@ impl Recording {
                 rec.position.drain(..segment_len);
                 rec.effort.drain(..segment_len);
                 rec.velocity.drain(..segment_len);
+                // `/desired` follows the samples; `/object` messages are few and kept.
+                if let Some(&start) = rec.time_ns.first() {
+                    rec.desired.retain(|(t, _)| *t >= start);
+                }
                 first += segment_len;
             }
             Ok(())

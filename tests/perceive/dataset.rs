@@ -585,6 +585,16 @@ fn segments_stream_the_whole_recordings_windows() {
             |seg, first| {
                 segments += 1;
                 assert!(seg.time_ns.len() <= segment + before + after);
+                // Memory follows the segment: /desired is not kept from earlier segments.
+                assert!(
+                    seg.desired.len() <= seg.time_ns.len() + 1,
+                    "{}",
+                    seg.desired.len()
+                );
+                assert!(seg
+                    .desired
+                    .first()
+                    .is_none_or(|(t, _)| *t >= seg.time_ns[0]));
                 assert_eq!(seg.time_ns[0], whole.time_ns[first]);
                 let w = Windows::from_recording_as_with_period(seg, form, 2, 2, period)?;
                 let len = w.input_len();
