@@ -11,6 +11,7 @@ use perceive::dataset::windows::{sample_period, OBJECT_FEATURES};
 use perceive::dataset::{ReadOptions, Recording, Windows};
 
 use crate::config::DataConfig;
+use crate::fit::{Batches, MiniBatch};
 
 /// Windows of all datasets with their split and normalisation.
 #[derive(Debug, Clone)]
@@ -361,23 +362,6 @@ impl TrainingData {
         }
     }
 
-    /// `[J, B, w]` normalised inputs of `rows`.
-    pub fn input_batch(&self, rows: &[usize], device: &Device) -> Tensor<3> {
-        let (j, w) = (self.joints(), self.width());
-        Tensor::from_data(
-            TensorData::new(
-                gather_joint_major(&self.inputs, rows, j, w),
-                [j, rows.len(), w],
-            ),
-            device,
-        )
-    }
-
-    /// `[B, J]` normalised targets of `rows`.
-    pub fn target_batch(&self, rows: &[usize], device: &Device) -> Tensor<2> {
-        gather_rows(&self.targets, rows, self.joints(), device)
-    }
-
     /// `[B, F]` normalised features of `rows`.
     pub fn feature_batch(&self, rows: &[usize], device: &Device) -> Tensor<2> {
         gather_rows(
@@ -490,11 +474,6 @@ impl RowBlock {
         }
     }
 
-    /// Rows B.
-    pub fn rows(&self) -> usize {
-        self.targets.len() / self.joints.max(1)
-    }
-
     /// `[J, B, w]` inputs.
     pub fn input_tensor(&self, device: &Device) -> Tensor<3> {
         let (j, w, b) = (self.joints, self.width, self.rows());
@@ -522,9 +501,16 @@ impl RowBlock {
             )
         })
     }
+}
+
+impl MiniBatch for RowBlock {
+    /// Rows B.
+    fn rows(&self) -> usize {
+        self.targets.len() / self.joints.max(1)
+    }
 
     /// `parts` contiguous blocks of near-equal size (data-parallel training).
-    pub fn split(&self, parts: usize) -> Vec<RowBlock> {
+    fn split(&self, parts: usize) -> Vec<RowBlock> {
         let all: Vec<usize> = (0..self.rows()).collect();
         crate::fit::split_rows(&all, parts)
             .into_iter()
@@ -576,7 +562,7 @@ impl TrainingData {
     }
 }
 
-impl crate::fit::Batches for TrainingData {
+impl Batches for TrainingData {
     type Batch = RowBlock;
     fn rows(&self) -> usize {
         self.train.len()
@@ -587,18 +573,10 @@ impl crate::fit::Batches for TrainingData {
         seed: u64,
         batch: usize,
     ) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_> {
-        let order = crate::fit::epoch_order(&self.train, seed, epoch);
-        let chunks: Vec<Vec<usize>> = order.chunks(batch.max(1)).map(<[usize]>::to_vec).collect();
         Box::new(
-            chunks
+            crate::fit::epoch_chunks(&self.train, seed, epoch, batch)
                 .into_iter()
                 .map(move |rows| Ok(self.block(&rows, false))),
         )
-    }
-    fn batch_rows(batch: &RowBlock) -> usize {
-        batch.rows()
-    }
-    fn split(batch: &RowBlock, parts: usize) -> Vec<RowBlock> {
-        batch.split(parts)
     }
 }

@@ -21,7 +21,7 @@ use serde::Serialize;
 use crate::checkpoint::{git_revision, load_expert, save, save_best};
 use crate::config::RunConfig;
 use crate::data::{gather_joint_major, normalise, RowBlock, TrainingData};
-use crate::fit::{fit, mse, Batches, FitOutcome, Session, Stop};
+use crate::fit::{fit, mse, Batches, FitOutcome, MiniBatch, Session, Stop};
 use crate::network::{initial_values, named_values, ExpertNet};
 use crate::report::RunLog;
 use crate::stream::StreamingData;

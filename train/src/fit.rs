@@ -262,7 +262,7 @@ pub fn fit<M: Module, S: Batches>(
         let (mut sum, mut seen) = (0.0, 0usize);
         for (step, batch) in batches.epoch(epoch, config.seed, config.batch).enumerate() {
             let batch = batch?;
-            seen += S::batch_rows(&batch);
+            seen += batch.rows();
             let (value, grads) = if devices.len() > 1 {
                 data_parallel_step::<M, S>(&model, &batch, devices, &loss)?
             } else {
@@ -279,7 +279,7 @@ pub fn fit<M: Module, S: Batches>(
                 stop = Stop::Diverged { epoch, step };
                 break;
             };
-            sum += value * S::batch_rows(&batch) as f64;
+            sum += value * batch.rows() as f64;
             model = optim.step(lr, model, grads);
             bar.inc(1);
         }
@@ -359,7 +359,7 @@ pub fn fit<M: Module, S: Batches>(
 /// ([`crate::stream::StreamingData`]).
 pub trait Batches: Sync {
     /// A minibatch.
-    type Batch: Send + Sync;
+    type Batch: MiniBatch;
     /// Training rows per epoch.
     fn rows(&self) -> usize;
     /// The minibatches of `epoch`, `batch` rows each (the last may be short), shuffled with
@@ -370,10 +370,34 @@ pub trait Batches: Sync {
         seed: u64,
         batch: usize,
     ) -> Box<dyn Iterator<Item = anyhow::Result<Self::Batch>> + '_>;
-    /// Rows of a minibatch.
-    fn batch_rows(batch: &Self::Batch) -> usize;
-    /// `parts` contiguous parts of a minibatch ([`split_rows`]).
-    fn split(batch: &Self::Batch, parts: usize) -> Vec<Self::Batch>;
+}
+
+/// A minibatch as the loop sees it: its size, and its parts for data-parallel steps.
+pub trait MiniBatch: Send + Sync + Sized {
+    /// Rows.
+    fn rows(&self) -> usize;
+    /// `parts` contiguous parts ([`split_rows`]).
+    fn split(&self, parts: usize) -> Vec<Self>;
+}
+
+impl MiniBatch for Vec<usize> {
+    fn rows(&self) -> usize {
+        self.len()
+    }
+    fn split(&self, parts: usize) -> Vec<Self> {
+        split_rows(self, parts)
+            .into_iter()
+            .map(<[usize]>::to_vec)
+            .collect()
+    }
+}
+
+/// Rows in memory in `epoch`'s order ([`epoch_order`]), in minibatches of `batch` rows.
+pub fn epoch_chunks(rows: &[usize], seed: u64, epoch: usize, batch: usize) -> Vec<Vec<usize>> {
+    epoch_order(rows, seed, epoch)
+        .chunks(batch.max(1))
+        .map(<[usize]>::to_vec)
+        .collect()
 }
 
 /// The seed of `epoch`'s shuffle.
@@ -402,18 +426,7 @@ impl Batches for ShuffledRows<'_> {
         seed: u64,
         batch: usize,
     ) -> Box<dyn Iterator<Item = anyhow::Result<Vec<usize>>> + '_> {
-        let order = epoch_order(self.0, seed, epoch);
-        let chunks: Vec<Vec<usize>> = order.chunks(batch.max(1)).map(<[usize]>::to_vec).collect();
-        Box::new(chunks.into_iter().map(Ok))
-    }
-    fn batch_rows(batch: &Vec<usize>) -> usize {
-        batch.len()
-    }
-    fn split(batch: &Vec<usize>, parts: usize) -> Vec<Vec<usize>> {
-        split_rows(batch, parts)
-            .into_iter()
-            .map(<[usize]>::to_vec)
-            .collect()
+        Box::new(epoch_chunks(self.0, seed, epoch, batch).into_iter().map(Ok))
     }
 }
 
@@ -452,8 +465,8 @@ pub fn data_parallel_step<M: Module, S: Batches>(
     let main_device = devices
         .first()
         .context("training needs at least one device")?;
-    let parts = S::split(batch, devices.len());
-    let total = S::batch_rows(batch).max(1) as f64;
+    let parts = batch.split(devices.len());
+    let total = batch.rows().max(1) as f64;
     let outputs: Vec<_> = std::thread::scope(|scope| {
         let workers: Vec<_> = parts
             .iter()
@@ -462,7 +475,7 @@ pub fn data_parallel_step<M: Module, S: Batches>(
                 let replica = model.clone();
                 scope.spawn(move || {
                     let replica = replica.fork(device);
-                    let share = S::batch_rows(part) as f64 / total;
+                    let share = part.rows() as f64 / total;
                     let l = loss(&replica, part, device).mul_scalar(share);
                     let value = l.clone().into_scalar::<f32>() as f64;
                     let grads = value.is_finite().then(|| {

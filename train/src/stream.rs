@@ -533,10 +533,4 @@ impl Batches for StreamingData {
             batch.max(1),
         ))
     }
-    fn batch_rows(batch: &RowBlock) -> usize {
-        batch.rows()
-    }
-    fn split(batch: &RowBlock, parts: usize) -> Vec<RowBlock> {
-        batch.split(parts)
-    }
 }
