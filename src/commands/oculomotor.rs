@@ -20,7 +20,8 @@ use serde::Serialize;
 use perceive::ilqg::{Settings, Status};
 use perceive::oculomotor::fit::{fit, published_duration, velocity_rse, FitParameter, FitSettings};
 use perceive::oculomotor::{
-    reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, MainSequence, SaccadeTask,
+    reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, MainSequence,
+    ProfileShape, SaccadeTask,
 };
 
 /// Arguments of `perceive oculomotor`.
@@ -300,6 +301,7 @@ fn compare_command(args: FitArgs) -> Result<()> {
             s.sem
         ));
     }
+    md.push_str(&shape_table(&cv, &trials, &name));
     md.push_str(
         "\nThe seed: no significant difference between the three (p > 0.1).\n\n\
          ![infomax](infomax.svg)\n\n![minimum variance](minimum_variance.svg)\n\n\
@@ -308,6 +310,36 @@ fn compare_command(args: FitArgs) -> Result<()> {
     perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
     println!("{md}");
     Ok(())
+}
+
+/// Each held-out prediction's acceleration share beside its target's (Figure 3.3's shape
+/// feature: symmetric small saccades, left-skewed large ones).
+fn shape_table(
+    cv: &perceive::oculomotor::compare::CrossValidation,
+    trials: &[perceive::oculomotor::recordings::Trial],
+    name: &dyn Fn(perceive::oculomotor::compare::SaccadeModel) -> &'static str,
+) -> String {
+    let share = |v: &[f64]| {
+        ProfileShape::of(v).map_or("—".to_string(), |s| {
+            format!("{:.2}", s.acceleration_share())
+        })
+    };
+    let mut md = String::from(
+        "\nAcceleration share (time to peak ÷ duration, 5 % of peak thresholds) of each held-out \
+         prediction and of its target:\n\n| held out | target |",
+    );
+    for &m in &perceive::oculomotor::compare::SaccadeModel::ALL {
+        md.push_str(&format!(" {} |", name(m)));
+    }
+    md.push_str(&format!("\n|---|---|{}\n", "---|".repeat(3)));
+    for (f, t) in cv.folds.iter().zip(trials) {
+        md.push_str(&format!("| {} | {} |", f.trial, share(&t.velocity)));
+        for h in &f.models {
+            md.push_str(&format!(" {} |", share(&h.velocity)));
+        }
+        md.push('\n');
+    }
+    md
 }
 
 fn fit_command(command: FitCommandArgs) -> Result<()> {
@@ -602,62 +634,53 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
     } else {
         trials
     };
-    let results: Vec<SaccadeResult> =
-        amplitudes
-            .par_iter()
-            .enumerate()
-            .map(|(index, &amplitude)| {
-                let task = SaccadeTask {
-                    amplitude,
-                    duration: published_duration(amplitude),
-                    fixation: args.fixation,
-                    initial_variance: args.initial_variance,
-                    ..SaccadeTask::default()
-                };
-                let problem = InfomaxSaccade::new(params.clone(), task.clone())
-                    .map_err(anyhow::Error::msg)?;
-                let started = std::time::Instant::now();
-                let s = problem
-                    .solve(&Settings::default())
-                    .with_context(|| format!("the {amplitude}° saccade"))?;
-                let solve_ms = started.elapsed().as_secs_f64() * 1e3;
-                let position: Vec<f64> = s.states.iter().map(|x| x[0]).collect();
-                let velocity: Vec<f64> = s.states.iter().map(|x| x[1]).collect();
-                let (peak_at, peak) = velocity.iter().copied().enumerate().fold(
-                    (0, f64::NEG_INFINITY),
-                    |a, (i, v)| if v > a.1 { (i, v) } else { a },
-                );
-                let threshold = 0.05 * peak;
-                let start = velocity.iter().position(|&v| v > threshold).unwrap_or(0);
-                let stop = velocity[peak_at..]
-                    .iter()
-                    .position(|&v| v < threshold)
-                    .map_or(velocity.len() - 1, |k| peak_at + k);
-                let duration = (stop - start) as f64 * task.dt;
-                let time_ms: Vec<f64> = (0..position.len())
-                    .map(|k| k as f64 * task.dt * 1e3)
-                    .collect();
-                let measured = trials
-                    .get(index)
-                    .map(|trial| (trial.name.clone(), velocity_rse(&velocity, task.dt, trial)));
-                Ok(SaccadeResult {
-                    amplitude,
-                    segment_ms: task.duration * 1e3,
-                    peak_velocity: peak,
-                    duration_ms: duration * 1e3,
-                    acceleration_share: (peak_at - start) as f64 / (stop - start).max(1) as f64,
-                    end_position: *position.last().unwrap_or(&0.0),
-                    end_variance: s.states.last().map_or(f64::NAN, |x| x[3]),
-                    iterations: s.history.len(),
-                    status: s.status,
-                    solve_ms,
-                    time_ms,
-                    position,
-                    velocity,
-                    measured,
-                })
+    let results: Vec<SaccadeResult> = amplitudes
+        .par_iter()
+        .enumerate()
+        .map(|(index, &amplitude)| {
+            let task = SaccadeTask {
+                amplitude,
+                duration: published_duration(amplitude),
+                fixation: args.fixation,
+                initial_variance: args.initial_variance,
+                ..SaccadeTask::default()
+            };
+            let problem =
+                InfomaxSaccade::new(params.clone(), task.clone()).map_err(anyhow::Error::msg)?;
+            let started = std::time::Instant::now();
+            let s = problem
+                .solve(&Settings::default())
+                .with_context(|| format!("the {amplitude}° saccade"))?;
+            let solve_ms = started.elapsed().as_secs_f64() * 1e3;
+            let position: Vec<f64> = s.states.iter().map(|x| x[0]).collect();
+            let velocity: Vec<f64> = s.states.iter().map(|x| x[1]).collect();
+            let shape = ProfileShape::of(&velocity)
+                .with_context(|| format!("the {amplitude}° saccade does not move"))?;
+            let duration = shape.duration_samples() as f64 * task.dt;
+            let time_ms: Vec<f64> = (0..position.len())
+                .map(|k| k as f64 * task.dt * 1e3)
+                .collect();
+            let measured = trials
+                .get(index)
+                .map(|trial| (trial.name.clone(), velocity_rse(&velocity, task.dt, trial)));
+            Ok(SaccadeResult {
+                amplitude,
+                segment_ms: task.duration * 1e3,
+                peak_velocity: shape.peak,
+                duration_ms: duration * 1e3,
+                acceleration_share: shape.acceleration_share(),
+                end_position: *position.last().unwrap_or(&0.0),
+                end_variance: s.states.last().map_or(f64::NAN, |x| x[3]),
+                iterations: s.history.len(),
+                status: s.status,
+                solve_ms,
+                time_ms,
+                position,
+                velocity,
+                measured,
             })
-            .collect::<Result<_>>()?;
+        })
+        .collect::<Result<_>>()?;
     let traces = |values: fn(&SaccadeResult) -> &[f64]| -> Vec<Trace<'_>> {
         results
             .iter()

@@ -24,6 +24,7 @@ use perceive::saliency::dynamic::DynamicSettings;
 use perceive::saliency::itti::{Itti, IttiSettings, ItttNormalization};
 use perceive::saliency::movie::{
     policy_trajectory, render, standard_path, MovieRaters, MovieRating, MovieSettings, Policy,
+    Trajectory,
 };
 use perceive::saliency::sun::SunModel;
 use perceive::saliency::{RgbImage, StaticEmi};
@@ -64,6 +65,14 @@ pub struct MovieArgs {
     /// = `DynamicSettings`); defaults otherwise.
     #[arg(long)]
     pub settings: Option<PathBuf>,
+    /// Dynamic-EMI diffusions q (px²/frame) of the policy sweep: Figure 2.4 again at every
+    /// pair of these and `--sweep-policy-speed`, to show how much its preferences depend on
+    /// the two settings the seed does not give. Empty: no sweep.
+    #[arg(long, value_delimiter = ',', default_value = "0.01,0.05,0.2")]
+    pub sweep_diffusion: Vec<f32>,
+    /// Policy speeds (px/frame) of the policy sweep.
+    #[arg(long, value_delimiter = ',', default_value = "12,24,48")]
+    pub sweep_policy_speed: Vec<f64>,
     /// Output directory.
     #[arg(short, long)]
     pub out: PathBuf,
@@ -94,12 +103,21 @@ struct PolicyPoint {
     per_background: Vec<MovieRating>,
 }
 
+/// Figure 2.4 at one pair of the settings the seed leaves open.
+#[derive(Debug, Serialize)]
+struct SweepPoint {
+    diffusion: f32,
+    policy_speed: f64,
+    policies: Vec<PolicyPoint>,
+}
+
 #[derive(Debug, Serialize)]
 struct MovieResults {
     backgrounds: Vec<String>,
     settings: MovieToml,
     speed: Vec<SpeedPoint>,
     policies: Vec<PolicyPoint>,
+    policy_sweep: Vec<SweepPoint>,
 }
 
 const MODELS: [&str; 5] = ["emi", "emi_gain", "emi_static", "itti", "sun"];
@@ -142,6 +160,26 @@ pub fn run(args: MovieArgs) -> Result<()> {
     if config.movie.frames < 2 {
         bail!("movie settings: frames must be at least 2");
     }
+    if args
+        .sweep_diffusion
+        .iter()
+        .any(|q| !(q.is_finite() && *q >= 0.0))
+    {
+        bail!(
+            "--sweep-diffusion: non-negative diffusions, got {:?}",
+            args.sweep_diffusion
+        );
+    }
+    if args
+        .sweep_policy_speed
+        .iter()
+        .any(|v| !(v.is_finite() && *v > 0.0))
+    {
+        bail!(
+            "--sweep-policy-speed: positive speeds, got {:?}",
+            args.sweep_policy_speed
+        );
+    }
     let mut paths = list_images(&args.images)?;
     paths.truncate(args.count);
     let backgrounds = read_images_within(&paths, args.max_side)?;
@@ -179,44 +217,37 @@ pub fn run(args: MovieArgs) -> Result<()> {
         itti: &itti,
         sun: &sun,
     };
-    let per_bg = args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len();
+    let sweep: Vec<(f32, f64)> = args
+        .sweep_diffusion
+        .iter()
+        .flat_map(|&q| args.sweep_policy_speed.iter().map(move |&v| (q, v)))
+        .collect();
+    let per_bg = args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len() * (1 + sweep.len());
     let bar = ProgressBar::new((per_bg * backgrounds.len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("movies [{bar:40}] {pos}/{len} ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let rate = |bg: &RgbImage, trajectory, tau| -> Result<MovieRating> {
-        let frames = render(bg, &trajectory, movie, tau)?;
-        let r = raters.rate(&frames, bg.width, bg.height)?;
-        bar.inc(1);
-        Ok(r)
-    };
     let conditions = [("sharp", args.tau_sharp), ("blur", args.tau_blur)];
-    // per background: the speed grid, then the policies
-    let ratings: Vec<(Vec<MovieRating>, Vec<MovieRating>)> = backgrounds
+    // per background: the speed grid
+    let ratings: Vec<Vec<MovieRating>> = backgrounds
         .par_iter()
         .map(|bg| {
             let mut speed = Vec::new();
             for &tau in &args.tau {
                 for &alpha in &args.alpha {
-                    speed.push(rate(bg, standard_path(bg, movie, alpha), tau)?);
+                    let path = standard_path(bg, movie, alpha);
+                    speed.push(rate_movie(&raters, bg, &path, movie, tau, &bar)?);
                 }
             }
-            let mut policies = Vec::new();
-            for (_, tau) in conditions {
-                for policy in Policy::ALL {
-                    policies.push(rate(bg, policy_trajectory(policy, bg, movie), tau)?);
-                }
-            }
-            Ok((speed, policies))
+            Ok(speed)
         })
         .collect::<Result<_>>()?;
-    bar.finish_and_clear();
     let mut speed = Vec::new();
     for (ti, &tau) in args.tau.iter().enumerate() {
         for (ai, &alpha) in args.alpha.iter().enumerate() {
             let k = ti * args.alpha.len() + ai;
-            let per: Vec<MovieRating> = ratings.iter().map(|r| r.0[k]).collect();
+            let per: Vec<MovieRating> = ratings.iter().map(|r| r[k]).collect();
             speed.push(SpeedPoint {
                 tau,
                 alpha,
@@ -225,25 +256,33 @@ pub fn run(args: MovieArgs) -> Result<()> {
             });
         }
     }
-    let mut policies = Vec::new();
-    for (ci, (name, tau)) in conditions.iter().enumerate() {
-        for (pi, &policy) in Policy::ALL.iter().enumerate() {
-            let k = ci * Policy::ALL.len() + pi;
-            let per: Vec<MovieRating> = ratings.iter().map(|r| r.1[k]).collect();
-            policies.push(PolicyPoint {
-                condition: name,
-                tau: *tau,
-                policy,
-                mean: mean_rating(&per),
-                per_background: per,
-            });
-        }
+    let policies = rate_policies(&backgrounds, movie, &raters, &conditions, &bar)?;
+    let mut policy_sweep = Vec::new();
+    for &(diffusion, policy_speed) in &sweep {
+        let swept_movie = MovieSettings {
+            policy_speed,
+            ..movie.clone()
+        };
+        let swept = MovieRaters {
+            dynamic: DynamicSettings {
+                diffusion,
+                ..config.dynamic.clone()
+            },
+            ..raters.clone()
+        };
+        policy_sweep.push(SweepPoint {
+            diffusion,
+            policy_speed,
+            policies: rate_policies(&backgrounds, &swept_movie, &swept, &conditions, &bar)?,
+        });
     }
+    bar.finish_and_clear();
     let results = MovieResults {
         backgrounds: paths.iter().map(|p| p.display().to_string()).collect(),
         settings: config,
         speed,
         policies,
+        policy_sweep,
     };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -258,6 +297,69 @@ pub fn run(args: MovieArgs) -> Result<()> {
     println!("{md}");
     eprintln!("wrote {}", args.out.join("report.md").display());
     Ok(())
+}
+
+/// Renders and rates one movie over `bg`, ticking the bar.
+fn rate_movie(
+    raters: &MovieRaters,
+    bg: &RgbImage,
+    trajectory: &Trajectory,
+    movie: &MovieSettings,
+    tau: f64,
+    bar: &ProgressBar,
+) -> Result<MovieRating> {
+    let frames = render(bg, trajectory, movie, tau)?;
+    let rating = raters.rate(&frames, bg.width, bg.height)?;
+    bar.inc(1);
+    Ok(rating)
+}
+
+/// Figure 2.4's ratings: every policy under every camera condition, averaged over the
+/// backgrounds.
+fn rate_policies(
+    backgrounds: &[RgbImage],
+    movie: &MovieSettings,
+    raters: &MovieRaters,
+    conditions: &[(&'static str, f64)],
+    bar: &ProgressBar,
+) -> Result<Vec<PolicyPoint>> {
+    let ratings: Vec<Vec<MovieRating>> = backgrounds
+        .par_iter()
+        .map(|bg| {
+            let mut out = Vec::new();
+            for &(_, tau) in conditions {
+                for policy in Policy::ALL {
+                    let path = policy_trajectory(policy, bg, movie);
+                    out.push(rate_movie(raters, bg, &path, movie, tau, bar)?);
+                }
+            }
+            Ok(out)
+        })
+        .collect::<Result<_>>()?;
+    let mut policies = Vec::new();
+    for (ci, &(condition, tau)) in conditions.iter().enumerate() {
+        for (pi, &policy) in Policy::ALL.iter().enumerate() {
+            let k = ci * Policy::ALL.len() + pi;
+            let per: Vec<MovieRating> = ratings.iter().map(|r| r[k]).collect();
+            policies.push(PolicyPoint {
+                condition,
+                tau,
+                policy,
+                mean: mean_rating(&per),
+                per_background: per,
+            });
+        }
+    }
+    Ok(policies)
+}
+
+/// The policy each model rates highest under `condition`.
+fn preferred(policies: &[PolicyPoint], condition: &str, model: &str) -> &'static str {
+    policies
+        .iter()
+        .filter(|p| p.condition == condition)
+        .max_by(|a, b| value(&a.mean, model).total_cmp(&value(&b.mean, model)))
+        .map_or("—", |p| p.policy.letter())
 }
 
 /// Each model's values over a set of conditions, divided by their largest.
@@ -375,20 +477,66 @@ fn report(r: &MovieResults, args: &MovieArgs) -> String {
     for cond in ["sharp", "blur"] {
         md.push_str(&format!("| {cond} |"));
         for m in MODELS {
-            let best = r
-                .policies
-                .iter()
-                .filter(|p| p.condition == cond)
-                .max_by(|a, b| value(&a.mean, m).total_cmp(&value(&b.mean, m)))
-                .map_or("—", |p| p.policy.letter());
-            md.push_str(&format!(" {best} |"));
+            md.push_str(&format!(" {} |", preferred(&r.policies, cond, m)));
         }
         md.push('\n');
     }
     md.push_str(
         "\nThe seed: without blur all three models prefer M; with blur Itti and SUN still prefer M \
-         while EMI prefers S.\n\n![Figure 2.3(b)](fig_2_3b.svg)\n\n![Figure 2.4](fig_2_4.svg)\n",
+         while EMI prefers S.\n",
     );
+    if !r.policy_sweep.is_empty() {
+        md.push_str(&sweep_table(&r.policy_sweep));
+    }
+    md.push_str("\n![Figure 2.3(b)](fig_2_3b.svg)\n\n![Figure 2.4](fig_2_4.svg)\n");
+    md
+}
+
+/// The preferred policies of Figure 2.4 (sharp / blurring camera) at every swept setting,
+/// and how often each model makes the seed's choice.
+fn sweep_table(sweep: &[SweepPoint]) -> String {
+    let mut md = String::from(
+        "\n## Figure 2.4 over the settings the seed leaves open\n\nThe preferred policy with the \
+         sharp / the blurring camera, at each dynamic-EMI diffusion q (px²/frame) and policy \
+         speed (px/frame; Moving's speed and Saccade-like's flight speed):\n\n| q | speed |",
+    );
+    for m in MODELS {
+        md.push_str(&format!(" {m} |"));
+    }
+    md.push_str("\n|---|---|");
+    md.push_str(&"---|".repeat(MODELS.len()));
+    md.push('\n');
+    for p in sweep {
+        md.push_str(&format!("| {} | {} |", p.diffusion, p.policy_speed));
+        for m in MODELS {
+            md.push_str(&format!(
+                " {} / {} |",
+                preferred(&p.policies, "sharp", m),
+                preferred(&p.policies, "blur", m)
+            ));
+        }
+        md.push('\n');
+    }
+    md.push_str("\nSettings at which a model makes the seed's choices (M / M for Itti and SUN, M / S for EMI):\n\n|");
+    for m in MODELS {
+        md.push_str(&format!(" {m} |"));
+    }
+    md.push('\n');
+    md.push('|');
+    md.push_str(&"---|".repeat(MODELS.len()));
+    md.push_str("\n|");
+    for m in MODELS {
+        let seed_blur = if m.starts_with("emi") { "S" } else { "M" };
+        let agree = sweep
+            .iter()
+            .filter(|p| {
+                preferred(&p.policies, "sharp", m) == "M"
+                    && preferred(&p.policies, "blur", m) == seed_blur
+            })
+            .count();
+        md.push_str(&format!(" {agree} of {} |", sweep.len()));
+    }
+    md.push('\n');
     md
 }
 

@@ -18,4 +18,4 @@ pub mod targets;
 pub use eye_hand::{reach_task, Condition, EyeHand, Hand};
 pub use infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask, TaskObjective};
 pub use plant::{EyePlant, SaccadeLq};
-pub use targets::MainSequence;
+pub use targets::{MainSequence, ProfileShape};

@@ -196,6 +196,62 @@ impl MainSequence {
     }
 }
 
+/// The shape of a velocity profile sampled at a fixed step, measured as the saccades report
+/// measures it: the movement runs from the first sample above 5 % of the peak to the first
+/// sample after the peak below it, and the acceleration share is the time to the peak over
+/// that duration (0.5 symmetric; below 0.5 skewed, the peak early).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileShape {
+    /// Index of the peak.
+    pub peak_index: usize,
+    /// Peak velocity.
+    pub peak: f64,
+    /// Index where the movement starts.
+    pub start: usize,
+    /// Index where it stops (the last sample when it never falls below the threshold).
+    pub stop: usize,
+}
+
+impl ProfileShape {
+    /// The shape of `velocity`; `None` for an empty profile or one that never rises above 0.
+    pub fn of(velocity: &[f64]) -> Option<Self> {
+        let (peak_index, peak) =
+            velocity
+                .iter()
+                .copied()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |a, (i, v)| if v > a.1 { (i, v) } else { a },
+                );
+        if peak.is_nan() || peak <= 0.0 {
+            return None;
+        }
+        let threshold = 0.05 * peak;
+        let start = velocity.iter().position(|&v| v > threshold).unwrap_or(0);
+        let stop = velocity[peak_index..]
+            .iter()
+            .position(|&v| v < threshold)
+            .map_or(velocity.len() - 1, |k| peak_index + k);
+        Some(Self {
+            peak_index,
+            peak,
+            start,
+            stop,
+        })
+    }
+
+    /// Samples from start to stop.
+    pub fn duration_samples(&self) -> usize {
+        self.stop - self.start
+    }
+
+    /// Time to the peak over the duration.
+    pub fn acceleration_share(&self) -> f64 {
+        (self.peak_index - self.start) as f64 / self.duration_samples().max(1) as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,6 +282,25 @@ mod tests {
         );
         assert!((shares[0] - 0.45).abs() < 0.01 && (shares[5] - 0.2).abs() < 0.01);
         assert!((ms.peak_velocity(50.0) - 500.0).abs() < 2.0);
+    }
+
+    #[test]
+    fn profile_shapes_measure_the_skew() {
+        // a triangle rising over 2 samples and falling over 6: share 2 / 8 (from the sample
+        // above 5 % of the peak to the first below it)
+        let v = [0.0, 0.0, 5.0, 10.0, 8.0, 6.0, 4.0, 2.0, 0.0, 0.0];
+        let shape = ProfileShape::of(&v).unwrap();
+        assert_eq!((shape.start, shape.peak_index, shape.stop), (2, 3, 8));
+        assert!((shape.acceleration_share() - 1.0 / 6.0).abs() < 1e-12);
+        assert_eq!(shape.peak, 10.0);
+        assert!(ProfileShape::of(&[]).is_none() && ProfileShape::of(&[0.0, -1.0]).is_none());
+        // the published targets: 0.45 at 5° falling to 0.2 at 50°
+        let ms = MainSequence::default();
+        let share = |a| {
+            let t = ms.trial(a, 1e-4, 0.01, 0.05).unwrap();
+            ProfileShape::of(&t.velocity).unwrap().acceleration_share()
+        };
+        assert!((share(5.0) - 0.45).abs() < 0.02 && (share(50.0) - 0.2).abs() < 0.02);
     }
 
     #[test]

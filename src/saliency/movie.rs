@@ -301,6 +301,7 @@ pub struct MovieRating {
 }
 
 /// The models that rate movies.
+#[derive(Clone)]
 pub struct MovieRaters<'a> {
     /// Dynamic EMI settings.
     pub dynamic: DynamicSettings,
@@ -325,6 +326,8 @@ impl MovieRaters<'_> {
         }
         let mut dynamic = DynamicEmi::new(width, height, self.dynamic.clone())?;
         dynamic.step(&frames[0].image, frames[0].x0, frames[0].y0);
+        let mut sun_movie = self.sun.movie();
+        sun_movie.step(&frames[0].image);
         let (mut emi, mut emi_gain, mut emi_static, mut itti, mut sun) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for pair in frames.windows(2) {
             let (prev, f) = (&pair[0], &pair[1]);
@@ -333,7 +336,7 @@ impl MovieRaters<'_> {
             emi += dynamic.knowledge() / pixels;
             emi_static += self.emi.map(&f.image).mean();
             itti += self.itti.map_motion(&prev.image, &f.image).mean();
-            sun += self.sun.map_motion(&prev.image, &f.image).mean();
+            sun += sun_movie.step(&f.image).mean();
         }
         let n = (frames.len() - 1) as f64;
         Ok(MovieRating {

@@ -6,9 +6,13 @@
 //! training set of images by matching `E|f|` and `E f²`; the features are taken as independent
 //! so the saliency is `Σ_i |f_i/σ_i|^θ_i` (constants dropped).
 //!
-//! For movies (Figure 2.3) the model adds temporal features, the DoG response of the change
-//! between consecutive frames per channel (after SUNDAy, Zhang et al. 2009), with their
-//! statistics fitted on training movies.
+//! For movies (Figure 2.3) the model adds spatio-temporal features as SUNDAy does (Zhang, Tong
+//! & Cottrell 2009): every spatial feature's response is passed through a difference-of-
+//! exponentials (DoE) temporal filter, two leaky running averages of the response with
+//! different memories, so a feature that stays put gives no temporal response and one that
+//! changes does. The running averages weight a new frame by `ρ / (1 + ρ)` with `ρ = 1` and
+//! `ρ = 2` (the two temporal scales of Butko et al.'s FastSUN, 2008). Each DoE feature's
+//! statistics are fitted on training movies, like the spatial ones on images.
 
 use statrs::function::gamma::ln_gamma;
 
@@ -139,57 +143,70 @@ impl SunModel {
         })
     }
 
-    /// Fits the temporal statistics on consecutive frame pairs of training movies.
+    /// Fits the temporal statistics: one DoE feature per spatial feature, from every third
+    /// pixel of every frame after the first of each training movie.
     pub fn fit_temporal(&mut self, movies: &[Vec<RgbImage>]) -> Result<(), SaliencyError> {
-        let mut samples: Vec<Vec<f32>> = vec![Vec::new(); 3];
-        let mut pairs = 0;
-        for frames in movies {
-            for pair in frames.windows(2) {
-                for (c, d) in temporal_difference(&pair[0], &pair[1]).iter().enumerate() {
-                    samples[c].extend(dog(d, SCALES[0]).data.iter().step_by(3));
+        let mut samples: Vec<Vec<f32>> = vec![Vec::new(); self.spatial.len()];
+        let mut frames = 0;
+        for movie in movies {
+            let mut filters = TemporalFilters::default();
+            for (k, frame) in movie.iter().enumerate() {
+                let responses = self.spatial_responses(frame);
+                let changes = filters.update(&responses);
+                if k > 0 {
+                    for (s, change) in samples.iter_mut().zip(&changes) {
+                        s.extend(change.data.iter().step_by(3));
+                    }
+                    frames += 1;
                 }
-                pairs += 1;
             }
         }
-        if pairs == 0 {
+        if frames == 0 {
             return Err(SaliencyError::Mismatch(
                 "SUN: no frame pairs to fit temporal statistics on".into(),
             ));
         }
-        self.temporal = (0..3)
-            .map(|c| {
-                let (scale, shape) = fit_generalized_gaussian(&samples[c])?;
+        self.temporal = self
+            .spatial
+            .iter()
+            .zip(&samples)
+            .map(|(f, s)| {
+                let (scale, shape) = fit_generalized_gaussian(s)?;
                 Ok(FeatureStatistics {
-                    channel: c,
-                    sigma: SCALES[0],
                     temporal: true,
                     scale,
                     shape,
+                    ..*f
                 })
             })
             .collect::<Result<_, SaliencyError>>()?;
         Ok(())
     }
 
+    /// Each spatial feature's DoG response to `image`, in the order of `spatial`.
+    fn spatial_responses(&self, image: &RgbImage) -> Vec<Plane> {
+        let channels = sun_channels(image);
+        self.spatial
+            .iter()
+            .map(|f| dog(&channels[f.channel], f.sigma))
+            .collect()
+    }
+
     /// The self-information map of `image` at its own size.
     pub fn map(&self, image: &RgbImage) -> Plane {
-        let channels = sun_channels(image);
         let mut out = Plane::zeros(image.width, image.height);
-        for f in &self.spatial {
-            add_information(&mut out, &dog(&channels[f.channel], f.sigma), f);
+        for (f, response) in self.spatial.iter().zip(self.spatial_responses(image)) {
+            add_information(&mut out, &response, f);
         }
         out
     }
 
-    /// The spatio-temporal self-information of `frame` after `previous` (spatial features of
-    /// `frame` plus the temporal features of the change).
-    pub fn map_motion(&self, previous: &RgbImage, frame: &RgbImage) -> Plane {
-        let mut out = self.map(frame);
-        let diff = temporal_difference(previous, frame);
-        for f in &self.temporal {
-            add_information(&mut out, &dog(&diff[f.channel], f.sigma), f);
+    /// A rater of one movie, frame by frame (the temporal filters start at the first frame).
+    pub fn movie(&self) -> SunMovie<'_> {
+        SunMovie {
+            model: self,
+            filters: TemporalFilters::default(),
         }
-        out
     }
 
     /// Reads a model written by [`SunModel::write`].
@@ -227,13 +244,67 @@ impl SunModel {
     }
 }
 
-fn temporal_difference(previous: &RgbImage, frame: &RgbImage) -> [Plane; 3] {
-    let (a, b) = (sun_channels(previous), sun_channels(frame));
-    let mut out = b;
-    for (o, p) in out.iter_mut().zip(&a) {
-        o.data.iter_mut().zip(&p.data).for_each(|(x, y)| *x -= y);
+/// SUN over a movie: the spatio-temporal self-information of each frame in turn.
+pub struct SunMovie<'a> {
+    model: &'a SunModel,
+    filters: TemporalFilters,
+}
+
+impl SunMovie<'_> {
+    /// The self-information of the next frame: its spatial features plus the DoE responses
+    /// of their change (zero at the first frame, where the filters start).
+    pub fn step(&mut self, frame: &RgbImage) -> Plane {
+        let responses = self.model.spatial_responses(frame);
+        let mut out = Plane::zeros(frame.width, frame.height);
+        for (f, response) in self.model.spatial.iter().zip(&responses) {
+            add_information(&mut out, response, f);
+        }
+        let changes = self.filters.update(&responses);
+        for (f, change) in self.model.temporal.iter().zip(&changes) {
+            add_information(&mut out, change, f);
+        }
+        out
     }
-    out
+}
+
+/// The DoE filters of every feature: two leaky running averages that weight a new response
+/// by `ρ / (1 + ρ)`, `ρ` = [`DOE_RATES`].
+#[derive(Debug, Default)]
+struct TemporalFilters {
+    averages: Vec<[Plane; 2]>,
+}
+
+/// The DoE filters' rates `ρ` (FastSUN's first two temporal scales).
+const DOE_RATES: [f32; 2] = [1.0, 2.0];
+
+impl TemporalFilters {
+    /// Takes the next frame's responses and returns each feature's DoE response (fast
+    /// average minus slow); the first frame fills both averages.
+    fn update(&mut self, responses: &[Plane]) -> Vec<Plane> {
+        if self.averages.len() != responses.len() {
+            self.averages = responses.iter().map(|r| [r.clone(), r.clone()]).collect();
+        }
+        let [slow, fast] = DOE_RATES.map(|rho| rho / (1.0 + rho));
+        self.averages
+            .iter_mut()
+            .zip(responses)
+            .map(|([a_slow, a_fast], r)| {
+                let mut change = Plane::zeros(r.width, r.height);
+                for (((s, f), c), &v) in a_slow
+                    .data
+                    .iter_mut()
+                    .zip(a_fast.data.iter_mut())
+                    .zip(change.data.iter_mut())
+                    .zip(&r.data)
+                {
+                    *s += slow * (v - *s);
+                    *f += fast * (v - *f);
+                    *c = *f - *s;
+                }
+                change
+            })
+            .collect()
+    }
 }
 
 fn add_information(out: &mut Plane, response: &Plane, f: &FeatureStatistics) {
@@ -293,5 +364,37 @@ mod tests {
         }
         let map = model.map(&RgbImage::new(64, 64, data).unwrap());
         assert!(map.at(32, 32) > 10.0 * map.at(5, 5).max(1e-3));
+    }
+
+    #[test]
+    fn a_still_movie_adds_no_temporal_information_and_a_moving_one_does() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let world: Vec<u8> = (0..3 * 96 * 64)
+            .map(|_| rng.random_range(60..200u8))
+            .collect();
+        let world = RgbImage::new(96, 64, world).unwrap();
+        let window = |x: usize| world.crop(x, 0, 48, 48);
+        let mut model = SunModel::fit(std::slice::from_ref(&world), 96, 2).unwrap();
+        // training movies: the window sliding one pixel per frame
+        model
+            .fit_temporal(&[(0..12).map(window).collect()])
+            .unwrap();
+        assert_eq!(model.temporal.len(), model.spatial.len());
+        assert!(model.temporal.iter().all(|f| f.temporal && f.scale > 0.0));
+        // a still camera: every frame scores as the static map
+        let mut still = model.movie();
+        for _ in 0..3 {
+            let map = still.step(&window(10));
+            assert_eq!(map, model.map(&window(10)));
+        }
+        // a camera that jumps four pixels a frame: rarer changes, more information
+        let mut moving = model.movie();
+        moving.step(&window(0));
+        let (mut spatial, mut total) = (0.0, 0.0);
+        for k in 1..6 {
+            spatial += model.map(&window(4 * k)).mean();
+            total += moving.step(&window(4 * k)).mean();
+        }
+        assert!(total > 1.2 * spatial, "{total} vs {spatial}");
     }
 }

@@ -181,7 +181,8 @@ fn map_writes_a_png_of_the_image_size_for_each_model() {
 #[test]
 fn movie_figures_are_written_and_repeatable() {
     let dir = tempfile::tempdir().unwrap();
-    let sun = fit_sun(dir.path());
+    let sun_path = fit_sun(dir.path());
+    let sun = sun_path.clone();
     let settings = dir.path().join("movie.toml");
     std::fs::write(
         &settings,
@@ -204,6 +205,10 @@ fn movie_figures_are_written_and_repeatable() {
             s(&sun),
             "--settings",
             s(&settings),
+            "--sweep-diffusion",
+            "0.01",
+            "--sweep-policy-speed",
+            "12,24",
             "-o",
             s(out),
         ])
@@ -244,6 +249,39 @@ fn movie_figures_are_written_and_repeatable() {
             .unwrap()
     };
     assert!(gain("sharp", "moving") > gain("sharp", "fixed"));
+    // SUN's DoE features find faster movies rarer, blur or not
+    let sun: Vec<f64> = speed
+        .iter()
+        .map(|p| p["mean"]["sun"].as_f64().unwrap())
+        .collect();
+    assert!(sun[2] > sun[0], "{sun:?}");
+    // Figure 2.4 again at each swept setting, and its table
+    let sweep = v["policy_sweep"].as_array().unwrap();
+    assert_eq!(sweep.len(), 2);
+    assert!(sweep
+        .iter()
+        .all(|p| p["diffusion"].as_f64() == Some(0.01)
+            && p["policies"].as_array().unwrap().len() == 6));
+    assert_eq!(sweep[1]["policy_speed"].as_f64(), Some(24.0));
+    let report = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(report.contains("Figure 2.4 over the settings the seed leaves open"));
+    assert!(report.contains("| 0.01 | 12 |") && report.contains("of 2 |"));
+    // a bad sweep value is refused by name, before any output
+    let bad = dir.path().join("bad");
+    let refused = perceive(&[
+        "saliency",
+        "movie",
+        "--images",
+        "tests/fixtures/saliency-nus-scene/stimuli",
+        "--sun",
+        s(&sun_path),
+        "--sweep-policy-speed",
+        "0",
+        "-o",
+        s(&bad),
+    ]);
+    fails_naming(&refused, &["--sweep-policy-speed"]);
+    assert!(!bad.exists());
 }
 
 #[test]
