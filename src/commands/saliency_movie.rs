@@ -217,12 +217,8 @@ pub fn run(args: MovieArgs) -> Result<()> {
         itti: &itti,
         sun: &sun,
     };
-    let sweep: Vec<(f32, f64)> = args
-        .sweep_diffusion
-        .iter()
-        .flat_map(|&q| args.sweep_policy_speed.iter().map(move |&v| (q, v)))
-        .collect();
-    let per_bg = args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len() * (1 + sweep.len());
+    let sweep_points = args.sweep_diffusion.len() * args.sweep_policy_speed.len();
+    let per_bg = args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len() * (1 + sweep_points);
     let bar = ProgressBar::new((per_bg * backgrounds.len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("movies [{bar:40}] {pos}/{len} ETA {eta}")
@@ -256,25 +252,42 @@ pub fn run(args: MovieArgs) -> Result<()> {
             });
         }
     }
-    let policies = rate_policies(&backgrounds, movie, &raters, &conditions, &bar)?;
+    let policies = rate_policies(
+        &backgrounds,
+        movie,
+        &raters,
+        &conditions,
+        &[config.dynamic.diffusion],
+        &bar,
+    )?
+    .remove(0);
+    // the sweep: each policy speed's movies rated once, dynamic EMI at every diffusion
+    let mut by_speed = Vec::new();
+    if !args.sweep_diffusion.is_empty() {
+        for &policy_speed in &args.sweep_policy_speed {
+            let swept_movie = MovieSettings {
+                policy_speed,
+                ..movie.clone()
+            };
+            by_speed.push(rate_policies(
+                &backgrounds,
+                &swept_movie,
+                &raters,
+                &conditions,
+                &args.sweep_diffusion,
+                &bar,
+            )?);
+        }
+    }
     let mut policy_sweep = Vec::new();
-    for &(diffusion, policy_speed) in &sweep {
-        let swept_movie = MovieSettings {
-            policy_speed,
-            ..movie.clone()
-        };
-        let swept = MovieRaters {
-            dynamic: DynamicSettings {
+    for (d, &diffusion) in args.sweep_diffusion.iter().enumerate() {
+        for (v, &policy_speed) in args.sweep_policy_speed.iter().enumerate() {
+            policy_sweep.push(SweepPoint {
                 diffusion,
-                ..config.dynamic.clone()
-            },
-            ..raters.clone()
-        };
-        policy_sweep.push(SweepPoint {
-            diffusion,
-            policy_speed,
-            policies: rate_policies(&backgrounds, &swept_movie, &swept, &conditions, &bar)?,
-        });
+                policy_speed,
+                policies: std::mem::take(&mut by_speed[v][d]),
+            });
+        }
     }
     bar.finish_and_clear();
     let results = MovieResults {
@@ -314,43 +327,73 @@ fn rate_movie(
     Ok(rating)
 }
 
-/// Figure 2.4's ratings: every policy under every camera condition, averaged over the
-/// backgrounds.
+/// Figure 2.4's ratings, every policy under every camera condition averaged over the
+/// backgrounds, once per dynamic-EMI diffusion in `diffusions` (the other models, which do
+/// not depend on it, rate each movie once).
 fn rate_policies(
     backgrounds: &[RgbImage],
     movie: &MovieSettings,
     raters: &MovieRaters,
     conditions: &[(&'static str, f64)],
+    diffusions: &[f32],
     bar: &ProgressBar,
-) -> Result<Vec<PolicyPoint>> {
-    let ratings: Vec<Vec<MovieRating>> = backgrounds
+) -> Result<Vec<Vec<PolicyPoint>>> {
+    // per background, per movie: one rating per diffusion
+    let ratings: Vec<Vec<Vec<MovieRating>>> = backgrounds
         .par_iter()
         .map(|bg| {
             let mut out = Vec::new();
             for &(_, tau) in conditions {
                 for policy in Policy::ALL {
                     let path = policy_trajectory(policy, bg, movie);
-                    out.push(rate_movie(raters, bg, &path, movie, tau, bar)?);
+                    let frames = render(bg, &path, movie, tau)?;
+                    let all = raters.rate(&frames, bg.width, bg.height)?;
+                    let per_diffusion = diffusions
+                        .iter()
+                        .map(|&diffusion| {
+                            if diffusion == raters.dynamic.diffusion {
+                                bar.inc(1);
+                                return Ok(all);
+                            }
+                            let settings = DynamicSettings {
+                                diffusion,
+                                ..raters.dynamic.clone()
+                            };
+                            let (emi, emi_gain) =
+                                raters.rate_dynamic(&frames, bg.width, bg.height, &settings)?;
+                            bar.inc(1);
+                            Ok(MovieRating {
+                                emi,
+                                emi_gain,
+                                ..all
+                            })
+                        })
+                        .collect::<Result<Vec<_>>>()?;
+                    out.push(per_diffusion);
                 }
             }
             Ok(out)
         })
         .collect::<Result<_>>()?;
-    let mut policies = Vec::new();
-    for (ci, &(condition, tau)) in conditions.iter().enumerate() {
-        for (pi, &policy) in Policy::ALL.iter().enumerate() {
-            let k = ci * Policy::ALL.len() + pi;
-            let per: Vec<MovieRating> = ratings.iter().map(|r| r[k]).collect();
-            policies.push(PolicyPoint {
-                condition,
-                tau,
-                policy,
-                mean: mean_rating(&per),
-                per_background: per,
-            });
+    let mut by_diffusion = Vec::new();
+    for d in 0..diffusions.len() {
+        let mut policies = Vec::new();
+        for (ci, &(condition, tau)) in conditions.iter().enumerate() {
+            for (pi, &policy) in Policy::ALL.iter().enumerate() {
+                let k = ci * Policy::ALL.len() + pi;
+                let per: Vec<MovieRating> = ratings.iter().map(|r| r[k][d]).collect();
+                policies.push(PolicyPoint {
+                    condition,
+                    tau,
+                    policy,
+                    mean: mean_rating(&per),
+                    per_background: per,
+                });
+            }
         }
+        by_diffusion.push(policies);
     }
-    Ok(policies)
+    Ok(by_diffusion)
 }
 
 /// The policy each model rates highest under `condition`.

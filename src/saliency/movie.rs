@@ -324,28 +324,49 @@ impl MovieRaters<'_> {
         if frames.len() < 2 {
             return Err(SaliencyError::Settings("movie: at least two frames".into()));
         }
-        let mut dynamic = DynamicEmi::new(width, height, self.dynamic.clone())?;
-        dynamic.step(&frames[0].image, frames[0].x0, frames[0].y0);
+        let (emi, emi_gain) = self.rate_dynamic(frames, width, height, &self.dynamic)?;
         let mut sun_movie = self.sun.movie();
         sun_movie.step(&frames[0].image);
-        let (mut emi, mut emi_gain, mut emi_static, mut itti, mut sun) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut emi_static, mut itti, mut sun) = (0.0, 0.0, 0.0);
         for pair in frames.windows(2) {
             let (prev, f) = (&pair[0], &pair[1]);
-            let pixels = (f.image.width * f.image.height) as f64;
-            emi_gain += dynamic.step(&f.image, f.x0, f.y0) / pixels;
-            emi += dynamic.knowledge() / pixels;
             emi_static += self.emi.map(&f.image).mean();
             itti += self.itti.map_motion(&prev.image, &f.image).mean();
             sun += sun_movie.step(&f.image).mean();
         }
         let n = (frames.len() - 1) as f64;
         Ok(MovieRating {
-            emi: emi / n,
-            emi_gain: emi_gain / n,
+            emi,
+            emi_gain,
             emi_static: emi_static / n,
             itti: itti / n,
             sun: sun / n,
         })
+    }
+
+    /// Dynamic EMI's two measures of one movie under `settings`, per field-of-view pixel and
+    /// frame after the first: the information held about the whole motion field and the
+    /// information gained per frame (the `emi` and `emi_gain` of [`MovieRating`]).
+    pub fn rate_dynamic(
+        &self,
+        frames: &[MovieFrame],
+        width: usize,
+        height: usize,
+        settings: &DynamicSettings,
+    ) -> Result<(f64, f64), SaliencyError> {
+        if frames.len() < 2 {
+            return Err(SaliencyError::Settings("movie: at least two frames".into()));
+        }
+        let mut dynamic = DynamicEmi::new(width, height, settings.clone())?;
+        dynamic.step(&frames[0].image, frames[0].x0, frames[0].y0);
+        let (mut emi, mut emi_gain) = (0.0, 0.0);
+        for f in &frames[1..] {
+            let pixels = (f.image.width * f.image.height) as f64;
+            emi_gain += dynamic.step(&f.image, f.x0, f.y0) / pixels;
+            emi += dynamic.knowledge() / pixels;
+        }
+        let n = (frames.len() - 1) as f64;
+        Ok((emi / n, emi_gain / n))
     }
 }
 
