@@ -380,7 +380,7 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
     let mut md = format!(
         "# Infomax eye fitted to {} ({} trials)\n\nHooke-Jeeves pattern search in log space over {}{}{}, \
          {} evaluations; error: the velocity RSE summed over trials (°/s).\n\n\
-         | | ρ | β | γ | Q | SNR | drive noise k | C | error |\n|---|---|---|---|---|---|---|---|---|\n",
+         | | ρ | β | γ | Q | SNR | drive noise k | C | drive limit (°) | error |\n|---|---|---|---|---|---|---|---|---|---|\n",
         source,
         trials.len(),
         names.join(", "),
@@ -401,8 +401,16 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
         ("fitted", &r.fitted, r.fitted_error),
     ] {
         md.push_str(&format!(
-            "| {name} | {} | {:.4} | {:.3e} | {:.3e} | {:.3} | {:.4} | {:.4} | {e:.1} |\n",
-            p.rho, p.beta, p.gamma, p.q, p.snr, p.motor_noise, p.c_noise
+            "| {name} | {} | {:.4} | {:.3e} | {:.3e} | {:.3} | {:.4} | {:.4} | {} | {e:.1} |\n",
+            p.rho,
+            p.beta,
+            p.gamma,
+            p.q,
+            p.snr,
+            p.motor_noise,
+            p.c_noise,
+            p.drive_limit
+                .map_or("none".to_string(), |l| format!("{l:.1}"))
         ));
     }
     md.push_str("\n| trial | T (ms) | RSE after the fit (°/s) |\n|---|---|---|\n");

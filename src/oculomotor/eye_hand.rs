@@ -77,6 +77,13 @@ impl EyeHand {
                 return Err(format!("{name} must be positive, got {v}"));
             }
         }
+        if params.drive_limit.is_some() {
+            return Err(
+                "eye-hand: the drive_limit of the eye is not modelled in the reach; \
+                        leave it out of the parameters"
+                    .into(),
+            );
+        }
         let dt = task.dt;
         let eye = InfomaxSaccade::new(params, task)?;
         let a_hand = DMatrix::from_row_slice(

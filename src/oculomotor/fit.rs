@@ -84,6 +84,8 @@ pub enum FitParameter {
     MotorNoise,
     /// Additive drive noise C.
     CNoise,
+    /// The drive limit L (must be set in the starting parameters to be fitted).
+    DriveLimit,
 }
 
 impl FitParameter {
@@ -96,6 +98,7 @@ impl FitParameter {
             FitParameter::Snr => "snr",
             FitParameter::MotorNoise => "motor_noise",
             FitParameter::CNoise => "c_noise",
+            FitParameter::DriveLimit => "drive_limit",
         }
     }
 
@@ -108,11 +111,14 @@ impl FitParameter {
             FitParameter::Snr,
             FitParameter::MotorNoise,
             FitParameter::CNoise,
+            FitParameter::DriveLimit,
         ]
         .into_iter()
         .find(|p| p.name() == name)
         .ok_or_else(|| {
-            format!("unknown parameter {name:?}: beta, gamma, q, snr, motor_noise or c_noise")
+            format!(
+                "unknown parameter {name:?}: beta, gamma, q, snr, motor_noise, c_noise or drive_limit"
+            )
         })
     }
 
@@ -125,6 +131,7 @@ impl FitParameter {
             FitParameter::Snr => p.snr,
             FitParameter::MotorNoise => p.motor_noise,
             FitParameter::CNoise => p.c_noise,
+            FitParameter::DriveLimit => p.drive_limit.unwrap_or(0.0),
         }
     }
 
@@ -137,6 +144,7 @@ impl FitParameter {
             FitParameter::Snr => p.snr = value,
             FitParameter::MotorNoise => p.motor_noise = value,
             FitParameter::CNoise => p.c_noise = value,
+            FitParameter::DriveLimit => p.drive_limit = Some(value),
         }
     }
 }
@@ -295,7 +303,7 @@ pub fn fit(
     }
     if let Some(p) = settings.parameters.iter().find(|p| p.get(initial) <= 0.0) {
         return Err(format!(
-            "{} must be positive to be fitted (searched in log space), got {}",
+            "{} must be positive to be fitted (searched in log space; set it in the parameters file), got {}",
             p.name(),
             p.get(initial)
         ));

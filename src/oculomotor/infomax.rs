@@ -12,6 +12,14 @@
 //!   `h` enters squared). Over one step the Riccati part is integrated exactly,
 //!   `σ ← σ / (1 + σ h² dt) + n² dt`, which keeps σ_Z positive.
 //! - Cost (3.8): `Q u²` throughout; `(θ − Ẑ)² + σ_Z` during the fixation `[T, T + F]`.
+//! - Optionally a limit on the drive, `|u| ≤ L` ([`InfomaxParams::drive_limit`]): the
+//!   saturation of the saccadic burst neurons, which the seed's model does not have. With
+//!   Robinson's plant a constant drive `L` moves the eye at about `(L − θ)/(τ1 + τ2)`, so the
+//!   limit caps the peak velocity (the main sequence's saturation near 500 °/s wants
+//!   `L ≈ 130°`) and a saturated saccade slows as it goes: its velocity peaks early, the
+//!   left skew of large human saccades. Without it every optimal controller here spends its
+//!   largest drive late in the segment (the plant's slow pole undoes early drive), and the
+//!   acceleration share grows with amplitude.
 //!
 //! The planner sees the innovation `K dI` as noise on Ẑ and the drive noise as noise on θ̇ (the
 //! iLQG noise terms); the noise-free rollout of the policy is the predicted movement.
@@ -44,6 +52,9 @@ pub struct InfomaxParams {
     /// Signal-to-noise scale of the observation at the fovea: `dY = snr (θ − Z) g dt + dW`
     /// (the seed's (3.4) has `snr = 1` with the time unit left open; here time is in seconds).
     pub snr: f64,
+    /// Largest drive magnitude `|u|` (deg of static eye position), the burst neurons'
+    /// saturation (Van Gisbergen, Robinson & Gielen 1981); none in the seed's model.
+    pub drive_limit: Option<f64>,
 }
 
 impl Default for InfomaxParams {
@@ -58,6 +69,7 @@ impl Default for InfomaxParams {
             motor_noise: 0.05,
             target_noise: 0.0,
             snr: 10.0,
+            drive_limit: None,
         }
     }
 }
@@ -113,6 +125,13 @@ impl InfomaxParams {
         }
         if self.q <= 0.0 || self.plant.tau1 <= 0.0 || self.plant.tau2 <= 0.0 {
             return Err("q, plant.tau1 and plant.tau2 must be positive".into());
+        }
+        if let Some(limit) = self.drive_limit {
+            if !(limit.is_finite() && limit > 0.0) {
+                return Err(format!(
+                    "drive_limit must be finite and positive, got {limit}"
+                ));
+            }
         }
         Ok(())
     }
@@ -385,6 +404,11 @@ impl Problem for InfomaxSaccade {
     fn final_cost(&self, x: &DVector<f64>) -> f64 {
         self.state_cost(x) * self.task.dt
     }
+    fn control_limits(&self) -> Option<(DVector<f64>, DVector<f64>)> {
+        self.params
+            .drive_limit
+            .map(|l| (DVector::from_element(1, -l), DVector::from_element(1, l)))
+    }
     fn noise(&self, _t: usize, x: &DVector<f64>, u: &DVector<f64>) -> Vec<NoiseTerm> {
         let sq = self.task.dt.sqrt();
         // drive noise (C + k u) dB entering like the drive
@@ -446,6 +470,58 @@ mod tests {
         assert_eq!(stalled.status, crate::ilqg::Status::Stalled);
         assert!(stalled.history.len() < full.history.len() / 3);
         assert!(stalled.cost >= full.cost && stalled.cost < full.cost * 1.01);
+    }
+
+    #[test]
+    fn a_drive_limit_caps_the_drive_and_skews_the_large_saccades() {
+        let shape = |limit: Option<f64>, amplitude: f64| {
+            let params = InfomaxParams {
+                drive_limit: limit,
+                q: 1e-5,
+                ..InfomaxParams::default()
+            };
+            let task = SaccadeTask {
+                amplitude,
+                duration: crate::oculomotor::fit::published_duration(amplitude),
+                ..SaccadeTask::default()
+            };
+            let s = InfomaxSaccade::new(params, task)
+                .unwrap()
+                .solve(&Settings::default())
+                .unwrap();
+            let drive = s.controls.iter().map(|u| u[0].abs()).fold(0.0, f64::max);
+            let velocity: Vec<f64> = s.states.iter().map(|x| x[1]).collect();
+            let shape = crate::oculomotor::ProfileShape::of(&velocity).unwrap();
+            (drive, shape.peak, shape.acceleration_share())
+        };
+        let (free_drive, free_peak, free_share) = shape(None, 50.0);
+        let (drive, peak, share) = shape(Some(130.0), 50.0);
+        assert!(
+            free_drive > 140.0 && drive <= 130.0 + 1e-9,
+            "{free_drive} {drive}"
+        );
+        // a saturated drive: slower at the peak, and the peak comes early
+        assert!(
+            peak < free_peak && share < free_share - 0.05,
+            "{peak} {free_peak} {share} {free_share}"
+        );
+        // the share falls with amplitude once the drive saturates
+        let (_, _, share_20) = shape(Some(130.0), 20.0);
+        assert!(share < share_20 - 0.1, "{share} vs {share_20} at 20°");
+        // a small saccade stays under the limit: it is the free one, to the solver's tolerance
+        let (limited, free) = (shape(Some(130.0), 5.0), shape(None, 5.0));
+        assert!(
+            limited.0 < 130.0 && (limited.1 - free.1).abs() < 1e-2 * free.1,
+            "{limited:?} {free:?}"
+        );
+        assert!((limited.2 - free.2).abs() < 0.02, "{limited:?} {free:?}");
+        for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            let p = InfomaxParams {
+                drive_limit: Some(bad),
+                ..InfomaxParams::default()
+            };
+            assert!(p.validate().unwrap_err().contains("drive_limit"), "{bad}");
+        }
     }
 
     #[test]

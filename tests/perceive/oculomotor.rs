@@ -236,6 +236,85 @@ fn without_recordings_the_fit_targets_the_published_main_sequence() {
 }
 
 #[test]
+fn a_saturating_drive_fits_the_main_sequence_better_and_skews_the_large_saccades() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = |params: Option<&str>, parameters: &str, out: &std::path::Path| {
+        let mut args = vec![
+            "oculomotor",
+            "fit",
+            "--parameters",
+            parameters,
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        if let Some(p) = params {
+            args.extend(["--params", p]);
+        }
+        ok(&args);
+        results(out)["fitted_error"].as_f64().unwrap()
+    };
+    let (free, limited) = (dir.path().join("free"), dir.path().join("limited"));
+    let free_error = fit(None, "beta,gamma,q,snr", &free);
+    let limited_error = fit(
+        Some("robots/eye_burst_limit.toml"),
+        "beta,gamma,q,snr,drive_limit",
+        &limited,
+    );
+    assert!(
+        limited_error < 0.75 * free_error,
+        "{limited_error} vs {free_error}"
+    );
+    let fitted = std::fs::read_to_string(limited.join("fitted.toml")).unwrap();
+    assert!(fitted.contains("drive_limit"), "{fitted}");
+    let report = std::fs::read_to_string(limited.join("report.md")).unwrap();
+    assert!(report.contains("drive limit (°)"), "{report}");
+    // the fitted eye: the share falls from 20° to 50°, the peak saturates near 500 °/s
+    let sac = dir.path().join("sac");
+    ok(&[
+        "oculomotor",
+        "saccades",
+        "--params",
+        limited.join("fitted.toml").to_str().unwrap(),
+        "-o",
+        sac.to_str().unwrap(),
+    ]);
+    let v = results(&sac);
+    let column = |key: &str| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r[key].as_f64().unwrap())
+            .collect()
+    };
+    let (share, peak) = (column("acceleration_share"), column("peak_velocity"));
+    assert!(
+        share[2..].windows(2).all(|w| w[1] < w[0]) && share[5] < share[1] - 0.05,
+        "{share:?}"
+    );
+    assert!(
+        peak[4..].iter().all(|p| (p - 500.0).abs() < 100.0),
+        "{peak:?}"
+    );
+    // the reach does not model the limit and says so
+    let refused = eye_hand_refusal(&limited.join("fitted.toml"));
+    assert!(refused.contains("drive_limit"), "{refused}");
+}
+
+/// What `perceive oculomotor eye-hand` says to parameters with a drive limit.
+fn eye_hand_refusal(params: &std::path::Path) -> String {
+    let o = perceive(&[
+        "oculomotor",
+        "eye-hand",
+        "--params",
+        params.to_str().unwrap(),
+        "-o",
+        params.with_extension("eye_hand").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
 fn the_three_models_are_cross_validated_per_held_out_amplitude() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("compare");

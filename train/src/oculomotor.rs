@@ -120,6 +120,8 @@ impl EyeTensors {
                 FitParameter::Snr => out.snr = v,
                 FitParameter::MotorNoise => out.motor_noise = v,
                 FitParameter::CNoise => out.c_noise = v,
+                // refused by `batched_params` before any solve
+                FitParameter::DriveLimit => {}
             }
         }
         out
@@ -878,6 +880,19 @@ fn to_host(batch: &Batch, solved: &Solved) -> BatchSolution {
     }
 }
 
+/// Checks `params` for the batched solver, which has no control limits: a drive limit is
+/// an error (the core's solver handles it).
+fn batched_params(params: &InfomaxParams) -> Result<()> {
+    params.validate().map_err(anyhow::Error::msg)?;
+    if let Some(limit) = params.drive_limit {
+        bail!(
+            "drive_limit = {limit}: the batched solver has no control limits; \
+             fit a drive-limited eye with `perceive oculomotor fit`"
+        );
+    }
+    Ok(())
+}
+
 /// Solves every trial of `batch` under `params` in one batched iLQG solve on `device`.
 pub fn solve(
     params: &InfomaxParams,
@@ -885,7 +900,7 @@ pub fn solve(
     settings: &Settings,
     device: &Device,
 ) -> Result<BatchSolution> {
-    params.validate().map_err(anyhow::Error::msg)?;
+    batched_params(params)?;
     let eye = EyeTensors::constant(params, device);
     let solved = solve_on(&eye, batch, settings, None, device)?;
     Ok(to_host(batch, &solved))
@@ -1094,7 +1109,7 @@ pub fn error_and_gradient(
     settings: &FitSettings,
     differentiation: Differentiation,
 ) -> Result<(f64, Vec<f64>)> {
-    params.validate().map_err(anyhow::Error::msg)?;
+    batched_params(params)?;
     let batch = Batch::for_trials(trials, settings)?;
     let plain = Device::flex();
     let device = Device::flex().autodiff();
@@ -1174,6 +1189,11 @@ impl GradientFitSettings {
         if self.parameters.is_empty() {
             bail!("nothing to fit: name at least one parameter");
         }
+        if self.parameters.contains(&FitParameter::DriveLimit) {
+            bail!(
+                "drive_limit cannot be fitted by the batched solver, which has no control limits"
+            );
+        }
         if self.steps == 0 {
             bail!("steps must be at least 1");
         }
@@ -1235,7 +1255,7 @@ pub fn fit(
     tick: &(dyn Fn() + Sync),
 ) -> Result<GradientFitReport> {
     settings.validate()?;
-    initial.validate().map_err(anyhow::Error::msg)?;
+    batched_params(initial)?;
     if trials.is_empty() {
         bail!("no trials to fit");
     }
@@ -1552,15 +1572,41 @@ mod tests {
             gamma: 0.0,
             ..InfomaxParams::default()
         };
-        let e = fit(
-            &zero_gamma,
-            &trials,
-            "t",
-            &GradientFitSettings::default(),
-            &|| {},
-        )
-        .unwrap_err()
-        .to_string();
+        let fit_error = |params: &InfomaxParams| {
+            fit(
+                params,
+                &trials,
+                "t",
+                &GradientFitSettings::default(),
+                &|| {},
+            )
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+        };
+        let e = fit_error(&zero_gamma);
         assert!(e.contains("gamma"), "{e}");
+        // no control limits here: a drive-limited eye, or fitting the limit, is refused
+        let limited = InfomaxParams {
+            drive_limit: Some(130.0),
+            ..InfomaxParams::default()
+        };
+        let batch = Batch::new(&[10.0], &[0.043], 0.05, 1.0).unwrap();
+        let e = solve(&limited, &batch, &Settings::default(), &Device::flex())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("drive_limit"), "{e}");
+        let e = fit_error(&limited);
+        assert!(e.contains("drive_limit"), "{e}");
+        let s = GradientFitSettings {
+            parameters: vec![FitParameter::DriveLimit],
+            ..GradientFitSettings::default()
+        };
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("drive_limit"));
     }
 }
