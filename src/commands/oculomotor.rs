@@ -11,7 +11,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -194,6 +194,13 @@ fn targets(args: &FitArgs) -> Result<(Vec<perceive::oculomotor::recordings::Tria
 fn compare_command(args: FitArgs) -> Result<()> {
     use perceive::oculomotor::compare::{cross_validate, SaccadeModel};
     let base = read_params(args.params.as_deref(), InfomaxParams::default())?;
+    if let Some(limit) = base.drive_limit {
+        bail!(
+            "drive_limit = {limit}: compare's minimum-variance and internal-model saccades have no \
+             drive limit, so infomax with one would not be compared like for like; leave it out \
+             of --params"
+        );
+    }
     let (trials, source) = targets(&args)?;
     let settings = FitSettings {
         max_evaluations: args.max_evaluations,

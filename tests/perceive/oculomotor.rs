@@ -298,6 +298,19 @@ fn a_saturating_drive_fits_the_main_sequence_better_and_skews_the_large_saccades
     // the reach does not model the limit and says so
     let refused = eye_hand_refusal(&limited.join("fitted.toml"));
     assert!(refused.contains("drive_limit"), "{refused}");
+    // nor do the earlier models of `compare`
+    fails_naming(
+        &[
+            "oculomotor",
+            "compare",
+            "--params",
+            "robots/eye_burst_limit.toml",
+            "-o",
+            dir.path().join("compare").to_str().unwrap(),
+        ],
+        &["drive_limit", "like for like"],
+    );
+    assert!(!dir.path().join("compare").exists());
 }
 
 /// What `perceive oculomotor eye-hand` says to parameters with a drive limit.
