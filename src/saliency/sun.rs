@@ -229,6 +229,23 @@ impl SunModel {
                     .into(),
             });
         }
+        // the temporal features are the DoE filters of the spatial ones, feature by feature
+        let paired = model.temporal.is_empty()
+            || (model.temporal.len() == model.spatial.len()
+                && model.temporal.iter().zip(&model.spatial).all(|(t, s)| {
+                    t.temporal && !s.temporal && t.channel == s.channel && t.sigma == s.sigma
+                }));
+        if !paired {
+            return Err(SaliencyError::Format {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "its {} temporal features do not match its {} spatial features one for one \
+                     (same channel and scale, in order)",
+                    model.temporal.len(),
+                    model.spatial.len()
+                ),
+            });
+        }
         Ok(model)
     }
 
@@ -381,6 +398,19 @@ mod tests {
             .unwrap();
         assert_eq!(model.temporal.len(), model.spatial.len());
         assert!(model.temporal.iter().all(|f| f.temporal && f.scale > 0.0));
+        // a written model reads back; one whose temporal features do not pair is refused
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sun.json");
+        model.write(&path).unwrap();
+        assert_eq!(SunModel::read(&path).unwrap(), model);
+        let mut unpaired = model.clone();
+        unpaired.temporal.truncate(3);
+        unpaired.write(&path).unwrap();
+        let e = SunModel::read(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("sun.json") && e.contains("3 temporal features"),
+            "{e}"
+        );
         // a still camera: every frame scores as the static map
         let mut still = model.movie();
         for _ in 0..3 {
