@@ -67,12 +67,15 @@ pub struct MovieArgs {
     pub settings: Option<PathBuf>,
     /// Dynamic-EMI diffusions q (px²/frame) of the policy sweep: Figure 2.4 again at every
     /// pair of these and `--sweep-policy-speed`, to show how much its preferences depend on
-    /// the two settings the seed does not give. Empty: no sweep.
+    /// the two settings the seed does not give.
     #[arg(long, value_delimiter = ',', default_value = "0.01,0.05,0.2")]
     pub sweep_diffusion: Vec<f32>,
     /// Policy speeds (px/frame) of the policy sweep.
     #[arg(long, value_delimiter = ',', default_value = "12,24,48")]
     pub sweep_policy_speed: Vec<f64>,
+    /// Skips the policy sweep (Figures 2.3(b) and 2.4 only).
+    #[arg(long)]
+    pub no_policy_sweep: bool,
     /// Output directory.
     #[arg(short, long)]
     pub out: PathBuf,
@@ -217,7 +220,12 @@ pub fn run(args: MovieArgs) -> Result<()> {
         itti: &itti,
         sun: &sun,
     };
-    let sweep_points = args.sweep_diffusion.len() * args.sweep_policy_speed.len();
+    let (sweep_diffusion, sweep_policy_speed): (&[f32], &[f64]) = if args.no_policy_sweep {
+        (&[], &[])
+    } else {
+        (&args.sweep_diffusion, &args.sweep_policy_speed)
+    };
+    let sweep_points = sweep_diffusion.len() * sweep_policy_speed.len();
     let per_bg = args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len() * (1 + sweep_points);
     let bar = ProgressBar::new((per_bg * backgrounds.len()) as u64);
     bar.set_style(
@@ -263,8 +271,8 @@ pub fn run(args: MovieArgs) -> Result<()> {
     .remove(0);
     // the sweep: each policy speed's movies rated once, dynamic EMI at every diffusion
     let mut by_speed = Vec::new();
-    if !args.sweep_diffusion.is_empty() {
-        for &policy_speed in &args.sweep_policy_speed {
+    if !sweep_diffusion.is_empty() {
+        for &policy_speed in sweep_policy_speed {
             let swept_movie = MovieSettings {
                 policy_speed,
                 ..movie.clone()
@@ -274,14 +282,14 @@ pub fn run(args: MovieArgs) -> Result<()> {
                 &swept_movie,
                 &raters,
                 &conditions,
-                &args.sweep_diffusion,
+                sweep_diffusion,
                 &bar,
             )?);
         }
     }
     let mut policy_sweep = Vec::new();
-    for (d, &diffusion) in args.sweep_diffusion.iter().enumerate() {
-        for (v, &policy_speed) in args.sweep_policy_speed.iter().enumerate() {
+    for (d, &diffusion) in sweep_diffusion.iter().enumerate() {
+        for (v, &policy_speed) in sweep_policy_speed.iter().enumerate() {
             policy_sweep.push(SweepPoint {
                 diffusion,
                 policy_speed,

@@ -266,6 +266,33 @@ fn movie_figures_are_written_and_repeatable() {
     let report = std::fs::read_to_string(a.join("report.md")).unwrap();
     assert!(report.contains("Figure 2.4 over the settings the seed leaves open"));
     assert!(report.contains("| 0.01 | 12 |") && report.contains("of 2 |"));
+    // without the sweep: Figures 2.3(b) and 2.4 only
+    let c = dir.path().join("c");
+    ok(&perceive(&[
+        "saliency",
+        "movie",
+        "--images",
+        "tests/fixtures/saliency-nus-scene/stimuli",
+        "--count",
+        "1",
+        "--alpha",
+        "1,4",
+        "--tau",
+        "2",
+        "--sun",
+        s(&sun_path),
+        "--settings",
+        s(&settings),
+        "--no-policy-sweep",
+        "-o",
+        s(&c),
+    ]));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(c.join("results.json")).unwrap()).unwrap();
+    assert!(v["policy_sweep"].as_array().unwrap().is_empty());
+    assert!(!std::fs::read_to_string(c.join("report.md"))
+        .unwrap()
+        .contains("over the settings"));
     // a bad sweep value is refused by name, before any output
     let bad = dir.path().join("bad");
     let refused = perceive(&[
