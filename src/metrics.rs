@@ -2,6 +2,31 @@
 //! seed's figure for the inverse models, 5.2.2) and the normalised mean squared error
 //! `nMSE = MSE / Var(target)` (1 for predicting the mean).
 
+/// Ranks of `v` from 0, ties sharing their mean rank.
+pub fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..v.len()).collect();
+    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut r = vec![0.0; v.len()];
+    let mut i = 0;
+    while i < idx.len() {
+        let mut j = i;
+        while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
+            j += 1;
+        }
+        for k in i..=j {
+            r[idx[k]] = (i + j) as f64 / 2.0;
+        }
+        i = j + 1;
+    }
+    r
+}
+
+/// Spearman's rank correlation of `a` and `b` (Pearson's r of their ranks).
+pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
+    let (ra, rb) = (ranks(a), ranks(b));
+    fit_metrics(&ra, &rb, 1).pearson_r[0]
+}
+
 /// A one-sample t-test of differences against zero (a paired test of two conditions).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TTest {
@@ -202,6 +227,15 @@ impl FitAccumulator {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn spearman_ranks_with_ties() {
+        assert_eq!(ranks(&[3.0, 1.0, 3.0, 2.0]), vec![2.5, 0.0, 2.5, 1.0]);
+        assert!((spearman(&[1.0, 2.0, 3.0], &[30.0, 20.0, 10.0]) + 1.0).abs() < 1e-12);
+        // monotone but not linear: still 1
+        assert!((spearman(&[1.0, 2.0, 3.0, 4.0], &[1.0, 8.0, 27.0, 1e3]) - 1.0).abs() < 1e-12);
+    }
+
     #[test]
     fn the_streamed_metrics_agree_with_the_whole_set() {
         let columns = 3;

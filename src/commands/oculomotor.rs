@@ -713,11 +713,12 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
         &traces(|r| &r.position),
     )?;
     let mut md = format!(
-        "# Infomax saccades (seed Figure 3.3)\n\nρ = {}, β = {}, γ = {}, Q = {}, drive noise {} + {}·u, SNR {}; plant τ1 = {} s, τ2 = {} s; \
+        "# Infomax saccades (seed Figure 3.3)\n\nρ = {}, β = {}, γ = {}, Q = {}, drive noise {} + {}·u, SNR {}, {}; plant τ1 = {} s, τ2 = {} s; \
          saccade segment T = 2.2 ms/° · A + 21 ms, fixation {} s, initial target variance {} deg².\n\n\
          | amplitude (°) | T (ms) | peak velocity (°/s) | duration (ms) | acceleration share | end (°) | σ_Z end (deg²) | iterations | status | main-sequence peak (°/s) | 2.2A+21 (ms) | main-sequence share |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         params.rho, params.beta, params.gamma, params.q, params.c_noise, params.motor_noise, params.snr,
+        params.drive_limit.map_or("no drive limit".to_string(), |l| format!("drive limit |u| ≤ {l}°")),
         params.plant.tau1, params.plant.tau2, args.fixation, args.initial_variance
     );
     for r in &results {
@@ -735,6 +736,25 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             main_sequence.peak_velocity(r.amplitude),
             published_duration(r.amplitude) * 1e3,
             main_sequence.acceleration_share(r.amplitude)
+        ));
+    }
+    if results.len() > 2 {
+        let amplitudes: Vec<f64> = results.iter().map(|r| r.amplitude).collect();
+        let shares: Vec<f64> = results.iter().map(|r| r.acceleration_share).collect();
+        let published: Vec<f64> = amplitudes
+            .iter()
+            .map(|&a| main_sequence.acceleration_share(a))
+            .collect();
+        let trend = |rho: f64| if rho < 0.0 { "falls" } else { "rises" };
+        let (model, target) = (
+            perceive::metrics::spearman(&amplitudes, &shares),
+            perceive::metrics::spearman(&amplitudes, &published),
+        );
+        md.push_str(&format!(
+            "\nThe acceleration share {} with amplitude (Spearman's ρ {model:+.2}); the main \
+             sequence's {} (ρ {target:+.2}).\n",
+            trend(model),
+            trend(target)
         ));
     }
     if results.iter().any(|r| r.measured.is_some()) {

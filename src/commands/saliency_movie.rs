@@ -479,7 +479,7 @@ fn report(r: &MovieResults, args: &MovieArgs) -> String {
         for m in MODELS {
             let alphas: Vec<f64> = pts.iter().map(|p| p.alpha).collect();
             let vals: Vec<f64> = pts.iter().map(|p| value(&p.mean, m)).collect();
-            let rho = spearman(&alphas, &vals);
+            let rho = perceive::metrics::spearman(&alphas, &vals);
             let word = if rho > 0.5 {
                 "rises"
             } else if rho < -0.5 {
@@ -589,31 +589,6 @@ fn sweep_table(sweep: &[SweepPoint]) -> String {
     }
     md.push('\n');
     md
-}
-
-fn ranks(v: &[f64]) -> Vec<f64> {
-    let mut idx: Vec<usize> = (0..v.len()).collect();
-    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
-    let mut r = vec![0.0; v.len()];
-    let mut i = 0;
-    while i < idx.len() {
-        let mut j = i;
-        while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
-            j += 1;
-        }
-        for k in i..=j {
-            r[idx[k]] = (i + j) as f64 / 2.0;
-        }
-        i = j + 1;
-    }
-    r
-}
-
-/// Spearman's rank correlation.
-fn spearman(a: &[f64], b: &[f64]) -> f64 {
-    let (ra, rb) = (ranks(a), ranks(b));
-    let m = perceive::metrics::fit_metrics(&ra, &rb, 1);
-    m.pearson_r[0]
 }
 
 fn plot_speed(path: &Path, r: &MovieResults, taus: &[f64]) -> Result<()> {

@@ -295,6 +295,11 @@ fn a_saturating_drive_fits_the_main_sequence_better_and_skews_the_large_saccades
         peak[4..].iter().all(|p| (p - 500.0).abs() < 100.0),
         "{peak:?}"
     );
+    let report = std::fs::read_to_string(sac.join("report.md")).unwrap();
+    assert!(
+        report.contains("drive limit |u| ≤") && report.contains("The acceleration share falls"),
+        "{report}"
+    );
     // the reach does not model the limit and says so
     let refused = eye_hand_refusal(&limited.join("fitted.toml"));
     assert!(refused.contains("drive_limit"), "{refused}");
