@@ -233,8 +233,7 @@ fn compare_command(args: FitArgs) -> Result<()> {
             .collect();
         // targets shifted so that their onsets meet the held-out predictions' (as the RSE aligns)
         let onset_ms = |v: &[f64], time_ms: &dyn Fn(usize) -> f64| {
-            let peak = v.iter().copied().fold(0.0, f64::max);
-            time_ms(v.iter().position(|&x| x > 0.05 * peak).unwrap_or(0))
+            time_ms(perceive::oculomotor::fit::onset(v))
         };
         let target_times: Vec<Vec<f64>> = trials
             .iter()

@@ -97,7 +97,7 @@ struct SpeedPoint {
     per_background: Vec<MovieRating>,
 }
 
-#[derive(Debug, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 struct PolicyPoint {
     condition: &'static str,
     tau: f64,
@@ -225,8 +225,18 @@ pub fn run(args: MovieArgs) -> Result<()> {
     } else {
         (&args.sweep_diffusion, &args.sweep_policy_speed)
     };
-    let sweep_points = sweep_diffusion.len() * sweep_policy_speed.len();
-    let per_bg = args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len() * (1 + sweep_points);
+    // Figure 2.4 at the settings is one more point of the sweep's grid: the settings' speed and
+    // diffusion join the swept ones, and every speed's movies are rated once
+    let mut speeds = sweep_policy_speed.to_vec();
+    if !speeds.contains(&movie.policy_speed) {
+        speeds.push(movie.policy_speed);
+    }
+    let mut diffusions = sweep_diffusion.to_vec();
+    if !diffusions.contains(&config.dynamic.diffusion) {
+        diffusions.push(config.dynamic.diffusion);
+    }
+    let per_bg =
+        args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len() * speeds.len() * diffusions.len();
     let bar = ProgressBar::new((per_bg * backgrounds.len()) as u64);
     bar.set_style(
         ProgressStyle::with_template("movies [{bar:40}] {pos}/{len} ETA {eta}")
@@ -260,40 +270,36 @@ pub fn run(args: MovieArgs) -> Result<()> {
             });
         }
     }
-    let policies = rate_policies(
-        &backgrounds,
-        movie,
-        &raters,
-        &conditions,
-        &[config.dynamic.diffusion],
-        &bar,
-    )?
-    .remove(0);
-    // the sweep: each policy speed's movies rated once, dynamic EMI at every diffusion
-    let mut by_speed = Vec::new();
-    if !sweep_diffusion.is_empty() {
-        for &policy_speed in sweep_policy_speed {
+    let by_speed: Vec<Vec<Vec<PolicyPoint>>> = speeds
+        .iter()
+        .map(|&policy_speed| {
             let swept_movie = MovieSettings {
                 policy_speed,
                 ..movie.clone()
             };
-            by_speed.push(rate_policies(
+            rate_policies(
                 &backgrounds,
                 &swept_movie,
                 &raters,
                 &conditions,
-                sweep_diffusion,
+                &diffusions,
                 &bar,
-            )?);
-        }
-    }
+            )
+        })
+        .collect::<Result<_>>()?;
+    let at = |policy_speed: f64, diffusion: f32| {
+        let v = speeds.iter().position(|&x| x == policy_speed).unwrap_or(0);
+        let d = diffusions.iter().position(|&x| x == diffusion).unwrap_or(0);
+        by_speed[v][d].clone()
+    };
+    let policies = at(movie.policy_speed, config.dynamic.diffusion);
     let mut policy_sweep = Vec::new();
-    for (d, &diffusion) in sweep_diffusion.iter().enumerate() {
-        for (v, &policy_speed) in sweep_policy_speed.iter().enumerate() {
+    for &diffusion in sweep_diffusion {
+        for &policy_speed in sweep_policy_speed {
             policy_sweep.push(SweepPoint {
                 diffusion,
                 policy_speed,
-                policies: std::mem::take(&mut by_speed[v][d]),
+                policies: at(policy_speed, diffusion),
             });
         }
     }

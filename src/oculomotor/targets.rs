@@ -197,7 +197,8 @@ impl MainSequence {
 }
 
 /// The shape of a velocity profile sampled at a fixed step, measured as the saccades report
-/// measures it: the movement runs from the first sample above 5 % of the peak to the first
+/// measures it: the movement runs from its onset ([`super::fit::onset`], the first sample
+/// above 5 % of the peak, where the RSE aligns profiles) to the first
 /// sample after the peak below it, and the acceleration share is the time to the peak over
 /// that duration (0.5 symmetric; below 0.5 skewed, the peak early).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -228,7 +229,7 @@ impl ProfileShape {
             return None;
         }
         let threshold = 0.05 * peak;
-        let start = velocity.iter().position(|&v| v > threshold).unwrap_or(0);
+        let start = super::fit::onset(velocity);
         let stop = velocity[peak_index..]
             .iter()
             .position(|&v| v < threshold)
