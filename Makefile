@@ -133,10 +133,12 @@ bench: deps peers
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 
 # libFuzzer runs of every reader (fuzz/README.md): nightly Rust and cargo-fuzz, installed when
-# missing; FUZZ_SECONDS per target, new inputs kept in the target's working corpus
-# $(TARGET_DIR)/fuzz-corpus/NAME (seeded from fuzz/corpus/NAME). `make test` runs the stable
-# smoke of the same harnesses instead.
+# missing; at most FUZZ_SECONDS per target, or until FUZZ_PLATEAU seconds pass without a new
+# edge (0: no plateau stop; fuzz/plateau.py), new inputs kept in the target's working corpus
+# $(TARGET_DIR)/fuzz-corpus/NAME (seeded from fuzz/corpus/NAME), one JSON line per run in
+# $(TARGET_DIR)/fuzz-runs.jsonl. `make test` runs the stable smoke of the same harnesses instead.
 FUZZ_SECONDS ?= 60
+FUZZ_PLATEAU ?= 0
 FUZZ_TARGETS ?= $(basename $(notdir $(wildcard fuzz/fuzz_targets/*.rs)))
 fuzz: deps
 	rustup toolchain list | grep -q nightly || rustup toolchain install nightly --profile minimal
@@ -144,8 +146,10 @@ fuzz: deps
 	cd fuzz && cargo +nightly fuzz build -O
 	for t in $(FUZZ_TARGETS); do \
 	  mkdir -p $(abspath $(TARGET_DIR))/fuzz-corpus/$$t && \
-	  (cd fuzz && cargo +nightly fuzz run -O $$t $(abspath $(TARGET_DIR))/fuzz-corpus/$$t corpus/$$t -- \
-	    -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -malloc_limit_mb=1100 -timeout=10 -print_final_stats=1) || exit 1; \
+	  python3 fuzz/plateau.py --target $$t --corpus $(abspath $(TARGET_DIR))/fuzz-corpus/$$t \
+	    --seeds corpus/$$t --max-seconds $(FUZZ_SECONDS) --plateau $(FUZZ_PLATEAU) \
+	    --log $(abspath $(TARGET_DIR))/fuzz-runs.jsonl -- \
+	    -rss_limit_mb=2048 -malloc_limit_mb=1100 -timeout=10 || exit 1; \
 	done
 
 clean:

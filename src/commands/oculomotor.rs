@@ -143,6 +143,10 @@ pub struct SaccadeArgs {
     /// Initial variance of the target's position (deg²).
     #[arg(long, default_value_t = 1.0)]
     pub initial_variance: f64,
+    /// Each amplitude's saccade segment T (ms), one per amplitude, as `perceive oculomotor fit
+    /// --fit-durations` fits them (seed 3.3.1); 2.2 ms/° · A + 21 ms otherwise.
+    #[arg(long, value_delimiter = ',')]
+    pub segments_ms: Option<Vec<f64>>,
     /// Measured saccades (CSV: trial, time_s, position_deg): the model solves each trial's
     /// amplitude and the report gives the root squared error of the velocity profiles, aligned at
     /// movement onset (replaces --amplitudes).
@@ -423,10 +427,19 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
     for ((name, e), t) in r.per_trial.iter().zip(&r.durations_ms) {
         md.push_str(&format!("| {name} | {t:.1} | {e:.1} |\n"));
     }
-    md.push_str(
-        "\n`fitted.toml` feeds `perceive oculomotor saccades --params` (which keeps the published \
-         segments; the fitted T are above and in `results.json`).\n",
-    );
+    if command.fit_durations {
+        let segments: Vec<String> = r.durations_ms.iter().map(|t| format!("{t:.3}")).collect();
+        md.push_str(&format!(
+            "\n`fitted.toml` feeds `perceive oculomotor saccades --params`; with the same \
+             amplitudes or recordings, `--segments-ms {}` gives it the fitted segments T.\n",
+            segments.join(",")
+        ));
+    } else {
+        md.push_str(
+            "\n`fitted.toml` feeds `perceive oculomotor saccades --params` (with the published \
+             segments, as fitted).\n",
+        );
+    }
     perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
     println!("{md}");
     Ok(())
@@ -628,6 +641,27 @@ fn pursuit(args: PursuitArgs) -> Result<()> {
     Ok(())
 }
 
+/// Each amplitude's saccade segment T (s): `segments_ms` where given (one per amplitude, each
+/// positive and at most 1 s), the published relation otherwise.
+fn saccade_segments(amplitudes: &[f64], segments_ms: Option<&[f64]>) -> Result<Vec<f64>> {
+    let Some(segments_ms) = segments_ms else {
+        return Ok(amplitudes.iter().map(|&a| published_duration(a)).collect());
+    };
+    if segments_ms.len() != amplitudes.len() {
+        bail!(
+            "--segments-ms gives {} segments for {} amplitudes: give one per amplitude",
+            segments_ms.len(),
+            amplitudes.len()
+        );
+    }
+    for (&t, &a) in segments_ms.iter().zip(amplitudes) {
+        if !(1.0..=1000.0).contains(&t) {
+            bail!("--segments-ms: the {a}° saccade's segment {t} ms is not between 1 and 1000 ms");
+        }
+    }
+    Ok(segments_ms.iter().map(|t| t * 1e-3).collect())
+}
+
 fn saccades(args: SaccadeArgs) -> Result<()> {
     let params = read_params(args.params.as_deref(), InfomaxParams::default())?;
     let trials = match &args.recordings {
@@ -640,6 +674,7 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
         trials.iter().map(|t| t.amplitude().abs()).collect()
     };
     check_amplitudes(&amplitudes)?;
+    let segments = saccade_segments(&amplitudes, args.segments_ms.as_deref())?;
     let main_sequence = MainSequence::default();
     let trials = if trials.is_empty() {
         main_sequence
@@ -654,7 +689,7 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
         .map(|(index, &amplitude)| {
             let task = SaccadeTask {
                 amplitude,
-                duration: published_duration(amplitude),
+                duration: segments[index],
                 fixation: args.fixation,
                 initial_variance: args.initial_variance,
                 ..SaccadeTask::default()
@@ -713,12 +748,20 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
     )?;
     let mut md = format!(
         "# Infomax saccades (seed Figure 3.3)\n\nρ = {}, β = {}, γ = {}, Q = {}, drive noise {} + {}·u, SNR {}, {}; plant τ1 = {} s, τ2 = {} s; \
-         saccade segment T = 2.2 ms/° · A + 21 ms, fixation {} s, initial target variance {} deg².\n\n\
+         saccade segment T {}, fixation {} s, initial target variance {} deg².\n\n\
          | amplitude (°) | T (ms) | peak velocity (°/s) | duration (ms) | acceleration share | end (°) | σ_Z end (deg²) | iterations | status | main-sequence peak (°/s) | 2.2A+21 (ms) | main-sequence share |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         params.rho, params.beta, params.gamma, params.q, params.c_noise, params.motor_noise, params.snr,
         params.drive_limit.map_or("no drive limit".to_string(), |l| format!("drive limit |u| ≤ {l}°")),
-        params.plant.tau1, params.plant.tau2, args.fixation, args.initial_variance
+        params.plant.tau1,
+        params.plant.tau2,
+        if args.segments_ms.is_some() {
+            "as given per amplitude (--segments-ms)"
+        } else {
+            "= 2.2 ms/° · A + 21 ms"
+        },
+        args.fixation,
+        args.initial_variance
     );
     for r in &results {
         md.push_str(&format!(

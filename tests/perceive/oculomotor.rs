@@ -459,3 +459,56 @@ fn bad_parameters_are_named() {
     ]);
     assert!(!o.status.success());
 }
+
+#[test]
+fn saccade_segments_can_be_given_per_amplitude() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |segments: Option<&str>, out: &std::path::Path| {
+        let mut args = vec![
+            "oculomotor",
+            "saccades",
+            "--amplitudes",
+            "10,20",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        if let Some(s) = segments {
+            args.extend(["--segments-ms", s]);
+        }
+        ok(&args);
+        results(out)
+    };
+    // the published segments given explicitly solve the same saccades
+    let published = run(None, &dir.path().join("published"));
+    let given = run(Some("43,65"), &dir.path().join("given"));
+    assert_eq!(published, given);
+    let report = std::fs::read_to_string(dir.path().join("given").join("report.md")).unwrap();
+    assert!(report.contains("as given per amplitude"), "{report}");
+    // a longer segment makes a slower, longer 10° saccade
+    let longer = run(Some("80,65"), &dir.path().join("longer"));
+    let value = |v: &serde_json::Value, key: &str| v[0][key].as_f64().unwrap();
+    assert_eq!(value(&longer, "segment_ms"), 80.0);
+    assert!(value(&longer, "duration_ms") > value(&published, "duration_ms") + 15.0);
+    assert!(value(&longer, "peak_velocity") < value(&published, "peak_velocity"));
+    let out = dir.path().join("bad");
+    for (segments, named) in [
+        ("43", "1 segments for 2 amplitudes"),
+        ("43,-5", "the 20° saccade's segment -5 ms"),
+        ("43,NaN", "the 20° saccade's segment NaN ms"),
+    ] {
+        fails_naming(
+            &[
+                "oculomotor",
+                "saccades",
+                "--amplitudes",
+                "10,20",
+                "--segments-ms",
+                segments,
+                "-o",
+                out.to_str().unwrap(),
+            ],
+            &["--segments-ms", named],
+        );
+    }
+    assert!(!out.exists());
+}

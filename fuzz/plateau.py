@@ -1,0 +1,148 @@
+#!/usr/bin/env python3
+"""Runs one cargo-fuzz target until its coverage stops growing (or a time cap), then prints and
+logs what the run reached.
+
+libFuzzer stops on a time cap (-max_total_time) but not on a plateau. This runs
+`cargo +nightly fuzz run -O TARGET CORPUS SEEDS -- ...`, follows libFuzzer's status lines
+(`#N NEW cov: C ft: F corp: K/S ...`) and interrupts the fuzzer (SIGINT, so that it writes its
+final statistics) once `--plateau` seconds pass without a new edge (cov). A crash, leak,
+timeout or out-of-memory found by libFuzzer ends the run with libFuzzer's own exit status, and
+its input stays in fuzz/artifacts/TARGET/.
+
+Used by `make fuzz` (FUZZ_SECONDS, FUZZ_PLATEAU). Each run appends one JSON line to `--log`.
+"""
+
+import argparse
+import json
+import os
+import queue
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+STATUS = re.compile(
+    r"^#(\d+)\s+(\w+)\s+cov: (\d+) ft: (\d+) corp: (\d+)/(\S+)"
+)
+EXECUTED = re.compile(r"stat::number_of_executed_units: (\d+)")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--target", required=True, help="cargo-fuzz target name")
+    parser.add_argument("--corpus", required=True, help="working corpus directory (grows)")
+    parser.add_argument("--seeds", required=True, help="seed corpus directory (read only)")
+    parser.add_argument(
+        "--max-seconds", type=int, required=True, help="time cap of the run (s)"
+    )
+    parser.add_argument(
+        "--plateau",
+        type=int,
+        default=0,
+        help="stop after this many seconds without a new edge (0: run to the cap)",
+    )
+    parser.add_argument("--log", help="append a JSON line with the run's figures here")
+    parser.add_argument("libfuzzer", nargs="*", help="further libFuzzer flags (after --)")
+    args = parser.parse_args()
+    if args.max_seconds <= 0 or args.plateau < 0:
+        parser.error("--max-seconds must be positive and --plateau not negative")
+
+    fuzz_dir = os.path.dirname(os.path.abspath(__file__))
+    command = [
+        "cargo", "+nightly", "fuzz", "run", "-O", args.target, args.corpus, args.seeds, "--",
+        f"-max_total_time={args.max_seconds}", "-print_final_stats=1", *args.libfuzzer,
+    ]
+    started = time.monotonic()
+    fuzzing_since = None  # when libFuzzer finished loading the corpus (INITED)
+    last_new_edge = None
+    last = None  # the newest status line's figures
+    executed = None
+    stopped_on_plateau = False
+    process = subprocess.Popen(
+        command,
+        cwd=fuzz_dir,
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+        errors="replace",
+        start_new_session=True,
+    )
+    # A thread reads libFuzzer's lines; the plateau is checked every second, since libFuzzer's
+    # `pulse` lines grow rare as the executions grow.
+    lines = queue.Queue()
+
+    def read_lines():
+        for line in process.stderr:
+            lines.put(line)
+
+    reader = threading.Thread(target=read_lines, daemon=True)
+    reader.start()
+    while reader.is_alive() or not lines.empty():
+        try:
+            line = lines.get(timeout=1.0)
+        except queue.Empty:
+            line = ""
+        sys.stderr.write(line)
+        now = time.monotonic()
+        status = STATUS.match(line)
+        if status:
+            execs, kind, cov, ft, files, size = status.groups()
+            figures = {
+                "executions": int(execs),
+                "edges": int(cov),
+                "features": int(ft),
+                "corpus_files": int(files),
+                "corpus_size": size,
+            }
+            if kind == "INITED":
+                fuzzing_since = now
+                last_new_edge = now
+            elif last is not None and figures["edges"] > last["edges"]:
+                last_new_edge = now
+            last = figures
+        found = EXECUTED.search(line)
+        if found:
+            executed = int(found.group(1))
+        if (
+            args.plateau
+            and last_new_edge is not None
+            and not stopped_on_plateau
+            and now - last_new_edge >= args.plateau
+        ):
+            stopped_on_plateau = True
+            os.killpg(process.pid, signal.SIGINT)
+    code = process.wait()
+    elapsed = time.monotonic() - started
+    if stopped_on_plateau:
+        ended = f"no new edge in the last {args.plateau} s"
+    elif code == 0:
+        ended = f"time cap ({args.max_seconds} s)"
+    else:
+        ended = f"libFuzzer exited with status {code}"
+    record = {
+        "target": args.target,
+        "seconds": round(elapsed),
+        "fuzzing_seconds": round(time.monotonic() - fuzzing_since) if fuzzing_since else 0,
+        "seconds_since_new_edge": round(time.monotonic() - last_new_edge)
+        if last_new_edge
+        else None,
+        "ended": ended,
+        **(last or {}),
+    }
+    if executed is not None:
+        record["executions"] = executed
+    summary = json.dumps(record)
+    print(summary)
+    if args.log:
+        with open(args.log, "a", encoding="utf-8") as log:
+            log.write(summary + "\n")
+    # An interrupt we sent is a finished run; anything else non-zero is a finding.
+    if stopped_on_plateau:
+        return 0
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
