@@ -96,6 +96,8 @@ demo: deps
 	$(TARGET_DIR)/release/perceive oculomotor compare -o reports/oculomotor/compare
 	$(TARGET_DIR)/release/perceive oculomotor fit --params robots/eye_burst_limit.toml --parameters beta,gamma,q,snr,drive_limit -o reports/oculomotor/fit_burst_limit
 	$(TARGET_DIR)/release/perceive oculomotor saccades --params reports/oculomotor/fit_burst_limit/fitted.toml -o reports/oculomotor/saccades_burst_limit
+	$(TARGET_DIR)/release/perceive oculomotor fit --params robots/eye_main_sequence.toml --fit-durations --max-evaluations 400 -o reports/oculomotor/fit_segments
+	$(TARGET_DIR)/release/perceive oculomotor saccades --params reports/oculomotor/fit_segments/fitted.toml --segments reports/oculomotor/fit_segments/segments.toml -o reports/oculomotor/saccades_fitted
 	$(TARGET_DIR)/release/perceive-train oculomotor-fit --steps 30 --out reports/oculomotor/gradient_fit
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).

@@ -186,7 +186,7 @@ fn config(data: &[u8]) {
     let Some((&kind, text)) = data.split_first() else {
         return;
     };
-    with_file(text, ".toml", |p| match kind % 6 {
+    with_file(text, ".toml", |p| match kind % 7 {
         0 => {
             let _ = crate::sim::Scenario::load(p);
         }
@@ -202,6 +202,9 @@ fn config(data: &[u8]) {
         #[cfg(feature = "vision")]
         4 => {
             let _ = crate::vision::camera::Intrinsics::load(p);
+        }
+        6 => {
+            let _ = crate::oculomotor::fit::SaccadeSegments::load(p);
         }
         _ => {
             let _ = crate::saliency::dataset::DatasetToml::read(p);

@@ -124,17 +124,25 @@ put("saccade_csv", "two_trials.csv", "trial,time_s,position_deg\n"
 for p in files("tests/fixtures/corrupt", "saccades_*"):
     put("saccade_csv", p.name, p.read_bytes())
 
-# TOML configurations; the first byte picks the reader (src/fuzzing.rs `config`).
+# TOML configurations; the first byte picks the reader (src/robustness.rs `config`).
 for p in files("scenarios", "*.toml"):
     put("config", "scenario_" + p.name, b"\0" + p.read_bytes())
 for p in files("robots", "*.toml"):
-    put("config", "arm_" + p.name, b"\1" + p.read_bytes())
+    # robots/eye_*.toml are infomax eyes (InfomaxParams), the others arms
+    if p.name.startswith("eye_"):
+        put("config", "infomax_" + p.name, b"\3" + p.read_bytes())
+    else:
+        put("config", "arm_" + p.name, b"\1" + p.read_bytes())
 put("config", "affordance.toml", b"\2" + (root / "scenarios/affordance.toml").read_bytes())
 put("config", "infomax_fitted.toml", b"\3" + b"rho = 2\nbeta = 2.14\ngamma = 7.3e-6\nq = 3.8e-5\n"
     b"c_noise = 0.0\nmotor_noise = 0.05\ntarget_noise = 0.0\nsnr = 16.5\n\n[plant]\ntau1 = 0.224\ntau2 = 0.013\n")
 put("config", "intrinsics_table_scene.toml",
     b"\4" + (fixtures / "pcl-table-cylinders/table_scene_mug_intrinsics.toml").read_bytes())
 put("config", "dataset_nus.toml", b"\5" + (fixtures / "saliency-nus-scene/dataset.toml").read_bytes())
+put("config", "segments_main_sequence.toml", b"\6" + b"amplitudes = [5.0, 10.0, 20.0, 30.0, 40.0, 50.0]\n"
+    b"segments_ms = [29.1, 40.4, 61.0, 84.3, 108.9, 130.9]\n")
+for p in files("tests/fixtures/corrupt", "segments_*"):
+    put("config", p.name, b"\6" + p.read_bytes())
 for p in files("tests/fixtures/corrupt", "scenario_*"):
     put("config", p.name, b"\0" + p.read_bytes())
 for p in files("tests/fixtures/corrupt", "arm_*"):

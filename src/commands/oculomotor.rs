@@ -18,7 +18,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use perceive::ilqg::{Settings, Status};
-use perceive::oculomotor::fit::{fit, published_duration, velocity_rse, FitParameter, FitSettings};
+use perceive::oculomotor::fit::{
+    fit, published_duration, velocity_rse, FitParameter, FitSettings, SaccadeSegments,
+};
 use perceive::oculomotor::{
     reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, MainSequence,
     ProfileShape, SaccadeTask,
@@ -65,7 +67,8 @@ pub struct FitArgs {
     /// Most objective evaluations (each solves every trial).
     #[arg(long, default_value_t = 200)]
     pub max_evaluations: usize,
-    /// Output directory (report.md, fitted.toml for --params, results.json).
+    /// Output directory (report.md, fitted.toml for --params, segments.toml for --segments with
+    /// --fit-durations, results.json).
     #[arg(short, long)]
     pub out: PathBuf,
 }
@@ -143,10 +146,14 @@ pub struct SaccadeArgs {
     /// Initial variance of the target's position (deg²).
     #[arg(long, default_value_t = 1.0)]
     pub initial_variance: f64,
-    /// Each amplitude's saccade segment T (ms), one per amplitude, as `perceive oculomotor fit
-    /// --fit-durations` fits them (seed 3.3.1); 2.2 ms/° · A + 21 ms otherwise.
-    #[arg(long, value_delimiter = ',')]
+    /// Each amplitude's saccade segment T (ms), one per amplitude; 2.2 ms/° · A + 21 ms
+    /// otherwise.
+    #[arg(long, value_delimiter = ',', conflicts_with = "segments")]
     pub segments_ms: Option<Vec<f64>>,
+    /// The saccade segments T that `perceive oculomotor fit --fit-durations` fitted (its
+    /// `segments.toml`, seed 3.3.1); every amplitude solved must be in it.
+    #[arg(long)]
+    pub segments: Option<PathBuf>,
     /// Measured saccades (CSV: trial, time_s, position_deg): the model solves each trial's
     /// amplitude and the report gives the root squared error of the velocity profiles, aligned at
     /// movement onset (replaces --amplitudes).
@@ -176,6 +183,10 @@ struct SaccadeResult {
     velocity: Vec<f64>,
     /// Against a measured trial, when recordings were given: its name and the RSE (deg/s).
     measured: Option<(String, f64)>,
+    /// The acceleration share of the same saccade planned without observations (SNR 0, so σ_Z
+    /// stays at its start and only effort and the fixation error remain): what the
+    /// information term adds to the shape.
+    share_without_information: f64,
 }
 
 /// Runs `perceive oculomotor`.
@@ -386,6 +397,21 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
         &args.out.join("fitted.toml"),
         toml::to_string(&r.fitted)?.as_bytes(),
     )?;
+    if command.fit_durations {
+        let segments = SaccadeSegments {
+            // as `saccades` takes them: the recordings' amplitudes, or the targets' as asked
+            amplitudes: if args.recordings.is_some() {
+                trials.iter().map(|t| t.amplitude().abs()).collect()
+            } else {
+                args.amplitudes.clone()
+            },
+            segments_ms: r.durations_ms.clone(),
+        };
+        perceive::io::write_atomic(
+            &args.out.join("segments.toml"),
+            toml::to_string(&segments)?.as_bytes(),
+        )?;
+    }
     let names: Vec<&str> = parameters.iter().map(|p| p.name()).collect();
     let mut md = format!(
         "# Infomax eye fitted to {} ({} trials)\n\nHooke-Jeeves pattern search in log space over {}{}{}, \
@@ -428,12 +454,10 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
         md.push_str(&format!("| {name} | {t:.1} | {e:.1} |\n"));
     }
     if command.fit_durations {
-        let segments: Vec<String> = r.durations_ms.iter().map(|t| format!("{t:.3}")).collect();
-        md.push_str(&format!(
-            "\n`fitted.toml` feeds `perceive oculomotor saccades --params`; with the same \
-             amplitudes or recordings, `--segments-ms {}` gives it the fitted segments T.\n",
-            segments.join(",")
-        ));
+        md.push_str(
+            "\n`fitted.toml` feeds `perceive oculomotor saccades --params`, and `segments.toml` \
+             its `--segments` (the fitted segments T).\n",
+        );
     } else {
         md.push_str(
             "\n`fitted.toml` feeds `perceive oculomotor saccades --params` (with the published \
@@ -641,25 +665,29 @@ fn pursuit(args: PursuitArgs) -> Result<()> {
     Ok(())
 }
 
-/// Each amplitude's saccade segment T (s): `segments_ms` where given (one per amplitude, each
-/// positive and at most 1 s), the published relation otherwise.
-fn saccade_segments(amplitudes: &[f64], segments_ms: Option<&[f64]>) -> Result<Vec<f64>> {
-    let Some(segments_ms) = segments_ms else {
+/// Each amplitude's saccade segment T (s): from `--segments-ms` or `--segments` where given,
+/// the published relation otherwise.
+fn saccade_segments(amplitudes: &[f64], args: &SaccadeArgs) -> Result<Vec<f64>> {
+    if let Some(path) = &args.segments {
+        let segments = SaccadeSegments::load(path).map_err(anyhow::Error::msg)?;
+        return segments
+            .for_amplitudes(amplitudes)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()));
+    }
+    let Some(segments_ms) = &args.segments_ms else {
         return Ok(amplitudes.iter().map(|&a| published_duration(a)).collect());
     };
-    if segments_ms.len() != amplitudes.len() {
-        bail!(
-            "--segments-ms gives {} segments for {} amplitudes: give one per amplitude",
-            segments_ms.len(),
-            amplitudes.len()
-        );
-    }
-    for (&t, &a) in segments_ms.iter().zip(amplitudes) {
-        if !(1.0..=1000.0).contains(&t) {
-            bail!("--segments-ms: the {a}° saccade's segment {t} ms is not between 1 and 1000 ms");
-        }
-    }
-    Ok(segments_ms.iter().map(|t| t * 1e-3).collect())
+    let segments = SaccadeSegments {
+        amplitudes: amplitudes.iter().map(|a| a.abs()).collect(),
+        segments_ms: segments_ms.clone(),
+    };
+    segments
+        .validate()
+        .map_err(anyhow::Error::msg)
+        .context("--segments-ms")?;
+    segments
+        .for_amplitudes(amplitudes)
+        .map_err(anyhow::Error::msg)
 }
 
 fn saccades(args: SaccadeArgs) -> Result<()> {
@@ -674,7 +702,7 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
         trials.iter().map(|t| t.amplitude().abs()).collect()
     };
     check_amplitudes(&amplitudes)?;
-    let segments = saccade_segments(&amplitudes, args.segments_ms.as_deref())?;
+    let segments = saccade_segments(&amplitudes, &args)?;
     let main_sequence = MainSequence::default();
     let trials = if trials.is_empty() {
         main_sequence
@@ -712,6 +740,20 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             let measured = trials
                 .get(index)
                 .map(|trial| (trial.name.clone(), velocity_rse(&velocity, task.dt, trial)));
+            let uninformed = InfomaxParams {
+                snr: 0.0,
+                ..params.clone()
+            };
+            let without = InfomaxSaccade::new(uninformed, task.clone())
+                .map_err(anyhow::Error::msg)?
+                .solve(&Settings::default())
+                .with_context(|| format!("the {amplitude}° saccade without information"))?;
+            let without_velocity: Vec<f64> = without.states.iter().map(|x| x[1]).collect();
+            let share_without_information = ProfileShape::of(&without_velocity)
+                .with_context(|| {
+                    format!("the {amplitude}° saccade without information does not move")
+                })?
+                .acceleration_share();
             Ok(SaccadeResult {
                 amplitude,
                 segment_ms: task.duration * 1e3,
@@ -727,6 +769,7 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
                 position,
                 velocity,
                 measured,
+                share_without_information,
             })
         })
         .collect::<Result<_>>()?;
@@ -749,23 +792,25 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
     let mut md = format!(
         "# Infomax saccades (seed Figure 3.3)\n\nρ = {}, β = {}, γ = {}, Q = {}, drive noise {} + {}·u, SNR {}, {}; plant τ1 = {} s, τ2 = {} s; \
          saccade segment T {}, fixation {} s, initial target variance {} deg².\n\n\
-         | amplitude (°) | T (ms) | peak velocity (°/s) | duration (ms) | acceleration share | end (°) | σ_Z end (deg²) | iterations | status | main-sequence peak (°/s) | 2.2A+21 (ms) | main-sequence share |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | amplitude (°) | T (ms) | peak velocity (°/s) | duration (ms) | acceleration share | end (°) | σ_Z end (deg²) | iterations | status | main-sequence peak (°/s) | 2.2A+21 (ms) | main-sequence share | share without information (SNR 0) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         params.rho, params.beta, params.gamma, params.q, params.c_noise, params.motor_noise, params.snr,
         params.drive_limit.map_or("no drive limit".to_string(), |l| format!("drive limit |u| ≤ {l}°")),
         params.plant.tau1,
         params.plant.tau2,
-        if args.segments_ms.is_some() {
-            "as given per amplitude (--segments-ms)"
+        if let Some(path) = &args.segments {
+            format!("as fitted per amplitude ({})", path.display())
+        } else if args.segments_ms.is_some() {
+            "as given per amplitude (--segments-ms)".to_string()
         } else {
-            "= 2.2 ms/° · A + 21 ms"
+            "= 2.2 ms/° · A + 21 ms".to_string()
         },
         args.fixation,
         args.initial_variance
     );
     for r in &results {
         md.push_str(&format!(
-            "| {} | {:.0} | {:.0} | {:.0} | {:.2} | {:.2} | {:.3} | {} | {:?} | {:.0} | {:.0} | {:.2} |\n",
+            "| {} | {:.0} | {:.0} | {:.0} | {:.2} | {:.2} | {:.3} | {} | {:?} | {:.0} | {:.0} | {:.2} | {:.2} |\n",
             r.amplitude,
             r.segment_ms,
             r.peak_velocity,
@@ -777,7 +822,8 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             r.status,
             main_sequence.peak_velocity(r.amplitude),
             published_duration(r.amplitude) * 1e3,
-            main_sequence.acceleration_share(r.amplitude)
+            main_sequence.acceleration_share(r.amplitude),
+            r.share_without_information
         ));
     }
     if results.len() > 2 {
@@ -792,11 +838,18 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             perceive::metrics::spearman(&amplitudes, &shares),
             perceive::metrics::spearman(&amplitudes, &published),
         );
+        let without: Vec<f64> = results
+            .iter()
+            .map(|r| r.share_without_information)
+            .collect();
+        let uninformed = perceive::metrics::spearman(&amplitudes, &without);
         md.push_str(&format!(
             "\nThe acceleration share {} with amplitude (Spearman's ρ {model:+.2}); the main \
-             sequence's {} (ρ {target:+.2}).\n",
+             sequence's {} (ρ {target:+.2}); planned without information (SNR 0) it {} (ρ \
+             {uninformed:+.2}).\n",
             trend(model),
-            trend(target)
+            trend(target),
+            trend(uninformed)
         ));
     }
     if results.iter().any(|r| r.measured.is_some()) {

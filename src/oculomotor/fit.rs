@@ -4,7 +4,9 @@
 //! moves of each parameter by a step in log space, a pattern move along the improvement, the
 //! step halved when nothing improves. The parameters fitted are β, γ, Q and the SNR (positive,
 //! searched as logarithms); ρ and the plant stay fixed; each trial's saccade segment T comes
-//! from the published duration relation as elsewhere.
+//! from the published duration relation as elsewhere, or is fitted too, as the seed does ("we
+//! allow the saccade duration T to change with each amplitude"); [`SaccadeSegments`] carries
+//! fitted segments to `perceive oculomotor saccades --segments`.
 
 use rayon::prelude::*;
 
@@ -210,6 +212,80 @@ pub fn model_velocity(
     settings: &FitSettings,
 ) -> Option<(Vec<f64>, f64)> {
     model_velocity_for(params, amplitude, published_duration(amplitude), settings)
+}
+
+/// Each amplitude's saccade segment T: what `perceive oculomotor fit --fit-durations` fits and
+/// writes (`segments.toml`), and what `perceive oculomotor saccades --segments` reads.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SaccadeSegments {
+    /// Saccade amplitudes (°, positive).
+    pub amplitudes: Vec<f64>,
+    /// Each amplitude's segment T (ms), in the same order.
+    pub segments_ms: Vec<f64>,
+}
+
+impl SaccadeSegments {
+    /// The shortest and longest segment accepted (ms).
+    pub const RANGE_MS: std::ops::RangeInclusive<f64> = 1.0..=1000.0;
+
+    /// Reads and checks a segments file; errors name the file.
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("reading {}: {e}", path.display()))?;
+        let segments: Self = toml::from_str(&text)
+            .map_err(|e| format!("{}: saccade segments: {e}", path.display()))?;
+        segments
+            .validate()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(segments)
+    }
+
+    /// Checks one segment per amplitude, positive finite amplitudes and segments in
+    /// [`Self::RANGE_MS`]; the error names the offending amplitude.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.amplitudes.is_empty() || self.segments_ms.len() != self.amplitudes.len() {
+            return Err(format!(
+                "{} segments for {} amplitudes: give one per amplitude",
+                self.segments_ms.len(),
+                self.amplitudes.len()
+            ));
+        }
+        for (&a, &t) in self.amplitudes.iter().zip(&self.segments_ms) {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(format!("amplitude {a}° is not a positive number"));
+            }
+            if !Self::RANGE_MS.contains(&t) {
+                return Err(format!(
+                    "the {a}° saccade's segment {t} ms is not between {} and {} ms",
+                    Self::RANGE_MS.start(),
+                    Self::RANGE_MS.end()
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The segments (s) of `amplitudes` (sign ignored), each found in this file (within
+    /// 10⁻⁶°); an amplitude the file lacks is an error naming it and the file's amplitudes.
+    pub fn for_amplitudes(&self, amplitudes: &[f64]) -> Result<Vec<f64>, String> {
+        amplitudes
+            .iter()
+            .map(|&a| {
+                self.amplitudes
+                    .iter()
+                    .position(|&b| (b - a.abs()).abs() <= 1e-6)
+                    .map(|i| self.segments_ms[i] * 1e-3)
+                    .ok_or_else(|| {
+                        format!(
+                            "no segment for the {}° saccade (segments are given for {:?}°)",
+                            a.abs(),
+                            self.amplitudes
+                        )
+                    })
+            })
+            .collect()
+    }
 }
 
 /// The saccade segment of the published relation, 2.2 ms/° · A + 21 ms (s).
@@ -462,6 +538,42 @@ pub fn pattern_search(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn saccade_segments_are_checked_and_found_by_amplitude() {
+        let segments = SaccadeSegments {
+            amplitudes: vec![5.0, 10.0],
+            segments_ms: vec![29.0, 40.0],
+        };
+        segments.validate().unwrap();
+        let text = toml::to_string(&segments).unwrap();
+        assert_eq!(toml::from_str::<SaccadeSegments>(&text).unwrap(), segments);
+        // found whatever the order and sign, in seconds
+        assert_eq!(
+            segments.for_amplitudes(&[10.0, -5.0]).unwrap(),
+            vec![0.040, 0.029]
+        );
+        let missing = segments.for_amplitudes(&[7.5]).unwrap_err();
+        assert!(
+            missing.contains("7.5°") && missing.contains("[5.0, 10.0]"),
+            "{missing}"
+        );
+        for (amplitudes, segments_ms, named) in [
+            (vec![5.0, 10.0], vec![29.0], "1 segments for 2 amplitudes"),
+            (vec![], vec![], "0 segments for 0 amplitudes"),
+            (vec![0.0], vec![29.0], "amplitude 0°"),
+            (vec![5.0], vec![0.029], "segment 0.029 ms"),
+            (vec![5.0], vec![f64::INFINITY], "segment inf ms"),
+        ] {
+            let e = SaccadeSegments {
+                amplitudes,
+                segments_ms,
+            }
+            .validate()
+            .unwrap_err();
+            assert!(e.contains(named), "{e}");
+        }
+    }
 
     /// Recordings made by the model itself with `params`.
     fn synthetic(params: &InfomaxParams, amplitudes: &[f64]) -> Vec<Trial> {

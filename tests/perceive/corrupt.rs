@@ -15,7 +15,7 @@ use perceive::vision::image::ColorImage;
 use perceive::vision::pcd::PointCloud;
 
 /// The core's prefixes (suite_ and trainconfig_ are perceive-eval's and perceive-train's).
-const PREFIXES: [&str; 11] = [
+const PREFIXES: [&str; 12] = [
     "checkpoint",
     "pcd",
     "saccades",
@@ -27,6 +27,7 @@ const PREFIXES: [&str; 11] = [
     "fixations",
     "intrinsics",
     "stimulus",
+    "segments",
 ];
 
 /// The error of reading `path` with the reader of `prefix`; `None` when it was accepted.
@@ -50,6 +51,7 @@ fn read(prefix: &str, path: &Path) -> Option<String> {
         )),
         "intrinsics" => error(Intrinsics::load(path)),
         "stimulus" => error(perceive::saliency::RgbImage::read(path)),
+        "segments" => error(perceive::oculomotor::fit::SaccadeSegments::load(path)),
         other => panic!("{}: no reader for the prefix {other:?}", path.display()),
     }
 }

@@ -45,6 +45,16 @@ fn write_recording(model_dir: &std::path::Path, name: &str, path: &std::path::Pa
     std::fs::write(path, csv).unwrap();
 }
 
+/// One number of every saccade in `dir`'s `results.json`.
+fn column(dir: &std::path::Path, key: &str) -> Vec<f64> {
+    results(dir)
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r[key].as_f64().unwrap())
+        .collect()
+}
+
 /// `results.json` of an output directory.
 fn results(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
@@ -278,14 +288,7 @@ fn a_saturating_drive_fits_the_main_sequence_better_and_skews_the_large_saccades
         "-o",
         sac.to_str().unwrap(),
     ]);
-    let v = results(&sac);
-    let column = |key: &str| -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|r| r[key].as_f64().unwrap())
-            .collect()
-    };
+    let column = |key: &str| column(&sac, key);
     let (share, peak) = (column("acceleration_share"), column("peak_velocity"));
     assert!(
         share[2..].windows(2).all(|w| w[1] < w[0]) && share[5] < share[1] - 0.05,
@@ -511,4 +514,77 @@ fn saccade_segments_can_be_given_per_amplitude() {
         );
     }
     assert!(!out.exists());
+}
+
+#[test]
+fn with_fitted_segments_small_saccades_are_symmetric_and_large_ones_skew() {
+    // seed 3.3.1 and Figure 3.3: T fitted per amplitude; the information term makes the skew
+    let dir = tempfile::tempdir().unwrap();
+    let fit = dir.path().join("fit");
+    ok(&[
+        "oculomotor",
+        "fit",
+        "--params",
+        "robots/eye_main_sequence.toml",
+        "--fit-durations",
+        "--max-evaluations",
+        "400",
+        "-o",
+        fit.to_str().unwrap(),
+    ]);
+    let error = results(&fit)["fitted_error"].as_f64().unwrap();
+    assert!(error < 1000.0, "summed RSE {error}");
+    let segments = fit.join("segments.toml");
+    let text = std::fs::read_to_string(&segments).unwrap();
+    assert!(
+        text.contains("amplitudes = [5.0, 10.0, 20.0, 30.0, 40.0, 50.0]"),
+        "{text}"
+    );
+    let sac = dir.path().join("sac");
+    ok(&[
+        "oculomotor",
+        "saccades",
+        "--params",
+        fit.join("fitted.toml").to_str().unwrap(),
+        "--segments",
+        segments.to_str().unwrap(),
+        "-o",
+        sac.to_str().unwrap(),
+    ]);
+    let column = |key: &str| column(&sac, key);
+    let (share, peak, without) = (
+        column("acceleration_share"),
+        column("peak_velocity"),
+        column("share_without_information"),
+    );
+    // symmetric when small, skewed when large, never rising by more than rounding
+    assert!(share[0] > 0.42 && share[1] > 0.42, "{share:?}");
+    assert!(share[5] < 0.33, "{share:?}");
+    assert!(share.windows(2).all(|w| w[1] < w[0] + 0.01), "{share:?}");
+    assert!(
+        peak[3..].iter().all(|p| (p - 500.0).abs() < 100.0),
+        "{peak:?}"
+    );
+    // planned without observations, the same eye's share rises with amplitude
+    assert!(
+        without.windows(2).all(|w| w[1] > w[0] - 0.01) && without[5] > 0.5,
+        "{without:?}"
+    );
+    let report = std::fs::read_to_string(sac.join("report.md")).unwrap();
+    assert!(report.contains("as fitted per amplitude"), "{report}");
+    // an amplitude the file does not have is named, with the file
+    fails_naming(
+        &[
+            "oculomotor",
+            "saccades",
+            "--amplitudes",
+            "15",
+            "--segments",
+            segments.to_str().unwrap(),
+            "-o",
+            dir.path().join("bad").to_str().unwrap(),
+        ],
+        &["segments.toml", "no segment for the 15° saccade"],
+    );
+    assert!(!dir.path().join("bad").exists());
 }
