@@ -269,7 +269,22 @@ pub fn assemble(
         .ok_or_else(|| bad("no parts to merge".into()))?;
     let levels = first.sensitivity.levels.clone();
     let seeds = first.sensitivity.seeds;
-    let mut indices = vec![None; first.sensitivity.runs()];
+    // Every run is in exactly one part, so the parts' runs bound what is allocated: a part that
+    // declares more runs than all the parts carry is refused before anything is allocated.
+    let carried: usize = parts.iter().map(|(_, _, part)| part.indices.len()).sum();
+    let declared = SIGNALS
+        .len()
+        .checked_mul(levels.len())
+        .and_then(|n| n.checked_mul(seeds));
+    if declared != Some(carried) {
+        return Err(bad(format!(
+            "{first_name} declares {} levels × {seeds} seeds × {} signals of runs, but the parts \
+             carry {carried} runs",
+            levels.len(),
+            SIGNALS.len()
+        )));
+    }
+    let mut indices = vec![None; carried];
     for (name, _, part) in parts {
         let same = part.sensitivity == first.sensitivity
             && part.seed == first.seed
@@ -333,4 +348,33 @@ pub fn assemble(
         reference_evidence: first.reference_evidence,
         curves,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by the sensitivity_part fuzz target: a 274-byte part declaring 888,888,888,882
+    /// seeds made `assemble` allocate a slot for every declared run (an abort).
+    #[test]
+    fn a_part_declaring_more_runs_than_it_carries_is_refused_before_allocating() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("part.json");
+        std::fs::write(
+            &path,
+            include_bytes!(
+                "../../fuzz/corpus/sensitivity_part/regression_huge_declared_seeds.json"
+            ),
+        )
+        .unwrap();
+        let (shard, part) = crate::shard::read_part::<SensitivityPart>(&path, PART_FORMAT).unwrap();
+        let e = assemble(&[("part.json".into(), shard, part)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("part.json declares 2 levels × 888888888882 seeds")
+                && e.contains("carry 1 runs"),
+            "{e}"
+        );
+    }
 }
