@@ -685,9 +685,8 @@ fn saccade_segments(amplitudes: &[f64], args: &SaccadeArgs) -> Result<Vec<f64>> 
         .validate()
         .map_err(anyhow::Error::msg)
         .context("--segments-ms")?;
-    segments
-        .for_amplitudes(amplitudes)
-        .map_err(anyhow::Error::msg)
+    // in order, one per amplitude (a lookup by value would give repeated amplitudes one T)
+    Ok(segments.segments_ms.iter().map(|t| t * 1e-3).collect())
 }
 
 fn saccades(args: SaccadeArgs) -> Result<()> {

@@ -491,6 +491,19 @@ fn saccade_segments_can_be_given_per_amplitude() {
     let longer = run(Some("80,65"), &dir.path().join("longer"));
     let value = |v: &serde_json::Value, key: &str| v[0][key].as_f64().unwrap();
     assert_eq!(value(&longer, "segment_ms"), 80.0);
+    // a repeated amplitude keeps its own segment
+    let repeated = dir.path().join("repeated");
+    ok(&[
+        "oculomotor",
+        "saccades",
+        "--amplitudes",
+        "10,10",
+        "--segments-ms",
+        "40,80",
+        "-o",
+        repeated.to_str().unwrap(),
+    ]);
+    assert_eq!(column(&repeated, "segment_ms"), vec![40.0, 80.0]);
     assert!(value(&longer, "duration_ms") > value(&published, "duration_ms") + 15.0);
     assert!(value(&longer, "peak_velocity") < value(&published, "peak_velocity"));
     let out = dir.path().join("bad");
