@@ -44,16 +44,30 @@ def main():
         help="stop after this many seconds without a new edge (0: run to the cap)",
     )
     parser.add_argument("--log", help="append a JSON line with the run's figures here")
+    parser.add_argument(
+        "--binary",
+        help="run this built fuzz binary directly instead of `cargo fuzz run` (no rebuild, so a "
+        "long run keeps the code it started with while the sources change)",
+    )
     parser.add_argument("libfuzzer", nargs="*", help="further libFuzzer flags (after --)")
     args = parser.parse_args()
     if args.max_seconds <= 0 or args.plateau < 0:
         parser.error("--max-seconds must be positive and --plateau not negative")
 
     fuzz_dir = os.path.dirname(os.path.abspath(__file__))
-    command = [
-        "cargo", "+nightly", "fuzz", "run", "-O", args.target, args.corpus, args.seeds, "--",
-        f"-max_total_time={args.max_seconds}", "-print_final_stats=1", *args.libfuzzer,
-    ]
+    limits = [f"-max_total_time={args.max_seconds}", "-print_final_stats=1", *args.libfuzzer]
+    if args.binary:
+        artifacts = os.path.join(fuzz_dir, "artifacts", args.target) + os.sep
+        os.makedirs(artifacts, exist_ok=True)
+        command = [
+            os.path.abspath(args.binary), f"-artifact_prefix={artifacts}", *limits,
+            args.corpus, args.seeds,  # like cargo fuzz's, relative to fuzz/
+        ]
+    else:
+        command = [
+            "cargo", "+nightly", "fuzz", "run", "-O", args.target, args.corpus, args.seeds, "--",
+            *limits,
+        ]
     started = time.monotonic()
     fuzzing_since = None  # when libFuzzer finished loading the corpus (INITED)
     last_new_edge = None

@@ -186,7 +186,7 @@ fn config(data: &[u8]) {
     let Some((&kind, text)) = data.split_first() else {
         return;
     };
-    with_file(text, ".toml", |p| match kind % 7 {
+    with_file(text, ".toml", |p| match kind % 8 {
         0 => {
             let _ = crate::sim::Scenario::load(p);
         }
@@ -205,6 +205,9 @@ fn config(data: &[u8]) {
         }
         6 => {
             let _ = crate::oculomotor::fit::SaccadeSegments::load(p);
+        }
+        7 => {
+            let _ = crate::saliency::movie::MovieConfig::load(p);
         }
         _ => {
             let _ = crate::saliency::dataset::DatasetToml::read(p);

@@ -23,8 +23,8 @@ use perceive::saliency::dataset::{list_images, read_images_within};
 use perceive::saliency::dynamic::DynamicSettings;
 use perceive::saliency::itti::{Itti, IttiSettings, ItttNormalization};
 use perceive::saliency::movie::{
-    policy_trajectory, render, standard_path, MovieRaters, MovieRating, MovieSettings, Policy,
-    Trajectory,
+    policy_trajectory, render, standard_path, MovieConfig, MovieRaters, MovieRating, MovieSettings,
+    MovingPath, Policy, Trajectory,
 };
 use perceive::saliency::sun::SunModel;
 use perceive::saliency::{RgbImage, StaticEmi};
@@ -68,7 +68,7 @@ pub struct MovieArgs {
     /// Dynamic-EMI diffusions q (px²/frame) of the policy sweep: Figure 2.4 again at every
     /// pair of these and `--sweep-policy-speed`, to show how much its preferences depend on
     /// the two settings the seed does not give.
-    #[arg(long, value_delimiter = ',', default_value = "0.01,0.05,0.2")]
+    #[arg(long, value_delimiter = ',', default_value = "0.003,0.01,0.05")]
     pub sweep_diffusion: Vec<f32>,
     /// Policy speeds (px/frame) of the policy sweep.
     #[arg(long, value_delimiter = ',', default_value = "12,24,48")]
@@ -79,13 +79,6 @@ pub struct MovieArgs {
     /// Output directory.
     #[arg(short, long)]
     pub out: PathBuf,
-}
-
-#[derive(Debug, Default, serde::Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-struct MovieToml {
-    movie: MovieSettings,
-    dynamic: DynamicSettings,
 }
 
 #[derive(Debug, Serialize)]
@@ -117,7 +110,7 @@ struct SweepPoint {
 #[derive(Debug, Serialize)]
 struct MovieResults {
     backgrounds: Vec<String>,
-    settings: MovieToml,
+    settings: MovieConfig,
     speed: Vec<SpeedPoint>,
     policies: Vec<PolicyPoint>,
     policy_sweep: Vec<SweepPoint>,
@@ -149,19 +142,12 @@ fn mean_rating(v: &[MovieRating]) -> MovieRating {
 
 /// Runs `perceive saliency movie`.
 pub fn run(args: MovieArgs) -> Result<()> {
-    let config: MovieToml = match &args.settings {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            toml::from_str(&text).with_context(|| format!("{}: movie settings", p.display()))?
-        }
-        None => MovieToml::default(),
+    let config = match &args.settings {
+        Some(p) => MovieConfig::load(p)?,
+        None => MovieConfig::default(),
     };
     if args.alpha.is_empty() || args.alpha.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
         bail!("--alpha: positive speeds, got {:?}", args.alpha);
-    }
-    if config.movie.frames < 2 {
-        bail!("movie settings: frames must be at least 2");
     }
     if args
         .sweep_diffusion
@@ -432,9 +418,14 @@ fn report(r: &MovieResults, args: &MovieArgs) -> String {
     let mut md = format!(
         "# Salience of movies by camera speed and policy (seed Figures 2.3, 2.4)\n\n{} backgrounds \
          (longest side {} px), field of view {}×{} px, {} frames per movie, standard speed {} px/frame, \
-         policy speed {} px/frame, dynamic EMI diffusion q = {} px²/frame, η_w = {}.\n\
+         policy speed {} px/frame, Moving's path {} (seed {}), dynamic EMI diffusion q = {} \
+         px²/frame, η_w = {}.\n\
          Values are means over backgrounds of each movie's mean salience, normalised by the \
-         model's largest value in the table.\n",
+         model's largest value in the table.\n\n\
+         Columns: `emi_gain` is the seed's measure of a policy, EMI (2.19) of the pixels the \
+         camera sees under the dynamic prior of (2.20)-(2.24), per frame; `emi` the information \
+         held about the whole motion field, per frame; `emi_static` static EMI of each frame \
+         alone; `itti` Itti-Koch with flicker; `sun` SUN with SUNDAy's temporal features.\n",
         r.backgrounds.len(),
         args.max_side,
         r.settings.movie.fov_width,
@@ -442,6 +433,11 @@ fn report(r: &MovieResults, args: &MovieArgs) -> String {
         r.settings.movie.frames,
         r.settings.movie.standard_speed,
         r.settings.movie.policy_speed,
+        match r.settings.movie.moving_path {
+            MovingPath::Random => "through random waypoints",
+            MovingPath::Ellipse => "an ellipse",
+        },
+        r.settings.movie.seed,
         r.settings.dynamic.diffusion,
         r.settings.dynamic.emi.eta_w,
     );

@@ -35,6 +35,8 @@ pub struct DynamicSettings {
     /// the belief about a location never seen.
     pub emi: EmiSettings,
     /// Variance `q` (px² per frame) the uncontrolled motion adds to every location's belief.
+    /// The default, 0.01 (σ 0.1 px a frame, 0.8 px over a 60-frame movie), suits still
+    /// scenes such as the movies' backgrounds, whose only motion is the camera's.
     pub diffusion: f32,
 }
 
@@ -42,7 +44,7 @@ impl Default for DynamicSettings {
     fn default() -> Self {
         Self {
             emi: EmiSettings::default(),
-            diffusion: 0.05,
+            diffusion: 0.01,
         }
     }
 }

@@ -5,8 +5,9 @@
 //! in frames; the camera is integrated exactly (exponential decay) over sub-frame steps of
 //! at most half a pixel of motion.
 //!
-//! Camera policies (Figure 2.4): **Fixed** stays at the centre; **Moving** circles the image
-//! without pausing; **Saccade-like** flies to the left, fixates, flies to the right and
+//! Camera policies (Figure 2.4): **Fixed** stays at the centre; **Moving** (the caption's
+//! "Random") walks a closed path through seeded random waypoints without pausing, changing
+//! direction at each (or, as an option, circles an ellipse); **Saccade-like** flies to the left, fixates, flies to the right and
 //! fixates, at the same speed as Moving during flight.
 
 use super::dynamic::{DynamicEmi, DynamicSettings};
@@ -56,16 +57,103 @@ pub struct MovieSettings {
     pub standard_speed: f64,
     /// Speed of the Moving policy and of the Saccade policy's flights, px per frame.
     pub policy_speed: f64,
+    /// The Moving policy's path.
+    pub moving_path: MovingPath,
+    /// Seed of the Moving policy's random waypoints.
+    pub seed: u64,
 }
+
+/// Most frames a movie may have (a movie's frames are held in memory).
+pub const MAX_FRAMES: usize = 10_000;
+
+/// A movie settings file (`perceive saliency movie --settings`): `[movie]` is
+/// [`MovieSettings`], `[dynamic]` [`DynamicSettings`]; what is left out keeps its default.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MovieConfig {
+    /// The movies' geometry and camera policies.
+    pub movie: MovieSettings,
+    /// The dynamic EMI observer.
+    pub dynamic: DynamicSettings,
+}
+
+impl MovieConfig {
+    /// Reads and checks a settings file; errors name the file and the setting.
+    pub fn load(path: &std::path::Path) -> Result<Self, SaliencyError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SaliencyError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let format = |reason: String| SaliencyError::Format {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let config: Self =
+            toml::from_str(&text).map_err(|e| format(format!("movie settings: {e}")))?;
+        config.validate().map_err(|e| format(e.to_string()))?;
+        Ok(config)
+    }
+
+    /// Checks every setting's range before a movie is rendered.
+    pub fn validate(&self) -> Result<(), SaliencyError> {
+        let bad = |what: String| Err(SaliencyError::Settings(format!("movie: {what}")));
+        let m = &self.movie;
+        if !(2..=MAX_FRAMES).contains(&m.frames) {
+            return bad(format!(
+                "frames must be 2 to {MAX_FRAMES}, got {}",
+                m.frames
+            ));
+        }
+        for (name, size) in [("fov_width", m.fov_width), ("fov_height", m.fov_height)] {
+            if !(8..=4096).contains(&size) {
+                return bad(format!("{name} must be 8 to 4096 px, got {size}"));
+            }
+        }
+        for (name, speed) in [
+            ("standard_speed", m.standard_speed),
+            ("policy_speed", m.policy_speed),
+        ] {
+            if !(speed.is_finite() && speed > 0.0 && speed <= 1000.0) {
+                return bad(format!(
+                    "{name} must be above 0 and at most 1000 px/frame, got {speed}"
+                ));
+            }
+        }
+        let q = self.dynamic.diffusion;
+        if !(q.is_finite() && q >= 0.0) {
+            return bad(format!(
+                "dynamic diffusion must be non-negative px²/frame, got {q}"
+            ));
+        }
+        self.dynamic.emi.validate()
+    }
+}
+
+/// The path of the Moving policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MovingPath {
+    /// A closed path through [`RANDOM_WAYPOINTS`] waypoints drawn uniformly over the image
+    /// (from `seed`), each at least a third of the image's diagonal from the one before: the
+    /// seed's "Random" policy, which "changes direction" but "does not pause".
+    Random,
+    /// An ellipse through most of the image.
+    Ellipse,
+}
+
+/// Waypoints of [`MovingPath::Random`].
+pub const RANDOM_WAYPOINTS: usize = 12;
 
 impl Default for MovieSettings {
     fn default() -> Self {
         Self {
             fov_width: 96,
             fov_height: 72,
-            frames: 40,
+            frames: 60,
             standard_speed: 1.0,
             policy_speed: 24.0,
+            moving_path: MovingPath::Random,
+            seed: 7,
         }
     }
 }
@@ -116,6 +204,32 @@ impl Path {
     }
 }
 
+/// [`RANDOM_WAYPOINTS`] points from `centre` on, uniform over `[0.05, 0.95]` of the
+/// `mx × my` range of positions, each at least a third of the diagonal from the one before.
+fn random_waypoints(centre: (f64, f64), mx: f64, my: f64, seed: u64) -> Vec<(f64, f64)> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let least = dist((0.0, 0.0), (mx, my)) / 3.0;
+    let mut points = vec![centre];
+    while points.len() < RANDOM_WAYPOINTS {
+        let last = points[points.len() - 1];
+        // bounded: a far enough point exists (a corner region), and a draw falls there
+        // with probability above 1 in 20
+        let mut next = last;
+        for _ in 0..1000 {
+            next = (
+                mx * rng.random_range(0.05..=0.95),
+                my * rng.random_range(0.05..=0.95),
+            );
+            if dist(last, next) >= least {
+                break;
+            }
+        }
+        points.push(next);
+    }
+    points
+}
+
 fn dist(a: (f64, f64), b: (f64, f64)) -> f64 {
     ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
 }
@@ -155,14 +269,18 @@ pub fn policy_trajectory(policy: Policy, bg: &RgbImage, settings: &MovieSettings
     match policy {
         Policy::Fixed => Box::new(move |_| centre),
         Policy::Moving => {
-            // an ellipse through most of the image, walked without pause
-            let (rx, ry) = (0.4 * mx, 0.4 * my);
-            let points: Vec<(f64, f64)> = (0..64)
-                .map(|k| {
-                    let a = k as f64 / 64.0 * std::f64::consts::TAU;
-                    (centre.0 + rx * a.cos(), centre.1 + ry * a.sin())
-                })
-                .collect();
+            let points = match settings.moving_path {
+                MovingPath::Ellipse => {
+                    let (rx, ry) = (0.4 * mx, 0.4 * my);
+                    (0..64)
+                        .map(|k| {
+                            let a = k as f64 / 64.0 * std::f64::consts::TAU;
+                            (centre.0 + rx * a.cos(), centre.1 + ry * a.sin())
+                        })
+                        .collect()
+                }
+                MovingPath::Random => random_waypoints(centre, mx, my, settings.seed),
+            };
             let path = Path::new(points, true);
             Box::new(move |t| path.at(speed * t))
         }
@@ -406,6 +524,55 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_random_moving_path_is_seeded_and_turns_without_pausing() {
+        let bg = checker(320, 240);
+        let s = MovieSettings::default();
+        let at = |settings: &MovieSettings| {
+            let t = policy_trajectory(Policy::Moving, &bg, settings);
+            (0..4 * s.frames)
+                .map(|k| t(k as f64 / 4.0))
+                .collect::<Vec<_>>()
+        };
+        let path = at(&s);
+        assert_eq!(path, at(&s));
+        assert_ne!(
+            path,
+            at(&MovieSettings {
+                seed: 8,
+                ..s.clone()
+            })
+        );
+        // a quarter frame apart, a quarter of the speed (less only across a turn), never still
+        let steps: Vec<f64> = path.windows(2).map(|w| dist(w[0], w[1])).collect();
+        let quarter = s.policy_speed / 4.0;
+        assert!(
+            steps.iter().all(|&d| d > 0.0 && d <= quarter + 1e-9),
+            "{steps:?}"
+        );
+        assert!(steps.iter().filter(|&&d| d > quarter - 1e-6).count() > steps.len() * 3 / 4);
+        // it changes direction several times within the movie (the legs are 75-350 px)
+        let turns = path
+            .windows(3)
+            .filter(|w| {
+                let (a, b) = (
+                    (w[1].0 - w[0].0, w[1].1 - w[0].1),
+                    (w[2].0 - w[1].0, w[2].1 - w[1].1),
+                );
+                let cos = (a.0 * b.0 + a.1 * b.1) / (dist(w[0], w[1]) * dist(w[1], w[2]));
+                cos < 0.9
+            })
+            .count();
+        assert!(turns >= 3, "{turns} turns");
+        // and each leg is at least a third of the diagonal of the positions
+        let points = random_waypoints((112.0, 84.0), 224.0, 168.0, 7);
+        assert_eq!(points.len(), RANDOM_WAYPOINTS);
+        assert!(points.windows(2).all(|w| dist(w[0], w[1]) >= 280.0 / 3.0));
+        assert!(points
+            .iter()
+            .all(|&(x, y)| (0.0..=224.0).contains(&x) && (0.0..=168.0).contains(&y)));
     }
 
     #[test]

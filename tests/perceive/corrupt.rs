@@ -15,7 +15,7 @@ use perceive::vision::image::ColorImage;
 use perceive::vision::pcd::PointCloud;
 
 /// The core's prefixes (suite_ and trainconfig_ are perceive-eval's and perceive-train's).
-const PREFIXES: [&str; 12] = [
+const PREFIXES: [&str; 13] = [
     "checkpoint",
     "pcd",
     "saccades",
@@ -28,6 +28,7 @@ const PREFIXES: [&str; 12] = [
     "intrinsics",
     "stimulus",
     "segments",
+    "movie",
 ];
 
 /// The error of reading `path` with the reader of `prefix`; `None` when it was accepted.
@@ -52,6 +53,7 @@ fn read(prefix: &str, path: &Path) -> Option<String> {
         "intrinsics" => error(Intrinsics::load(path)),
         "stimulus" => error(perceive::saliency::RgbImage::read(path)),
         "segments" => error(perceive::oculomotor::fit::SaccadeSegments::load(path)),
+        "movie" => error(perceive::saliency::movie::MovieConfig::load(path)),
         other => panic!("{}: no reader for the prefix {other:?}", path.display()),
     }
 }
@@ -63,7 +65,7 @@ fn corpus_dir() -> PathBuf {
 #[test]
 fn every_corrupt_file_is_a_clear_error() {
     let (files, failures) = check_corrupt(&corpus_dir(), &PREFIXES, read);
-    assert!(files >= 39, "{files} files");
+    assert!(files >= 45, "{files} files");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

@@ -84,8 +84,7 @@ fn eval_on_nus_fixations_scores_every_model_deterministically() {
             "{f} differs between runs"
         );
     }
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(a.join("results.json")).unwrap()).unwrap();
+    let v = movie_results(&a);
     assert_eq!(v["images"], 8);
     let models = v["models"].as_array().unwrap();
     assert_eq!(models.len(), 5);
@@ -178,6 +177,64 @@ fn map_writes_a_png_of_the_image_size_for_each_model() {
     }
 }
 
+/// The `results.json` of a `saliency movie` run into `out`.
+fn movie_results(out: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap()
+}
+
+/// The mean rating by `model` of `policy` under `condition` in a movie run's results.
+fn policy_rating(v: &serde_json::Value, condition: &str, policy: &str, model: &str) -> f64 {
+    v["policies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["condition"] == condition && p["policy"] == policy)
+        .and_then(|p| p["mean"][model].as_f64())
+        .unwrap()
+}
+
+/// Figure 2.4 at the default movie and dynamic-EMI settings, on four backgrounds: every model
+/// prefers the moving camera when it is sharp; with blur, EMI's per-frame information (the
+/// seed's measure) prefers the saccade-like policy while SUN still prefers moving.
+#[test]
+fn at_the_defaults_emi_prefers_saccades_under_blur_and_sun_the_moving_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let sun = fit_sun(dir.path());
+    let out = dir.path().join("movies");
+    ok(&perceive(&[
+        "saliency",
+        "movie",
+        "--images",
+        "tests/fixtures/saliency-nus-scene/stimuli",
+        "--count",
+        "4",
+        "--alpha",
+        "1,20",
+        "--tau",
+        "2",
+        "--sun",
+        s(&sun),
+        "--no-policy-sweep",
+        "-o",
+        s(&out),
+    ]));
+    let v = movie_results(&out);
+    let ranks = |cond: &str, model: &str| {
+        ["fixed", "moving", "saccade"].map(|p| policy_rating(&v, cond, p, model))
+    };
+    let [f, m, sacc] = ranks("sharp", "emi_gain");
+    assert!(
+        m > 1.1 * sacc && sacc > f,
+        "EMI, sharp: F {f} M {m} S {sacc}"
+    );
+    let [f, m, sacc] = ranks("blur", "emi_gain");
+    assert!(sacc > 1.03 * f && f > m, "EMI, blur: F {f} M {m} S {sacc}");
+    for cond in ["sharp", "blur"] {
+        let [f, m, sacc] = ranks(cond, "sun");
+        assert!(m > 1.03 * sacc.max(f), "SUN, {cond}: F {f} M {m} S {sacc}");
+    }
+}
+
 #[test]
 fn movie_figures_are_written_and_repeatable() {
     let dir = tempfile::tempdir().unwrap();
@@ -223,8 +280,7 @@ fn movie_figures_are_written_and_repeatable() {
             "{f}"
         );
     }
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(a.join("results.json")).unwrap()).unwrap();
+    let v = movie_results(&a);
     let speed = v["speed"].as_array().unwrap();
     assert_eq!(speed.len(), 3);
     // static EMI of the blurred frames falls with speed (blur removes the gradients)
@@ -239,16 +295,10 @@ fn movie_figures_are_written_and_repeatable() {
         "{emi_static:?}"
     );
     // a fixed camera gains less new information per frame than a moving sharp one
-    let gain = |cond: &str, policy: &str| {
-        v["policies"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|p| p["condition"] == cond && p["policy"] == policy)
-            .and_then(|p| p["mean"]["emi_gain"].as_f64())
-            .unwrap()
-    };
-    assert!(gain("sharp", "moving") > gain("sharp", "fixed"));
+    assert!(
+        policy_rating(&v, "sharp", "moving", "emi_gain")
+            > policy_rating(&v, "sharp", "fixed", "emi_gain")
+    );
     // SUN's DoE features find faster movies rarer, blur or not
     let sun: Vec<f64> = speed
         .iter()
@@ -287,8 +337,7 @@ fn movie_figures_are_written_and_repeatable() {
         "-o",
         s(&c),
     ]));
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(c.join("results.json")).unwrap()).unwrap();
+    let v = movie_results(&c);
     assert!(v["policy_sweep"].as_array().unwrap().is_empty());
     assert!(!std::fs::read_to_string(c.join("report.md"))
         .unwrap()
