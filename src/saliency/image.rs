@@ -510,33 +510,38 @@ pub fn gaussian_kernel(sigma: f32) -> Vec<f32> {
 }
 
 /// `dst[x] = Σ_k kernel[k] · src[reflect(x + k − r)]`.
+///
+/// The interior reads `src` directly; each border (and a line shorter than the kernel) reads a
+/// reflect-101 padded copy of the few samples it needs, so every output is the same
+/// vectorisable multiply-add over the kernel taps, summed in tap order.
 pub fn correlate_line(src: &[f32], kernel: &[f32], dst: &mut [f32]) {
     let n = src.len();
     let r = kernel.len() / 2;
-    dst.iter_mut().for_each(|d| *d = 0.0);
+    let padded = |from: isize, len: usize| -> Vec<f32> {
+        (from..from + len as isize)
+            .map(|i| src[reflect101(i, n)])
+            .collect()
+    };
     if n > 2 * r {
-        for (k, &weight) in kernel.iter().enumerate() {
-            // interior: x + k − r in range for x in [r, n − r)
-            let (lo, hi) = (r, n - r);
-            let src_part = &src[lo + k - r..hi + k - r];
-            for (d, s) in dst[lo..hi].iter_mut().zip(src_part) {
-                *d += weight * s;
-            }
-        }
-        for x in (0..r).chain(n - r..n) {
-            dst[x] = kernel
-                .iter()
-                .enumerate()
-                .map(|(k, w)| w * src[reflect101(x as isize + k as isize - r as isize, n)])
-                .sum();
-        }
+        accumulate_taps(src, kernel, &mut dst[r..n - r]);
+        accumulate_taps(&padded(-(r as isize), 3 * r), kernel, &mut dst[..r]);
+        accumulate_taps(
+            &padded((n - 2 * r) as isize, 3 * r),
+            kernel,
+            &mut dst[n - r..],
+        );
     } else {
-        for (x, d) in dst.iter_mut().enumerate() {
-            *d = kernel
-                .iter()
-                .enumerate()
-                .map(|(k, w)| w * src[reflect101(x as isize + k as isize - r as isize, n)])
-                .sum();
+        accumulate_taps(&padded(-(r as isize), n + 2 * r), kernel, dst);
+    }
+}
+
+/// `dst[i] = Σ_k kernel[k] · padded[i + k]`, in tap order.
+fn accumulate_taps(padded: &[f32], kernel: &[f32], dst: &mut [f32]) {
+    dst.fill(0.0);
+    let n = dst.len();
+    for (k, &weight) in kernel.iter().enumerate() {
+        for (d, s) in dst.iter_mut().zip(&padded[k..k + n]) {
+            *d += weight * s;
         }
     }
 }
@@ -579,6 +584,26 @@ fn resample_line(src: &[f32], n: usize) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn correlate_line_equals_the_reflected_sum_at_every_length() {
+        // every line length against kernels wider and narrower than the line
+        for n in 1..=24usize {
+            for r in 0..=9usize {
+                let src: Vec<f32> = (0..n).map(|i| ((i * 37 + 11) % 17) as f32 - 8.0).collect();
+                let kernel: Vec<f32> = (0..=2 * r).map(|k| 0.25 + k as f32 * 0.5).collect();
+                let mut dst = vec![f32::NAN; n];
+                correlate_line(&src, &kernel, &mut dst);
+                for (x, &d) in dst.iter().enumerate() {
+                    let mut want = 0.0f32;
+                    for (k, w) in kernel.iter().enumerate() {
+                        want += w * src[reflect101(x as isize + k as isize - r as isize, n)];
+                    }
+                    assert_eq!(d, want, "n {n} r {r} x {x}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn reflect101_matches_opencv_convention() {

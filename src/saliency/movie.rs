@@ -349,14 +349,15 @@ pub fn render(
             let (t0, t1) = ((k - 1) as f64, k as f64);
             let moved = dist(trajectory(t0), trajectory(t1));
             let steps = ((2.0 * moved).ceil() as usize).clamp(1, 400);
-            for j in 1..=steps {
+            // a camera without lag (τ = 0) keeps only the last sub-step's scene
+            let (first, decay) = if tau > 0.0 {
+                (1, (-(1.0 / steps as f64) / tau).exp() as f32)
+            } else {
+                (steps, 0.0)
+            };
+            for j in first..=steps {
                 let t = t0 + (t1 - t0) * j as f64 / steps as f64;
                 let scene = sample(background, trajectory(t), fw, fh);
-                let decay = if tau > 0.0 {
-                    (-(1.0 / steps as f64) / tau).exp() as f32
-                } else {
-                    0.0
-                };
                 for (u, y) in camera.iter_mut().zip(&scene) {
                     *u = y + (*u - y) * decay;
                 }
