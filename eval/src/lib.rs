@@ -308,10 +308,22 @@ impl CandleExpert {
         let y = forward_stack(z, &self.trunk)?.to_dtype(DType::F32)?;
         let y: Vec<f32> = y.flatten_all()?.to_vec1()?;
         let n = &self.manifest.normalisation;
-        Ok(y.iter()
+        let out: Vec<f64> = y
+            .iter()
             .enumerate()
             .map(|(i, v)| *v as f64 * n.target_std[i % j] + n.target_mean[i % j])
-            .collect())
+            .collect();
+        // weights that are finite can still overflow f32 on the way through the layers
+        if let Some(i) = out.iter().position(|v| !v.is_finite()) {
+            return Err(EvalError::Input {
+                what: format!(
+                    "the network's output {i} is not finite ({}): its weights overflow on these \
+                     readings",
+                    out[i]
+                ),
+            });
+        }
+        Ok(out)
     }
 
     /// One window (J × w readings) → J pressure differences (V).
