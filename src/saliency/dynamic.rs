@@ -49,6 +49,19 @@ impl Default for DynamicSettings {
     }
 }
 
+impl DynamicSettings {
+    /// Checks the diffusion and the observation model; the error names the setting.
+    pub fn validate(&self) -> Result<(), SaliencyError> {
+        if !(self.diffusion.is_finite() && self.diffusion >= 0.0) {
+            return Err(SaliencyError::Settings(format!(
+                "dynamic EMI: diffusion must be non-negative px²/frame, got {}",
+                self.diffusion
+            )));
+        }
+        self.emi.validate()
+    }
+}
+
 /// The per-location beliefs over a world of `width × height` pixels.
 #[derive(Debug, Clone)]
 pub struct DynamicEmi {
@@ -69,12 +82,7 @@ impl DynamicEmi {
         height: usize,
         settings: DynamicSettings,
     ) -> Result<Self, SaliencyError> {
-        if !(settings.diffusion.is_finite() && settings.diffusion >= 0.0) {
-            return Err(SaliencyError::Settings(format!(
-                "dynamic EMI: diffusion must be non-negative, got {}",
-                settings.diffusion
-            )));
-        }
+        settings.validate()?;
         if width == 0 || height == 0 {
             return Err(SaliencyError::Mismatch(
                 "dynamic EMI: an empty world".into(),

@@ -119,13 +119,7 @@ impl MovieConfig {
                 ));
             }
         }
-        let q = self.dynamic.diffusion;
-        if !(q.is_finite() && q >= 0.0) {
-            return bad(format!(
-                "dynamic diffusion must be non-negative px²/frame, got {q}"
-            ));
-        }
-        self.dynamic.emi.validate()
+        self.dynamic.validate()
     }
 }
 
