@@ -10,6 +10,7 @@ pub mod ilqg;
 pub mod io;
 pub mod metrics;
 pub mod oculomotor;
+pub mod plot;
 pub mod pneumatics;
 pub mod robustness;
 pub mod saliency;

@@ -333,11 +333,8 @@ fn line_chart(
         >,
     ) -> anyhow::Result<()>,
 ) -> anyhow::Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 450)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
+    perceive::plot::render_svg((900, 450), |root| {
+        let mut chart = ChartBuilder::on(root)
             .caption(caption, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(36)
@@ -349,14 +346,9 @@ fn line_chart(
             .y_desc(y_desc)
             .draw()?;
         draw(&mut chart)?;
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    Ok(svg)
+        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        Ok(())
+    })
 }
 
 /// The tracking traces of each controller's first trial: desired (black) and measured readings.
@@ -395,7 +387,7 @@ fn plot_tracking(e: &ExperimentResult) -> anyhow::Result<String> {
                         BLACK.stroke_width(3),
                     ))?
                     .label("desired")
-                    .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+                    .legend(perceive::plot::line_swatch(BLACK));
             }
             for (kind, trace) in &traces {
                 let colour = controller_colour(*kind);
@@ -405,7 +397,7 @@ fn plot_tracking(e: &ExperimentResult) -> anyhow::Result<String> {
                         colour.stroke_width(2),
                     ))?
                     .label(kind.label())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+                    .legend(perceive::plot::line_swatch(colour));
             }
             Ok(())
         },
@@ -451,7 +443,7 @@ fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
                     BLACK.stroke_width(3),
                 ))?
                 .label("target")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+                .legend(perceive::plot::line_swatch(BLACK));
             for (kind, s) in &series {
                 let colour = controller_colour(*kind);
                 let at = |i: usize| -1.0 + i as f64 * 0.01;
@@ -461,7 +453,7 @@ fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
                         colour.stroke_width(2),
                     ))?
                     .label(kind.label())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+                    .legend(perceive::plot::line_swatch(colour));
                 for sign in [-1.0, 1.0] {
                     chart.draw_series(DashedLineSeries::new(
                         s.iter()
@@ -545,11 +537,7 @@ fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
         cy - side / 2.0..cy + side / 2.0,
     );
     let panels = strip.times.len().max(1);
-    let mut svg = String::new();
-    {
-        let root =
-            SVGBackend::with_string(&mut svg, (260 * panels as u32, 300)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::render_svg((260 * panels as u32, 300), |root| {
         for (k, area) in root.split_evenly((1, panels)).iter().enumerate() {
             let Some(chain) = strip.chains.get(k) else {
                 continue;
@@ -592,7 +580,6 @@ fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
                 ))?;
             }
         }
-        root.present()?;
-    }
-    Ok(svg)
+        Ok(())
+    })
 }

@@ -663,10 +663,7 @@ impl Curve {
 }
 
 fn chart(path: &Path, title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Result<()> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (800, 440)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::write_svg(path, (800, 440), |root| {
         let all = || curves.iter().flat_map(|c| c.points.iter().copied());
         let (x0, x1) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (x, _)| {
             (a.min(x), b.max(x))
@@ -680,7 +677,7 @@ fn chart(path: &Path, title: &str, x_desc: &str, y_desc: &str, curves: &[Curve])
             (x0 - 1.0, x0 + 1.0)
         };
         let pad = 0.08 * (y1 - y0).max(1e-9);
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(36)
@@ -713,19 +710,12 @@ fn chart(path: &Path, title: &str, x_desc: &str, y_desc: &str, curves: &[Curve])
                 }
             };
             if !c.label.is_empty() {
-                series.label(c.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
-                });
+                series
+                    .label(c.label.clone())
+                    .legend(perceive::plot::line_swatch(colour.stroke_width(2)));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    perceive::io::write_atomic(path, svg.as_bytes())?;
-    Ok(())
+        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        Ok(())
+    })
 }

@@ -187,10 +187,7 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
 type Row = (nalgebra::DVector<f64>, nalgebra::DVector<f64>);
 
 fn plot(rows: &[Row]) -> Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 420)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::render_svg((900, 420), |root| {
         let panels = root.split_evenly((1, 2));
         for (k, panel) in panels.iter().enumerate() {
             let lo = rows
@@ -219,7 +216,7 @@ fn plot(rows: &[Row]) -> Result<String> {
                     RED.stroke_width(2),
                 ))?
                 .label("truth")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
+                .legend(perceive::plot::line_swatch(RED));
             chart.draw_series(rows.iter().enumerate().map(|(t, (m, s))| {
                 PathElement::new(
                     [(t as f64, m[k] - 2.0 * s[k]), (t as f64, m[k] + 2.0 * s[k])],
@@ -234,13 +231,8 @@ fn plot(rows: &[Row]) -> Result<String> {
                 )?
                 .label("posterior mean ± 2σ")
                 .legend(|(x, y)| Circle::new((x + 8, y), 4, BLUE.filled()));
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
+            perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
-        root.present()?;
-    }
-    Ok(svg)
+        Ok(())
+    })
 }

@@ -517,10 +517,7 @@ fn plot_frames(frames: &[FrameRecord], truth: Option<&Rod>) -> Result<String> {
         })
         .collect();
     let n = frames.len().max(2) as f64;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 500)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::render_svg((900, 500), |root| {
         let (top, bottom) = root.split_vertically(250);
         for (area, title, pick, truth_value) in [
             (
@@ -562,7 +559,6 @@ fn plot_frames(frames: &[FrameRecord], truth: Option<&Rod>) -> Result<String> {
                 chart.draw_series(LineSeries::new([(0.0, t), (n, t)], RED))?;
             }
         }
-        root.present()?;
-    }
-    Ok(svg)
+        Ok(())
+    })
 }

@@ -899,10 +899,7 @@ fn write_outputs(
 }
 
 fn plot(path: &Path, traces: &[Trace<'_>], y_desc: &str) -> Result<()> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (800, 420)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::write_svg(path, (800, 420), |root| {
         let t_max = traces
             .iter()
             .filter_map(|r| r.time_ms.last().copied())
@@ -911,7 +908,7 @@ fn plot(path: &Path, traces: &[Trace<'_>], y_desc: &str) -> Result<()> {
             .iter()
             .flat_map(|r| r.values.iter().copied())
             .fold((0.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(56)
@@ -929,18 +926,9 @@ fn plot(path: &Path, traces: &[Trace<'_>], y_desc: &str) -> Result<()> {
                     colour.stroke_width(2),
                 ))?
                 .label(r.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
-                });
+                .legend(perceive::plot::line_swatch(colour.stroke_width(2)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    perceive::io::write_atomic(path, svg.as_bytes())?;
-    Ok(())
+        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        Ok(())
+    })
 }

@@ -359,12 +359,9 @@ fn plot_scores(path: &Path, result: &Evaluation) -> Result<()> {
         .into_iter()
         .filter(|k| result.models.iter().any(|m| m.summary.contains_key(*k)))
         .collect();
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 420)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::write_svg(path, (900, 420), |root| {
         let n_models = result.models.len().max(1) as f64;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption("mean score ± sd over images", ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(40)
@@ -417,15 +414,9 @@ fn plot_scores(path: &Path, result: &Evaluation) -> Result<()> {
                 ))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    perceive::io::write_atomic(path, svg.as_bytes())?;
-    Ok(())
+        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        Ok(())
+    })
 }
 
 /// Stimulus | EMI's top 20 % | each model's heat map | fixation map, side by side.

@@ -594,10 +594,7 @@ fn sweep_table(sweep: &[SweepPoint]) -> String {
 }
 
 fn plot_speed(path: &Path, r: &MovieResults, taus: &[f64]) -> Result<()> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 420)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::write_svg(path, (900, 420), |root| {
         let panels = root.split_evenly((1, taus.len().max(1)));
         let amax = r.speed.iter().map(|p| p.alpha).fold(1.0, f64::max);
         for (panel, &tau) in panels.iter().zip(taus) {
@@ -621,29 +618,17 @@ fn plot_speed(path: &Path, r: &MovieResults, taus: &[f64]) -> Result<()> {
                 chart
                     .draw_series(LineSeries::new(series.clone(), colour.stroke_width(2)))?
                     .label(*m)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
-                    });
+                    .legend(perceive::plot::line_swatch(colour.stroke_width(2)));
                 chart.draw_series(series.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
+            perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
         }
-        root.present()?;
-    }
-    perceive::io::write_atomic(path, svg.as_bytes())?;
-    Ok(())
+        Ok(())
+    })
 }
 
 fn plot_policies(path: &Path, r: &MovieResults) -> Result<()> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 420)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::write_svg(path, (900, 420), |root| {
         let panels = root.split_evenly((1, 2));
         for (panel, cond) in panels.iter().zip(["sharp", "blur"]) {
             let pts: Vec<&PolicyPoint> =
@@ -696,15 +681,8 @@ fn plot_policies(path: &Path, r: &MovieResults) -> Result<()> {
                         Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled())
                     });
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
+            perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         }
-        root.present()?;
-    }
-    perceive::io::write_atomic(path, svg.as_bytes())?;
-    Ok(())
+        Ok(())
+    })
 }

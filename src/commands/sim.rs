@@ -245,11 +245,8 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
         });
     let pad = 0.05 * (hi - lo).max(0.1);
     let t_end = t.last().copied().unwrap_or(1.0).max(1e-3);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 400)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
+    perceive::plot::render_svg((900, 400), |root| {
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("{}: potentiometer (V)", trace.joints[j]),
                 ("sans-serif", 18),
@@ -269,11 +266,11 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
                 RED.stroke_width(2),
             ))?
             .label("desired")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RED));
+            .legend(perceive::plot::line_swatch(RED));
         chart
             .draw_series(LineSeries::new(t.iter().copied().zip(measured), BLUE))?
             .label("measured")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLUE));
+            .legend(perceive::plot::line_swatch(BLUE));
         if let Some(g) = trace.grasp_time_secs {
             chart
                 .draw_series(LineSeries::new(
@@ -281,14 +278,9 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
                     BLACK.mix(0.5),
                 ))?
                 .label("grasp")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.mix(0.5)));
+                .legend(perceive::plot::line_swatch(BLACK.mix(0.5)));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-    }
-    Ok(svg)
+        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        Ok(())
+    })
 }

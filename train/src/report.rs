@@ -55,10 +55,7 @@ impl RunLog {
 
 /// `loss.svg`: training and validation loss per epoch, log scale.
 pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<()> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::write_svg(path, (720, 420), |root| {
         let values: Vec<f64> = history
             .iter()
             .flat_map(|r| [r.train_loss, r.validation_loss])
@@ -71,7 +68,7 @@ pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<(
             .max(1e-8);
         let hi = values.iter().copied().fold(0.0, f64::max).max(lo * 10.0);
         let epochs = history.len().max(2) as f64;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption("Loss per epoch (normalised MSE)", ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(36)
@@ -88,7 +85,7 @@ pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<(
                 &BLUE,
             ))?
             .label("training")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE));
+            .legend(perceive::plot::line_swatch(BLUE));
         chart
             .draw_series(LineSeries::new(
                 history
@@ -97,16 +94,10 @@ pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<(
                 &RED,
             ))?
             .label("validation")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED));
-        chart
-            .configure_series_labels()
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.8))
-            .draw()?;
-        root.present()?;
-    }
-    perceive::io::write_atomic(path, svg.as_bytes())?;
-    Ok(())
+            .legend(perceive::plot::line_swatch(RED));
+        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        Ok(())
+    })
 }
 
 /// One series against its index (1-based), linear axes: a loss that may be negative.
@@ -128,10 +119,7 @@ pub fn plot_named_series(
     y_desc: &str,
     series: &[(&str, &[f64])],
 ) -> anyhow::Result<()> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
-        root.fill(&WHITE)?;
+    perceive::plot::write_svg(path, (720, 420), |root| {
         let finite = series
             .iter()
             .flat_map(|(_, v)| v.iter().copied())
@@ -144,7 +132,7 @@ pub fn plot_named_series(
             (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
         };
         let longest = series.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(caption, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(36)
@@ -165,20 +153,14 @@ pub fn plot_named_series(
             if !name.is_empty() {
                 drawn
                     .label(*name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour));
+                    .legend(perceive::plot::line_swatch(colour));
             }
         }
         if series.iter().any(|(name, _)| !name.is_empty()) {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
+            perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
-        root.present()?;
-    }
-    perceive::io::write_atomic(path, svg.as_bytes())?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// `report.md`, `metrics.json` and `loss.svg` of an expert run.

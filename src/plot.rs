@@ -1,0 +1,107 @@
+//! Report figures: charts drawn with plotters on a white SVG canvas, landing whole.
+//!
+//! Every figure the commands, training and evaluation write goes through here: a canvas of a
+//! given size, the caller's charts, and the file written under its final name only once it is
+//! complete ([`crate::io::write_atomic`]). The legend box and its line swatches look the same
+//! in every report.
+
+use std::path::Path;
+
+use plotters::coord::{CoordTranslate, Shift};
+use plotters::prelude::*;
+
+/// The drawing area a figure is drawn on (the whole canvas; split it for panels).
+pub type Canvas<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+/// Draws a figure of `size` pixels (width, height) on a white canvas and returns its SVG text.
+pub fn render_svg(
+    size: (u32, u32),
+    draw: impl FnOnce(&Canvas<'_>) -> anyhow::Result<()>,
+) -> anyhow::Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        draw(&root)?;
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+/// [`render_svg`], then the figure written to `path` atomically: a failed drawing leaves no file.
+pub fn write_svg(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&Canvas<'_>) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let svg = render_svg(size, draw)?;
+    crate::io::write_atomic(path, svg.as_bytes())?;
+    Ok(())
+}
+
+/// The legend of a chart's labelled series at `position`: a white, translucent box with a
+/// black border. plotters places it at [`SeriesLabelPosition::MiddleRight`] unless told.
+pub fn draw_legend<'chart, 'svg: 'chart, CT: CoordTranslate>(
+    chart: &mut ChartContext<'chart, SVGBackend<'svg>, CT>,
+    position: SeriesLabelPosition,
+) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+/// The legend's swatch of a line series: a 16-px stroke in the series' `style`.
+pub fn line_swatch(style: impl Into<ShapeStyle>) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    let style = style.into();
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_lines(root: &Canvas<'_>) -> anyhow::Result<()> {
+        let mut chart = ChartBuilder::on(root)
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(30)
+            .build_cartesian_2d(0.0f64..1.0, 0.0f64..1.0)?;
+        chart.configure_mesh().draw()?;
+        for (label, colour, y) in [("low", BLUE, 0.25), ("high", RED, 0.75)] {
+            chart
+                .draw_series(LineSeries::new([(0.0, y), (1.0, y)], colour))?
+                .label(label)
+                .legend(line_swatch(colour.stroke_width(2)));
+        }
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
+    }
+
+    #[test]
+    fn a_figure_is_a_whole_svg_of_its_size_with_its_legend_and_the_same_every_time() {
+        let svg = render_svg((320, 200), two_lines).expect("draws");
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(svg.contains(r#"width="320""#) && svg.contains(r#"height="200""#));
+        assert!(
+            svg.contains(">\nlow\n</text>") && svg.contains(">\nhigh\n</text>"),
+            "legend labels"
+        );
+        assert_eq!(svg, render_svg((320, 200), two_lines).expect("draws"));
+    }
+
+    #[test]
+    fn a_failed_drawing_writes_no_file() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("figure.svg");
+        let failed = write_svg(&path, (100, 100), |_| anyhow::bail!("no data to draw"));
+        assert!(failed.is_err());
+        assert!(!path.exists());
+        assert_eq!(std::fs::read_dir(dir.path()).expect("lists").count(), 0);
+        write_svg(&path, (320, 200), two_lines).expect("writes");
+        let written = std::fs::read_to_string(&path).expect("reads");
+        assert_eq!(written, render_svg((320, 200), two_lines).expect("draws"));
+    }
+}
