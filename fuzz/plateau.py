@@ -10,6 +10,7 @@ timeout or out-of-memory found by libFuzzer ends the run with libFuzzer's own ex
 its input stays in fuzz/artifacts/TARGET/.
 
 Used by `make fuzz` (FUZZ_SECONDS, FUZZ_PLATEAU). Each run appends one JSON line to `--log`.
+A target with a dictionary in fuzz/dict/ (written by fuzz/dictionary.py) gets it as `-dict=`.
 """
 
 import argparse
@@ -56,6 +57,10 @@ def main():
 
     fuzz_dir = os.path.dirname(os.path.abspath(__file__))
     limits = [f"-max_total_time={args.max_seconds}", "-print_final_stats=1", *args.libfuzzer]
+    # the format's words (fuzz/dictionary.py), unless the caller names a dictionary
+    words = os.path.join(fuzz_dir, "dict", f"{args.target}.dict")
+    if os.path.isfile(words) and not any(a.startswith("-dict=") for a in args.libfuzzer):
+        limits.append(f"-dict={words}")
     if args.binary:
         artifacts = os.path.join(fuzz_dir, "artifacts", args.target) + os.sep
         os.makedirs(artifacts, exist_ok=True)
@@ -72,6 +77,7 @@ def main():
     fuzzing_since = None  # when libFuzzer finished loading the corpus (INITED)
     last_new_edge = None
     last = None  # the newest status line's figures
+    edges_at_start = None  # once the corpus is loaded
     executed = None
     stopped_on_plateau = False
     process = subprocess.Popen(
@@ -111,6 +117,7 @@ def main():
                 "corpus_size": size,
             }
             if kind == "INITED":
+                edges_at_start = figures["edges"]
                 fuzzing_since = now
                 last_new_edge = now
             elif last is not None and figures["edges"] > last["edges"]:
@@ -143,6 +150,8 @@ def main():
         if last_new_edge
         else None,
         "ended": ended,
+        "dictionary": any(a.startswith("-dict=") for a in limits),
+        "edges_at_start": edges_at_start,
         **(last or {}),
     }
     if executed is not None:
