@@ -50,6 +50,11 @@ def main():
         help="run this built fuzz binary directly instead of `cargo fuzz run` (no rebuild, so a "
         "long run keeps the code it started with while the sources change)",
     )
+    parser.add_argument(
+        "--no-dictionary",
+        action="store_true",
+        help="do not pass fuzz/dict/TARGET.dict (to measure what the dictionary brings)",
+    )
     parser.add_argument("libfuzzer", nargs="*", help="further libFuzzer flags (after --)")
     args = parser.parse_args()
     if args.max_seconds <= 0 or args.plateau < 0:
@@ -59,7 +64,11 @@ def main():
     limits = [f"-max_total_time={args.max_seconds}", "-print_final_stats=1", *args.libfuzzer]
     # the format's words (fuzz/dictionary.py), unless the caller names a dictionary
     words = os.path.join(fuzz_dir, "dict", f"{args.target}.dict")
-    if os.path.isfile(words) and not any(a.startswith("-dict=") for a in args.libfuzzer):
+    if (
+        not args.no_dictionary
+        and os.path.isfile(words)
+        and not any(a.startswith("-dict=") for a in args.libfuzzer)
+    ):
         limits.append(f"-dict={words}")
     if args.binary:
         artifacts = os.path.join(fuzz_dir, "artifacts", args.target) + os.sep
