@@ -53,7 +53,7 @@ SYNTAX = {
 def kinds(name, data):
     """The syntaxes a seed file is written in (by its name, then by its bytes)."""
     found = set()
-    if name.endswith(".toml") or re.search(rb"^\[?\w+\]?\s*=", data, re.M):
+    if name.endswith(".toml") or re.search(rb"^\w+\s*=", data, re.M):
         found.add("toml")
     if name.endswith(".json") or name.endswith(".safetensors") or b'{"' in data:
         found.add("json")
@@ -98,7 +98,8 @@ def main():
     parser.add_argument("--check", action="store_true", help="fail when a dictionary is stale")
     args = parser.parse_args()
     here = os.path.dirname(os.path.abspath(__file__))
-    os.makedirs(os.path.join(here, "dict"), exist_ok=True)
+    if not args.check:
+        os.makedirs(os.path.join(here, "dict"), exist_ok=True)
     stale = []
     for target in TARGETS:
         text = dictionary(os.path.join(here, "corpus", target))
