@@ -1,5 +1,6 @@
 //! Crash-safe output: every file is written to a temporary sibling and renamed into place, so
-//! a reader never sees a half-written file under its final name.
+//! a reader never sees a half-written file under its final name. Also the bound that the image
+//! readers put on a PNG header, whose declared pixels are allocated before they are decoded.
 
 use std::io::Write;
 use std::path::Path;
@@ -58,4 +59,53 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     tmp.as_file().sync_all().map_err(err)?;
     tmp.persist(path).map_err(|e| err(e.error))?;
     Ok(())
+}
+
+/// Largest expansion of deflate, the compression of PNG image data: 1032 bytes out per byte in
+/// (a 258-byte match coded in two bits).
+pub const DEFLATE_MAX_RATIO: u64 = 1032;
+
+/// Refuses a PNG header that declares more image data than its `file_len`-byte file can hold.
+///
+/// `width × height` pixels of `bits_per_pixel` are at least `width · height · bits_per_pixel / 8`
+/// bytes of filtered data, interlaced or not, and deflate expands at most [`DEFLATE_MAX_RATIO`]:1.
+/// A header that declares more is corrupt, and is refused before its pixels are allocated. A
+/// valid PNG always passes. The error says what the header declares and what the file can hold.
+pub fn check_png_declared_size(
+    width: u32,
+    height: u32,
+    bits_per_pixel: u32,
+    file_len: u64,
+) -> Result<(), String> {
+    let bits = u128::from(width) * u128::from(height) * u128::from(bits_per_pixel);
+    let data = bits / 8;
+    let most = u128::from(file_len) * u128::from(DEFLATE_MAX_RATIO);
+    if data > most {
+        return Err(format!(
+            "the PNG header declares {width}×{height} pixels of {bits_per_pixel} bits, at least \
+             {data} bytes of image data, more than the {file_len}-byte file can hold (deflate \
+             expands at most {DEFLATE_MAX_RATIO}:1, so {most} bytes)"
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_png_header_may_declare_what_deflate_can_expand_its_file_to_and_no_more() {
+        // 1032 bytes of 8-bit grey pixels fit in a 1-byte file, 1033 do not.
+        assert!(check_png_declared_size(1032, 1, 8, 1).is_ok());
+        let error = check_png_declared_size(1033, 1, 8, 1).unwrap_err();
+        assert!(error.contains("1033×1 pixels of 8 bits"), "{error}");
+        assert!(error.contains("1-byte file"), "{error}");
+        // One bit per pixel packs eight pixels a byte.
+        assert!(check_png_declared_size(8 * 1032, 1, 1, 1).is_ok());
+        assert!(check_png_declared_size(8 * 1032 + 8, 1, 1, 1).is_err());
+        // The largest header neither overflows nor passes for a small file.
+        assert!(check_png_declared_size(u32::MAX, u32::MAX, 64, 1 << 20).is_err());
+        assert!(check_png_declared_size(u32::MAX, u32::MAX, 64, u64::MAX).is_ok());
+    }
 }

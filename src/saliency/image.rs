@@ -115,6 +115,14 @@ impl RgbImage {
                 ),
             });
         }
+        if let Some((w, h, bits_per_pixel)) = png_header(&bytes) {
+            crate::io::check_png_declared_size(w, h, bits_per_pixel, bytes.len() as u64).map_err(
+                |reason| SaliencyError::Format {
+                    path: path.to_path_buf(),
+                    reason,
+                },
+            )?;
+        }
         let mut reader = reader()?;
         let mut limits = image::Limits::default();
         limits.max_alloc = Some(MAX_DECODED_BYTES);
@@ -241,6 +249,26 @@ impl RgbImage {
             data,
         }
     }
+}
+
+/// The size and bits per pixel a PNG's header declares (`None` for bytes that are not a PNG with
+/// a well-formed IHDR, which the decoder then refuses itself).
+fn png_header(bytes: &[u8]) -> Option<(u32, u32, u32)> {
+    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+    let ihdr = bytes.strip_prefix(SIGNATURE)?.get(4..4 + 4 + 13)?;
+    if &ihdr[..4] != b"IHDR" {
+        return None;
+    }
+    let field =
+        |at: usize| u32::from_be_bytes([ihdr[at], ihdr[at + 1], ihdr[at + 2], ihdr[at + 3]]);
+    let samples = match ihdr[13] {
+        0 | 3 => 1, // grey, palette
+        2 => 3,     // RGB
+        4 => 2,     // grey and alpha
+        6 => 4,     // RGB and alpha
+        _ => return None,
+    };
+    Some((field(4), field(8), u32::from(ihdr[12]) * samples))
 }
 
 /// The size `(w, h)` of a `width × height` image scaled so its longer side is `max_side` at most.
@@ -584,6 +612,30 @@ fn resample_line(src: &[f32], n: usize) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_png_declaring_more_pixels_than_its_file_holds_is_refused_before_decoding() {
+        let dir = tempfile::tempdir().unwrap();
+        // A black 1500 × 1500 image deflates about 1000:1, close to deflate's limit, and reads.
+        let black = RgbImage::new(1500, 1500, vec![0; 3 * 1500 * 1500]).unwrap();
+        let whole = dir.path().join("black.png");
+        black.write_png(&whole).unwrap();
+        assert_eq!(RgbImage::read(&whole).unwrap(), black);
+        // Its first 200 bytes still declare 6.75 MB of pixels.
+        let bytes = std::fs::read(&whole).unwrap();
+        assert_eq!(png_header(&bytes), Some((1500, 1500, 24)));
+        let cut = dir.path().join("cut.png");
+        std::fs::write(&cut, &bytes[..200]).unwrap();
+        let error = RgbImage::read(&cut).unwrap_err().to_string();
+        assert!(error.contains("cut.png"), "{error}");
+        assert!(
+            error.contains("1500×1500 pixels of 24 bits") && error.contains("200-byte file"),
+            "{error}"
+        );
+        // Not a PNG, or a PNG without its IHDR: no header to check.
+        assert_eq!(png_header(b"\xff\xd8\xff"), None);
+        assert_eq!(png_header(&bytes[..20]), None);
+    }
 
     #[test]
     fn correlate_line_equals_the_reflected_sum_at_every_length() {

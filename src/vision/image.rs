@@ -216,9 +216,6 @@ fn format_error(path: &Path, reason: &str) -> VisionError {
     }
 }
 
-/// Largest expansion of deflate (the PNG data's compression): 1032 output bytes per input byte.
-const DEFLATE_MAX_RATIO: u64 = 1032;
-
 /// Largest decoded PNG the readers accept (bytes): 1 GiB, a 16-bit depth image of 23170².
 const MAX_PNG_BYTES: u64 = 1 << 30;
 
@@ -237,23 +234,25 @@ fn decode_png(
     let mut reader = decoder
         .read_info()
         .map_err(|e| format_error(path, &format!("not a readable PNG: {e}")))?;
+    // The pixels are allocated before they are decoded, so the header's size is checked
+    // against what the file can hold, and against what this reader decodes at most.
+    let info = reader.info();
+    let (width, height) = info.size();
+    let bits_per_pixel = info.bit_depth as u32 * info.color_type.samples() as u32;
+    crate::io::check_png_declared_size(width, height, bits_per_pixel, file_len)
+        .map_err(|reason| format_error(path, &reason))?;
     let size = reader
         .output_buffer_size()
-        .ok_or_else(|| format_error(path, "the PNG is too large"))?;
-    // The pixels are allocated before they are decoded, so the header's size is checked
-    // against what the file can hold: deflate expands at most 1032:1.
-    let most = file_len
-        .saturating_mul(DEFLATE_MAX_RATIO)
-        .min(MAX_PNG_BYTES);
-    if size as u64 > most {
-        let (width, height) = reader.info().size();
-        return Err(format_error(
-            path,
-            &format!(
-                "the header declares {width}×{height} pixels ({size} bytes), more than the {file_len}-byte file can hold (at most {most} bytes)"
-            ),
-        ));
-    }
+        .filter(|&size| size as u64 <= MAX_PNG_BYTES)
+        .ok_or_else(|| {
+            format_error(
+                path,
+                &format!(
+                    "the header declares {width}×{height} pixels, more than the {} MiB this reader decodes",
+                    MAX_PNG_BYTES >> 20
+                ),
+            )
+        })?;
     let mut bytes = vec![0; size];
     let info = reader
         .next_frame(&mut bytes)
