@@ -310,6 +310,42 @@ mod tests {
     }
 
     #[test]
+    fn a_valid_one_bit_png_is_read_though_its_8_bit_pixels_exceed_1032_times_its_file() {
+        // 4096 × 4096 black pixels of one bit deflate to a few kilobytes; expanded to 8 bits they
+        // are 16.8 MB, more than 1032 × the file. Only the header's own data is bounded by it.
+        let (width, height) = (4096u32, 4096u32);
+        let mut encoded = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut encoded, width, height);
+            encoder.set_color(png::ColorType::Grayscale);
+            encoder.set_depth(png::BitDepth::One);
+            let mut writer = encoder.write_header().unwrap();
+            writer
+                .write_image_data(&vec![0; (width as usize / 8) * height as usize])
+                .unwrap();
+            writer.finish().unwrap();
+        }
+        assert!(
+            (width * height) as usize > 1032 * encoded.len(),
+            "{}",
+            encoded.len()
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("black_1bit.png");
+        std::fs::write(&path, &encoded).unwrap();
+        let image = ColorImage::read_png(&path).unwrap();
+        assert_eq!((image.width, image.height), (4096, 4096));
+        assert!(image.rgb.iter().all(|&v| v == 0));
+        // Cut to its first 100 bytes, the same header is refused before its pixels are allocated.
+        std::fs::write(&path, &encoded[..100]).unwrap();
+        let error = ColorImage::read_png(&path).unwrap_err().to_string();
+        assert!(
+            error.contains("more than the 100-byte file can hold"),
+            "{error}"
+        );
+    }
+
+    #[test]
     fn colour_png_round_trips_and_depth_reader_refuses_it() {
         let dir = tempfile::tempdir().expect("temp dir");
         let path = dir.path().join("color.png");
