@@ -1,0 +1,171 @@
+#!/usr/bin/env python3
+"""Measures how much of perceive's own code a fuzz corpus reaches, apart from its dependencies.
+
+libFuzzer's `cov` counts the edges of everything linked into the target: the TOML, JSON, XML,
+image and safetensors parsers as well as the project's readers. Its growth does not say whether
+the readers' own checks are still being reached for the first time. This runs a target's
+coverage build (`cargo +nightly fuzz coverage -O -s none TARGET`, which it builds when missing)
+once over a corpus, merges the profile with llvm-profdata, and reports with llvm-cov the regions
+and lines covered in the project's sources (`src/`, `train/src/`, `eval/src/`; not `vendor/`
+nor `fuzz/`) and in everything linked. Files that gained regions are listed against the
+previous snapshot.
+
+`--before TIME` (repeatable, `YYYY-MM-DD HH:MM:SS`, local time) also measures the corpus as it
+was at that time: the files whose modification time is not later. libFuzzer writes each new
+input once, named by its hash, so the growth of a working corpus over fuzzing rounds can be
+measured after the fact. It removes an input only when it replaces it by a smaller one that
+covers the same, so a past snapshot may lack a few inputs, and its coverage is a lower bound of
+the coverage then. A fuzzer may be running on the corpus meanwhile.
+
+usage: python3 fuzz/own_coverage.py --target config --corpus target/fuzz-corpus/config \\
+           [--before "2026-12-15 17:38:56"] [--json FILE]
+Needs nightly Rust with the llvm-tools component (rustup component add llvm-tools-preview).
+"""
+
+import argparse
+import datetime
+import glob
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BINARY = os.path.join(
+    HERE, "target/x86_64-unknown-linux-gnu/coverage/x86_64-unknown-linux-gnu/release"
+)
+NOT_OURS = r"(/\.cargo/|/rustc/|/\.rustup/|/vendor/|/fuzz/)"
+
+
+def llvm_tool(name):
+    sysroot = subprocess.run(
+        ["rustc", "+nightly", "--print", "sysroot"], check=True, capture_output=True, text=True
+    ).stdout.strip()
+    found = glob.glob(os.path.join(sysroot, "lib/rustlib/*/bin", name))
+    if not found:
+        sys.exit(f"{name} not found under {sysroot}: rustup component add llvm-tools-preview")
+    return found[0]
+
+
+def report_totals(lines):
+    """Per-file and total (covered regions, regions, covered lines, lines) of llvm-cov report."""
+    per_file, total = {}, None
+    for line in lines.splitlines():
+        cols = line.split()
+        if len(cols) < 10 or not re.fullmatch(r"\d+", cols[1]):
+            continue
+        regions, missed = int(cols[1]), int(cols[2])
+        lines_, missed_lines = int(cols[7]), int(cols[8])
+        row = (regions - missed, regions, lines_ - missed_lines, lines_)
+        if cols[0] == "TOTAL":
+            total = row
+        else:
+            per_file[cols[0]] = row
+    if total is None:
+        sys.exit("llvm-cov report gave no TOTAL row")
+    return per_file, total
+
+
+def measure(target, corpus_files, work):
+    raw = os.path.join(work, "raw")
+    shutil.rmtree(raw, ignore_errors=True)
+    os.makedirs(raw)
+    inputs = os.path.join(work, "inputs")
+    shutil.rmtree(inputs, ignore_errors=True)
+    os.makedirs(inputs)
+    ran = 0
+    for path in corpus_files:
+        name = os.path.join(inputs, os.path.basename(path))
+        try:
+            os.link(path, name)
+        except FileNotFoundError:
+            continue  # replaced by a smaller input meanwhile, by a fuzzer running on the corpus
+        except OSError:  # another file system
+            shutil.copy(path, name)
+        ran += 1
+    binary = os.path.join(BINARY, target)
+    env = dict(os.environ, LLVM_PROFILE_FILE=os.path.join(raw, "%p-%m.profraw"))
+    run = subprocess.run(
+        [binary, "-runs=0", "-rss_limit_mb=4096", "-timeout=30", inputs],
+        env=env, capture_output=True, text=True,
+    )
+    if run.returncode != 0:
+        sys.exit(f"{target}: the coverage binary failed on the corpus (rc {run.returncode}):\n"
+                 + run.stderr[-2000:])
+    profdata = os.path.join(work, "merged.profdata")
+    subprocess.run([llvm_tool("llvm-profdata"), "merge", "-sparse", *glob.glob(raw + "/*"),
+                    "-o", profdata], check=True)
+    cov = llvm_tool("llvm-cov")
+
+    def report(*extra):
+        return subprocess.run([cov, "report", binary, f"-instr-profile={profdata}", *extra],
+                              check=True, capture_output=True, text=True).stdout
+
+    ours, ours_total = report_totals(report(f"-ignore-filename-regex={NOT_OURS}"))
+    _, all_total = report_totals(report())
+    return ran, ours, ours_total, all_total
+
+
+def modified(path):
+    """The file's modification time; infinity for a file a running fuzzer removed meanwhile."""
+    try:
+        return os.path.getmtime(path)
+    except FileNotFoundError:
+        return float("inf")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--target", required=True, help="cargo-fuzz target name")
+    parser.add_argument("--corpus", required=True, action="append",
+                        help="corpus directory (repeatable)")
+    parser.add_argument("--before", action="append", default=[],
+                        help="also measure the corpus as it was at this time (repeatable)")
+    parser.add_argument("--json", help="append one JSON line per snapshot here")
+    args = parser.parse_args()
+
+    if not os.path.exists(os.path.join(BINARY, args.target)):
+        subprocess.run(["cargo", "+nightly", "fuzz", "coverage", "-O", "-s", "none",
+                        args.target, os.path.join(HERE, "corpus", args.target)],
+                       cwd=HERE, check=True)
+    files = []
+    for corpus in args.corpus:
+        if not os.path.isdir(corpus):
+            sys.exit(f"{corpus}: not a corpus directory")
+        files += [os.path.join(corpus, f) for f in sorted(os.listdir(corpus))]
+    snapshots = []
+    for when in sorted(args.before):
+        try:
+            stamp = datetime.datetime.strptime(when, "%Y-%m-%d %H:%M:%S").timestamp()
+        except ValueError:
+            sys.exit(f"--before {when!r}: want YYYY-MM-DD HH:MM:SS")
+        snapshots.append((when, [f for f in files if modified(f) <= stamp]))
+    snapshots.append(("now", files))
+
+    previous = None
+    with tempfile.TemporaryDirectory(prefix="own-coverage-") as work:
+        for when, chosen in snapshots:
+            ran, ours, (rc, r, lc, l), (arc, ar, alc, al) = measure(args.target, chosen, work)
+            print(f"{args.target} {when}: {ran} inputs; perceive's code: {rc}/{r} "
+                  f"regions, {lc}/{l} lines; everything linked: {arc}/{ar} regions, "
+                  f"{alc}/{al} lines")
+            if previous is not None:
+                for name, row in sorted(ours.items()):
+                    gained = row[0] - previous.get(name, (0,))[0]
+                    if gained:
+                        print(f"    {name}: {gained:+d} regions")
+            previous = ours
+            if args.json:
+                with open(args.json, "a") as log:
+                    log.write(json.dumps({
+                        "target": args.target, "corpus_at": when, "inputs": ran,
+                        "own_regions": [rc, r], "own_lines": [lc, l],
+                        "all_regions": [arc, ar], "all_lines": [alc, al],
+                    }) + "\n")
+
+
+if __name__ == "__main__":
+    main()
