@@ -65,6 +65,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 /// (a 258-byte match coded in two bits).
 pub const DEFLATE_MAX_RATIO: u64 = 1032;
 
+/// Bits per pixel of a PNG as its header declares them (bit depth × samples), before any
+/// expansion by the decoder.
+pub fn png_bits_per_pixel(info: &png::Info<'_>) -> u32 {
+    info.bit_depth as u32 * info.color_type.samples() as u32
+}
+
 /// Refuses a PNG header that declares more image data than its `file_len`-byte file can hold.
 ///
 /// `width × height` pixels of `bits_per_pixel` are at least `width · height · bits_per_pixel / 8`

@@ -251,24 +251,12 @@ impl RgbImage {
     }
 }
 
-/// The size and bits per pixel a PNG's header declares (`None` for bytes that are not a PNG with
-/// a well-formed IHDR, which the decoder then refuses itself).
+/// The size and bits per pixel a PNG's header declares, read by the png crate (`None` for bytes
+/// that are not a PNG with a well-formed IHDR, which the decoder then refuses itself).
 fn png_header(bytes: &[u8]) -> Option<(u32, u32, u32)> {
-    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
-    let ihdr = bytes.strip_prefix(SIGNATURE)?.get(4..4 + 4 + 13)?;
-    if &ihdr[..4] != b"IHDR" {
-        return None;
-    }
-    let field =
-        |at: usize| u32::from_be_bytes([ihdr[at], ihdr[at + 1], ihdr[at + 2], ihdr[at + 3]]);
-    let samples = match ihdr[13] {
-        0 | 3 => 1, // grey, palette
-        2 => 3,     // RGB
-        4 => 2,     // grey and alpha
-        6 => 4,     // RGB and alpha
-        _ => return None,
-    };
-    Some((field(4), field(8), u32::from(ihdr[12]) * samples))
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let info = decoder.read_header_info().ok()?;
+    Some((info.width, info.height, crate::io::png_bits_per_pixel(info)))
 }
 
 /// The size `(w, h)` of a `width × height` image scaled so its longer side is `max_side` at most.

@@ -238,9 +238,13 @@ fn decode_png(
     // against what the file can hold, and against what this reader decodes at most.
     let info = reader.info();
     let (width, height) = info.size();
-    let bits_per_pixel = info.bit_depth as u32 * info.color_type.samples() as u32;
-    crate::io::check_png_declared_size(width, height, bits_per_pixel, file_len)
-        .map_err(|reason| format_error(path, &reason))?;
+    crate::io::check_png_declared_size(
+        width,
+        height,
+        crate::io::png_bits_per_pixel(info),
+        file_len,
+    )
+    .map_err(|reason| format_error(path, &reason))?;
     let size = reader
         .output_buffer_size()
         .filter(|&size| size as u64 <= MAX_PNG_BYTES)
