@@ -17,8 +17,13 @@ measured after the fact. It removes an input only when it replaces it by a small
 covers the same, so a past snapshot may lack a few inputs, and its coverage is a lower bound of
 the coverage then. A fuzzer may be running on the corpus meanwhile.
 
+`--uncovered SOURCE` (repeatable, a path under the repository) lists the lines of that source
+that the whole corpus never ran, so what a reader's checks still miss can be read line by line;
+`--functions REGEX` limits the listing to the functions whose (mangled) names match.
+
 usage: python3 fuzz/own_coverage.py --target config --corpus target/fuzz-corpus/config \\
-           [--before "2026-12-15 17:38:56"] [--json FILE]
+           [--before "2026-12-15 17:38:56"] [--json FILE] \\
+           [--uncovered src/config.rs [--functions 'validate|load']]
 Needs nightly Rust with the llvm-tools component (rustup component add llvm-tools-preview).
 """
 
@@ -109,6 +114,25 @@ def measure(target, corpus_files, work):
     return ran, ours, ours_total, all_total
 
 
+def uncovered_lines(target, work, sources, functions):
+    """(source, line number, text) of each line the last measured corpus never ran."""
+    binary = os.path.join(BINARY, target)
+    extra = [f"-name-regex={functions}"] if functions else []
+    found = []
+    for source in sources:  # one at a time: with -name-regex, llvm-cov heads by function
+        shown = subprocess.run(
+            [llvm_tool("llvm-cov"), "show", binary,
+             f"-instr-profile={os.path.join(work, 'merged.profdata')}", *extra, source],
+            check=True, capture_output=True, text=True,
+        ).stdout
+        for line in shown.splitlines():
+            match = re.match(r"\s*(\d+)\|\s*0\|(.*)$", line)
+            if match:
+                found.append((os.path.relpath(source, os.path.dirname(HERE)),
+                              int(match.group(1)), match.group(2)))
+    return sorted(set(found))
+
+
 def modified(path):
     """The file's modification time; infinity for a file a running fuzzer removed meanwhile."""
     try:
@@ -125,7 +149,19 @@ def main():
     parser.add_argument("--before", action="append", default=[],
                         help="also measure the corpus as it was at this time (repeatable)")
     parser.add_argument("--json", help="append one JSON line per snapshot here")
+    parser.add_argument("--uncovered", action="append", default=[],
+                        help="list the lines of this source the corpus never ran (repeatable)")
+    parser.add_argument("--functions", help="with --uncovered: only functions matching this")
     args = parser.parse_args()
+    root = os.path.dirname(HERE)
+    for source in args.uncovered:
+        if not os.path.isfile(os.path.join(root, source)):
+            sys.exit(f"--uncovered {source}: no such source file under {root}")
+    if args.functions is not None:
+        try:
+            re.compile(args.functions)
+        except re.error as error:
+            sys.exit(f"--functions {args.functions!r}: not a regular expression ({error})")
 
     if not os.path.exists(os.path.join(BINARY, args.target)):
         subprocess.run(["cargo", "+nightly", "fuzz", "coverage", "-O", "-s", "none",
@@ -165,6 +201,13 @@ def main():
                         "own_regions": [rc, r], "own_lines": [lc, l],
                         "all_regions": [arc, ar], "all_lines": [alc, al],
                     }) + "\n")
+        if args.uncovered:
+            sources = [os.path.join(root, source) for source in args.uncovered]
+            lines = uncovered_lines(args.target, work, sources, args.functions)
+            print(f"{len(lines)} lines never run in {', '.join(args.uncovered)}"
+                  + (f" (functions matching {args.functions!r})" if args.functions else ""))
+            for source, number, text in lines:
+                print(f"    {source}:{number}:{text}")
 
 
 if __name__ == "__main__":

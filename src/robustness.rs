@@ -22,6 +22,9 @@ use std::time::{Duration, Instant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+mod structured;
+pub use structured::{structured_mutant, Structure};
+
 /// One reader under attack.
 #[derive(Debug, Clone, Copy)]
 pub struct Target {
@@ -29,6 +32,8 @@ pub struct Target {
     pub name: &'static str,
     /// Runs the reader on one input.
     pub run: fn(&[u8]),
+    /// How its input is built, for structure-aware mutants ([`structured_mutant`]).
+    pub structure: Structure,
 }
 
 /// The core crate's targets.
@@ -36,48 +41,59 @@ pub const TARGETS: &[Target] = &[
     Target {
         name: "urdf",
         run: urdf,
+        structure: Structure::Bytes,
     },
     Target {
         name: "mcap",
         run: mcap,
+        structure: Structure::Bytes,
     },
     Target {
         name: "checkpoint",
         run: checkpoint,
+        structure: Structure::Bytes,
     },
     #[cfg(feature = "vision")]
     Target {
         name: "pcd",
         run: pcd,
+        structure: Structure::Bytes,
     },
     #[cfg(feature = "vision")]
     Target {
         name: "rgbd_png",
         run: rgbd_png,
+        structure: Structure::Bytes,
     },
     Target {
         name: "fixation_csv",
         run: fixation_csv,
+        structure: Structure::Bytes,
     },
     Target {
         name: "fixation_map",
         run: fixation_map,
+        structure: Structure::Bytes,
     },
     Target {
         name: "saccade_csv",
         run: saccade_csv,
+        structure: Structure::Bytes,
     },
     Target {
         name: "config",
         run: config,
+        structure: Structure::Toml { prefix: 1 },
     },
     Target {
         name: "sensitivity_part",
         run: sensitivity_part,
+        structure: Structure::Json { prefix: 0 },
     },
     Target {
         name: "tune_part",
         run: tune_part,
+        structure: Structure::Json { prefix: 0 },
     },
 ];
 
@@ -306,7 +322,7 @@ pub fn smoke(
     let inputs = files
         .iter()
         .map(|(_, b)| b.clone())
-        .chain((0..mutants).map(|_| mutate(&files, &mut rng)));
+        .chain((0..mutants).map(|_| mutant(target.structure, &files, &mut rng)));
     let mut executions = 0;
     let hang = hang_limit();
     for (i, input) in inputs.enumerate() {
@@ -489,7 +505,19 @@ const INTERESTING_NUMBERS: [&str; 12] = [
     "",
 ];
 
-/// One mutant of a corpus file (one to four stacked mutations).
+/// One mutant of a corpus file: for a text target, half the time a structure-aware one
+/// ([`structured_mutant`]), else (or when the file does not parse) a byte-level one.
+fn mutant(structure: Structure, files: &[(PathBuf, Vec<u8>)], rng: &mut ChaCha8Rng) -> Vec<u8> {
+    if structure != Structure::Bytes && rng.random_range(0..2) == 0 {
+        let file = &files[rng.random_range(0..files.len())].1;
+        if let Some(m) = structured_mutant(structure, file, rng.random()) {
+            return m;
+        }
+    }
+    mutate(files, rng)
+}
+
+/// One byte-level mutant of a corpus file (one to four stacked mutations).
 fn mutate(files: &[(PathBuf, Vec<u8>)], rng: &mut ChaCha8Rng) -> Vec<u8> {
     let mut data = files[rng.random_range(0..files.len())].1.clone();
     for _ in 0..rng.random_range(1..=4) {
@@ -588,6 +616,7 @@ mod tests {
         let target = Target {
             name: "panics_on_empty",
             run: |d| assert!(!d.is_empty()),
+            structure: Structure::Bytes,
         };
         let error = smoke(&target, dir.path(), 2000, 1).unwrap_err();
         assert!(

@@ -150,25 +150,44 @@ pub fn read_parts<T: DeserializeOwned>(
 }
 
 /// Checks that `shards` (each with the name of its part) are shards 0..N of one N, each once.
+/// Memory is bounded by the parts given, not by the count they declare (a part may declare
+/// any count up to `usize::MAX`).
 pub fn check_complete<'a>(shards: impl IntoIterator<Item = (&'a str, Shard)>) -> Result<()> {
-    let mut seen: Vec<Option<&str>> = Vec::new();
-    let mut first: Option<(&str, Shard)> = None;
-    for (name, shard) in shards {
-        let (first_name, first_shard) = *first.get_or_insert((name, shard));
+    let shards: Vec<(&str, Shard)> = shards.into_iter().collect();
+    let Some(&(first_name, first_shard)) = shards.first() else {
+        bail!("no parts to merge");
+    };
+    for &(name, shard) in &shards {
+        ensure!(
+            shard.index < shard.count,
+            "{name} is shard {shard}, not K/N with K < N"
+        );
         ensure!(
             shard.count == first_shard.count,
             "{name} is shard {shard} but {first_name} is shard {first_shard}: parts of one run \
              share their shard count"
         );
-        seen.resize(shard.count, None);
-        if let Some(other) = seen[shard.index] {
+    }
+    // In index order; a stable sort keeps the parts of one index in the order given.
+    let mut by_index = shards;
+    by_index.sort_by_key(|&(_, shard)| shard.index);
+    for pair in by_index.windows(2) {
+        let ((other, _), (name, shard)) = (pair[0], pair[1]);
+        if pair[0].1.index == shard.index {
             bail!("{name} and {other} are both shard {shard}");
         }
-        seen[shard.index] = Some(name);
     }
-    ensure!(first.is_some(), "no parts to merge");
-    if let Some(missing) = seen.iter().position(Option::is_none) {
-        bail!("shard {missing}/{} is missing from the parts", seen.len());
+    // Distinct indices below the count: the first index not where 0, 1, 2, ... would be.
+    let missing = by_index
+        .iter()
+        .enumerate()
+        .find(|&(k, &(_, shard))| shard.index != k)
+        .map_or(by_index.len(), |(k, _)| k);
+    if missing < first_shard.count {
+        bail!(
+            "shard {missing}/{} is missing from the parts",
+            first_shard.count
+        );
     }
     Ok(())
 }
@@ -232,5 +251,25 @@ mod tests {
         let e = check_complete([("a", s(0, 2)), ("b", s(1, 3))]).expect_err("counts");
         assert!(e.to_string().contains("shard count"), "{e}");
         assert!(check_complete([]).is_err());
+        // Out of order, and a gap in the middle.
+        assert!(check_complete([("c", s(2, 3)), ("a", s(0, 3)), ("b", s(1, 3))]).is_ok());
+        let e = check_complete([("c", s(2, 3)), ("a", s(0, 3))]).expect_err("gap");
+        assert!(e.to_string().contains("shard 1/3 is missing"), "{e}");
+        let e = check_complete([("a", s(0, 1)), ("b", s(1, 1))]).expect_err("index");
+        assert!(e.to_string().contains("b is shard 1/1, not K/N"), "{e}");
+    }
+
+    /// Found by the fuzz smoke's structure-aware mutants: a part declaring 2⁶³ - 1 shards made
+    /// the check allocate a slot for each (a capacity-overflow panic; a count of 2³² would
+    /// have allocated 64 GiB).
+    #[test]
+    fn a_part_declaring_a_huge_shard_count_is_refused_without_allocating_for_it() {
+        for count in [usize::MAX, i64::MAX as usize, 1 << 32] {
+            let e = check_complete([("a", Shard { index: 0, count })]).expect_err("missing");
+            assert_eq!(
+                e.to_string(),
+                format!("shard 1/{count} is missing from the parts")
+            );
+        }
     }
 }

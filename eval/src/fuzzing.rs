@@ -3,21 +3,24 @@
 
 use std::path::Path;
 
-use perceive::robustness::{with_file, Target};
+use perceive::robustness::{with_file, Structure, Target};
 
 /// perceive-eval's targets.
 pub const TARGETS: &[Target] = &[
     Target {
         name: "suite",
         run: suite,
+        structure: Structure::Toml { prefix: 0 },
     },
     Target {
         name: "candle_checkpoint",
         run: candle_checkpoint,
+        structure: Structure::Bytes,
     },
     Target {
         name: "suite_part",
         run: suite_part,
+        structure: Structure::Json { prefix: 0 },
     },
 ];
 

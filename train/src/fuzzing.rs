@@ -1,11 +1,12 @@
 //! Fuzz harnesses of perceive-train's readers (see [`perceive::robustness`]): run configurations.
 
-use perceive::robustness::{with_file, Target};
+use perceive::robustness::{with_file, Structure, Target};
 
 /// perceive-train's targets.
 pub const TARGETS: &[Target] = &[Target {
     name: "train_config",
     run: train_config,
+    structure: Structure::Toml { prefix: 1 },
 }];
 
 /// The training configurations; the first byte picks the reader.
