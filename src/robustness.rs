@@ -7,7 +7,10 @@
 //!   path get the bytes through a temporary file with the format's extension.
 //! - **Fuzz smoke.** [`smoke`] runs a target over its committed corpus (`fuzz/corpus/NAME/`)
 //!   and seeded mutants of it for a few seconds on stable Rust, so a regression in a reader
-//!   fails `make test` without libFuzzer.
+//!   fails `make test` without libFuzzer. For the text formats, half the mutants are
+//!   structure-aware ([`structured_mutant`]): the document parsed, its values changed, and
+//!   written again, so that they reach the readers' checks of values and not only the
+//!   parsers' syntax errors.
 //! - **Corrupt-input corpus.** [`check_corrupt`] reads the files of tests/fixtures/corrupt/
 //!   and wants errors that name the file.
 //! - **Crash safety.** [`run_killed`] SIGKILLs a command after a delay and [`check_outputs`]
