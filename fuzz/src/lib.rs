@@ -10,12 +10,17 @@ pub fn targets() -> impl Iterator<Item = &'static Target> {
         .chain(perceive_eval::fuzzing::TARGETS)
 }
 
-/// Runs the target `name` on `data`; an unknown name is a bug of the binary, so it panics.
-pub fn run(name: &str, data: &[u8]) {
+/// The target `name`; an unknown name is a bug of the binary, so it panics.
+fn target(name: &str) -> &'static Target {
     match targets().find(|t| t.name == name) {
-        Some(target) => (target.run)(data),
+        Some(target) => target,
         None => panic!("no fuzz target {name:?}"),
     }
+}
+
+/// Runs the target `name` on `data`.
+pub fn run(name: &str, data: &[u8]) {
+    (target(name).run)(data)
 }
 
 /// libFuzzer's custom mutator for the text targets (`fuzz_mutator!` in their binaries): three
@@ -24,10 +29,7 @@ pub fn run(name: &str, data: &[u8]) {
 /// input does not parse or the mutant is too long, libFuzzer's own byte-level mutation (which
 /// uses the dictionary).
 pub fn mutate(name: &str, data: &mut [u8], size: usize, max_size: usize, seed: u32) -> usize {
-    let structure = match targets().find(|t| t.name == name) {
-        Some(target) => target.structure,
-        None => panic!("no fuzz target {name:?}"),
-    };
+    let structure = target(name).structure;
     if seed % 4 != 0 {
         if let Some(mutant) =
             perceive::robustness::structured_mutant(structure, &data[..size], u64::from(seed))

@@ -204,17 +204,22 @@ fn interesting_float(x: f64, rng: &mut ChaCha8Rng) -> f64 {
 fn mutate_once(root: &mut Node, strings: &[String], rng: &mut ChaCha8Rng) {
     let paths = root.paths();
     let path = &paths[rng.random_range(0..paths.len())];
-    let donor = root.at(&paths[rng.random_range(0..paths.len())]).cloned();
+    let donor_path = &paths[rng.random_range(0..paths.len())];
     let pick_string = |rng: &mut ChaCha8Rng| match strings.len() {
         0 => String::new(),
         n => strings[rng.random_range(0..n)].clone(),
     };
+    // The root stays a table (a TOML document is one): it gets the value mutations only.
+    let first = if path.is_empty() { 2 } else { 0 };
+    let operation = rng.random_range(first..10);
+    // Only the first operation copies a donor; the others leave the tree as it is.
+    let donor = (operation == 0)
+        .then(|| root.at(donor_path).cloned())
+        .flatten();
     let Some(node) = root.at_mut(path) else {
         return;
     };
-    // The root stays a table (a TOML document is one): it gets the value mutations only.
-    let first = if path.is_empty() { 2 } else { 0 };
-    match rng.random_range(first..10) {
+    match operation {
         // A value of the document put in place of another (its subtree, or an ancestor's).
         0 => {
             if let Some(donor) = donor {
