@@ -41,6 +41,7 @@ clippy: deps
 	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
 test: deps fmt clippy check-gpu $(PY_CLIENTS)
+	python3 fuzz/corpus/generate.py --check
 	python3 fuzz/dictionary.py --check
 	PERCEIVE_PYTHON=$(abspath $(PY_CLIENTS)) PERCEIVE_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace
 

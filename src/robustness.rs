@@ -7,7 +7,7 @@
 //!   path get the bytes through a temporary file with the format's extension.
 //! - **Fuzz smoke.** [`smoke`] runs a target over its committed corpus (`fuzz/corpus/NAME/`)
 //!   and seeded mutants of it for a few seconds on stable Rust, so a regression in a reader
-//!   fails `make test` without libFuzzer. For the text formats, half the mutants are
+//!   fails `make test` without libFuzzer. For the text formats (TOML, JSON, URDF's XML), half the mutants are
 //!   structure-aware ([`structured_mutant`]): the document parsed, its values changed, and
 //!   written again, so that they reach the readers' checks of values and not only the
 //!   parsers' syntax errors.
@@ -44,7 +44,7 @@ pub const TARGETS: &[Target] = &[
     Target {
         name: "urdf",
         run: urdf,
-        structure: Structure::Bytes,
+        structure: Structure::Xml,
     },
     Target {
         name: "mcap",

@@ -6,9 +6,13 @@ corrupt-input corpus (tests/fixtures/corrupt/); libFuzzer runs (fuzz/README.md) 
 `cargo fuzz cmin` keeps the inputs that add coverage. Targets whose harness picks a reader by
 the first byte (config, rgbd_png, train_config) get that byte prepended.
 Run from the repository root: python3 fuzz/corpus/generate.py
+`--check` writes nothing and fails when a seed it would write is missing or differs (`make test`
+runs it, so a seed corpus cannot fall behind the fixtures and configurations it copies); inputs the
+fuzzers found (`regression_*`) and real parts are kept as committed and not compared.
 """
 import pathlib
 import struct
+import sys
 import zlib
 
 root = pathlib.Path(__file__).resolve().parents[2]
@@ -17,10 +21,24 @@ fixtures = root / "tests/fixtures"
 corrupt = fixtures / "corrupt"
 
 
+check = sys.argv[1:] == ["--check"]
+if sys.argv[1:] not in ([], ["--check"]):
+    sys.exit("usage: python3 fuzz/corpus/generate.py [--check]")
+stale = []
+
+
 def put(target, name, data):
     folder = corpus / target
+    path = folder / name
+    data = data if isinstance(data, bytes) else data.encode()
+    if check:
+        if not path.is_file():
+            stale.append(f"{path.relative_to(root)} is missing")
+        elif path.read_bytes() != data:
+            stale.append(f"{path.relative_to(root)} differs from what generate.py writes")
+        return
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / name).write_bytes(data if isinstance(data, bytes) else data.encode())
+    path.write_bytes(data)
 
 
 def files(folder, pattern):
@@ -153,8 +171,17 @@ for p in files("eval/suites", "*.toml"):
     put("suite", p.name, p.read_bytes())
 for p in files("train/configs", "*.toml"):
     put("train_config", p.name, (b"\1" if p.name == "emi.toml" else b"\0") + p.read_bytes())
+expert = (root / "train/configs/expert.toml").read_bytes()
+put("train_config", "expert_data_parallel.toml",
+    b"\0" + expert.replace(b"threads = 1", b'threads = 1\ndevices = ["flex", "cpu", "cuda:1", "wgpu:0"]', 1))
+for p in files("tests/fixtures/corrupt", "trainconfig_*"):
+    put("train_config", p.name, b"\0" + p.read_bytes())
 
 # The parts of sharded runs (sensitivity_part, suite_part, tune_part) are not written here: their seeds
 # are real parts, `perceive affordance sensitivity --shard 0/1` of a two-level, one-seed sweep,
 # `perceive-eval run --shard 0/1 --trials 2` of a one-experiment suite and `perceive tune --kp 3,9
 # --ki 3 --kd 0.3 --joint 3 --shard 0/2`, kept as committed.
+
+if stale:
+    sys.exit("stale seed corpora (run python3 fuzz/corpus/generate.py, then python3 fuzz/dictionary.py):\n  "
+             + "\n  ".join(stale))

@@ -1,5 +1,5 @@
 //! Structure-aware mutation of the text formats perceive reads (TOML configurations, JSON
-//! parts): an input is parsed, one to three of its values are changed as values (a number to
+//! parts; URDF's XML in [`xml`]): an input is parsed, one to three of its values are changed as values (a number to
 //! zero, its negation, a limit, NaN or infinity; a string to another of the document's; a key
 //! removed or copied; an array shortened or grown; a value of another type put in its place),
 //! and the document is written out again.
@@ -13,10 +13,12 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+mod xml;
+
 /// How a target's input is built, for structure-aware mutation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Structure {
-    /// Bytes only (binary formats, XML, CSV): byte-level mutation.
+    /// Bytes only (binary formats, CSV): byte-level mutation.
     Bytes,
     /// `prefix` bytes (kept, and now and then changed) followed by a TOML document.
     Toml {
@@ -28,6 +30,8 @@ pub enum Structure {
         /// Leading bytes before the document.
         prefix: usize,
     },
+    /// An XML document (URDF): elements and attributes mutated ([`xml`]).
+    Xml,
 }
 
 /// A parsed document, as one tree for both syntaxes.
@@ -297,6 +301,10 @@ fn renamed_copy(m: &[(String, Node)], rng: &mut ChaCha8Rng) -> Option<(String, N
 pub fn structured_mutant(structure: Structure, data: &[u8], seed: u64) -> Option<Vec<u8>> {
     let (prefix, json) = match structure {
         Structure::Bytes => return None,
+        Structure::Xml => {
+            let text = std::str::from_utf8(data).ok()?;
+            return xml::mutant(text, &mut ChaCha8Rng::seed_from_u64(seed)).map(String::into_bytes);
+        }
         Structure::Toml { prefix } => (prefix, false),
         Structure::Json { prefix } => (prefix, true),
     };

@@ -214,6 +214,7 @@ impl RunConfig {
 
     /// Checks values.
     pub fn validate(&self) -> anyhow::Result<()> {
+        use anyhow::Context;
         let t = &self.training;
         let d = &self.data;
         anyhow::ensure!(t.epochs > 0, "training.epochs must be positive");
@@ -225,6 +226,13 @@ impl RunConfig {
             t.devices.len(),
             t.batch
         );
+        for name in t.device_names() {
+            crate::device::parse_device_name(&name).context(if t.devices.is_empty() {
+                "training.device"
+            } else {
+                "training.devices"
+            })?;
+        }
         anyhow::ensure!(
             t.learning_rate.is_finite() && t.learning_rate > 0.0,
             "training.learning_rate must be positive, got {}",

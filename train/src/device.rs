@@ -21,8 +21,20 @@ pub fn training_devices(config: &TrainingConfig) -> anyhow::Result<(Device, Vec<
     Ok((eval, devices.into_iter().map(Device::autodiff).collect()))
 }
 
-/// Parses a device name into a burn device (without autodiff).
-pub fn parse_device(name: &str) -> anyhow::Result<Device> {
+/// The kinds of device a name can give.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeviceKind {
+    /// burn's CPU backend (`flex`, or `cpu`).
+    Flex,
+    /// A wgpu adapter.
+    Wgpu,
+    /// A CUDA device.
+    Cuda,
+}
+
+/// Reads a device name (`flex`, `cpu`, `wgpu[:N]`, `cuda[:N]`) into its kind and index, without
+/// creating the device: a configuration's names are checked when it is read, before any data is.
+pub fn parse_device_name(name: &str) -> anyhow::Result<(DeviceKind, usize)> {
     let (kind, index) = match name.split_once(':') {
         Some((k, i)) => (
             k,
@@ -31,11 +43,25 @@ pub fn parse_device(name: &str) -> anyhow::Result<Device> {
         ),
         None => (name, 0),
     };
-    match kind {
-        "flex" | "cpu" => Ok(Device::flex()),
-        "wgpu" => wgpu(index),
-        "cuda" => cuda(index),
+    let kind = match kind {
+        "flex" | "cpu" => DeviceKind::Flex,
+        "wgpu" => DeviceKind::Wgpu,
+        "cuda" => DeviceKind::Cuda,
         other => anyhow::bail!("unknown device {other:?}: use flex, wgpu[:N] or cuda[:N]"),
+    };
+    anyhow::ensure!(
+        kind != DeviceKind::Flex || index == 0,
+        "device {name:?}: the CPU backend has one device, flex (or flex:0)"
+    );
+    Ok((kind, index))
+}
+
+/// Parses a device name into a burn device (without autodiff).
+pub fn parse_device(name: &str) -> anyhow::Result<Device> {
+    match parse_device_name(name)? {
+        (DeviceKind::Flex, _) => Ok(Device::flex()),
+        (DeviceKind::Wgpu, index) => wgpu(index),
+        (DeviceKind::Cuda, index) => cuda(index),
     }
 }
 
@@ -75,5 +101,11 @@ mod tests {
         assert!(e.contains("tpu"), "{e}");
         let e = parse_device("cuda:x").err().unwrap().to_string();
         assert!(e.contains("index"), "{e}");
+        assert_eq!(parse_device_name("cuda:3").unwrap(), (DeviceKind::Cuda, 3));
+        assert_eq!(parse_device_name("wgpu").unwrap(), (DeviceKind::Wgpu, 0));
+        let e = parse_device_name("flex:2").err().unwrap().to_string();
+        assert!(e.contains("one device"), "{e}");
+        let e = parse_device_name("cuda:-1").err().unwrap().to_string();
+        assert!(e.contains("\"-1\""), "{e}");
     }
 }
