@@ -21,9 +21,13 @@ the coverage then. A fuzzer may be running on the corpus meanwhile.
 that the whole corpus never ran, so what a reader's checks still miss can be read line by line;
 `--functions REGEX` limits the listing to the functions whose (mangled) names match.
 
+`--coverage-binary FILE` measures with a coverage build kept elsewhere, such as an older
+commit's, so that rounds measured before and after a change of the readers still compare.
+
 usage: python3 fuzz/own_coverage.py --target config --corpus target/fuzz-corpus/config \\
            [--before "2026-12-15 17:38:56"] [--json FILE] \\
-           [--uncovered src/config.rs [--functions 'validate|load']]
+           [--uncovered src/config.rs [--functions 'validate|load']] \\
+           [--coverage-binary target/fuzz-coverage-80cd25b/config]
 Needs nightly Rust with the llvm-tools component (rustup component add llvm-tools-preview).
 """
 
@@ -74,7 +78,7 @@ def report_totals(lines):
     return per_file, total
 
 
-def measure(target, corpus_files, work):
+def measure(binary, corpus_files, work):
     raw = os.path.join(work, "raw")
     shutil.rmtree(raw, ignore_errors=True)
     os.makedirs(raw)
@@ -91,14 +95,13 @@ def measure(target, corpus_files, work):
         except OSError:  # another file system
             shutil.copy(path, name)
         ran += 1
-    binary = os.path.join(BINARY, target)
     env = dict(os.environ, LLVM_PROFILE_FILE=os.path.join(raw, "%p-%m.profraw"))
     run = subprocess.run(
         [binary, "-runs=0", "-rss_limit_mb=4096", "-timeout=30", inputs],
         env=env, capture_output=True, text=True,
     )
     if run.returncode != 0:
-        sys.exit(f"{target}: the coverage binary failed on the corpus (rc {run.returncode}):\n"
+        sys.exit(f"{binary}: the coverage binary failed on the corpus (rc {run.returncode}):\n"
                  + run.stderr[-2000:])
     profdata = os.path.join(work, "merged.profdata")
     subprocess.run([llvm_tool("llvm-profdata"), "merge", "-sparse", *glob.glob(raw + "/*"),
@@ -114,9 +117,8 @@ def measure(target, corpus_files, work):
     return ran, ours, ours_total, all_total
 
 
-def uncovered_lines(target, work, sources, functions):
+def uncovered_lines(binary, work, sources, functions):
     """(source, line number, text) of each line the last measured corpus never ran."""
-    binary = os.path.join(BINARY, target)
     extra = [f"-name-regex={functions}"] if functions else []
     found = []
     for source in sources:  # one at a time: with -name-regex, llvm-cov heads by function
@@ -152,6 +154,9 @@ def main():
     parser.add_argument("--uncovered", action="append", default=[],
                         help="list the lines of this source the corpus never ran (repeatable)")
     parser.add_argument("--functions", help="with --uncovered: only functions matching this")
+    parser.add_argument("--coverage-binary",
+                        help="a coverage build of the target kept elsewhere (an older commit's, "
+                             "so that rounds compare), instead of cargo fuzz coverage's")
     args = parser.parse_args()
     root = os.path.dirname(HERE)
     for source in args.uncovered:
@@ -163,7 +168,10 @@ def main():
         except re.error as error:
             sys.exit(f"--functions {args.functions!r}: not a regular expression ({error})")
 
-    if not os.path.exists(os.path.join(BINARY, args.target)):
+    binary = args.coverage_binary or os.path.join(BINARY, args.target)
+    if args.coverage_binary and not os.path.isfile(binary):
+        sys.exit(f"--coverage-binary {binary}: no such file")
+    if not os.path.exists(binary):
         subprocess.run(["cargo", "+nightly", "fuzz", "coverage", "-O", "-s", "none",
                         args.target, os.path.join(HERE, "corpus", args.target)],
                        cwd=HERE, check=True)
@@ -184,7 +192,7 @@ def main():
     previous = None
     with tempfile.TemporaryDirectory(prefix="own-coverage-") as work:
         for when, chosen in snapshots:
-            ran, ours, (rc, r, lc, l), (arc, ar, alc, al) = measure(args.target, chosen, work)
+            ran, ours, (rc, r, lc, l), (arc, ar, alc, al) = measure(binary, chosen, work)
             print(f"{args.target} {when}: {ran} inputs; perceive's code: {rc}/{r} "
                   f"regions, {lc}/{l} lines; everything linked: {arc}/{ar} regions, "
                   f"{alc}/{al} lines")
@@ -203,7 +211,7 @@ def main():
                     }) + "\n")
         if args.uncovered:
             sources = [os.path.join(root, source) for source in args.uncovered]
-            lines = uncovered_lines(args.target, work, sources, args.functions)
+            lines = uncovered_lines(binary, work, sources, args.functions)
             print(f"{len(lines)} lines never run in {', '.join(args.uncovered)}"
                   + (f" (functions matching {args.functions!r})" if args.functions else ""))
             for source, number, text in lines:

@@ -50,11 +50,90 @@ pub fn load_urdf_str(text: &str) -> Result<Model, DynamicsError> {
     if let Some(err) = find_unknown_joint_type(&doc) {
         return Err(err);
     }
-    let robot = urdf_rs::read_from_string(text).map_err(|e| DynamicsError::Urdf {
+    // urdf-rs reads the document as roxmltree understood it, written again as plain XML:
+    // RustyXML parses some well-formed documents differently (a processing instruction holding
+    // `<`, found by fuzzing) and then panics writing them out in urdf-rs's sorting step.
+    let robot = urdf_rs::read_from_string(&plain_xml(&doc)).map_err(|e| DynamicsError::Urdf {
         source_name: "<string>".into(),
         message: e.to_string(),
     })?;
     build_model(&robot)
+}
+
+/// The elements, attributes and text of `doc`, written as XML with nothing else: no
+/// declaration, processing instruction or comment, references expanded, CDATA as text, and
+/// each namespace declared on the element that brings it into scope.
+fn plain_xml(doc: &roxmltree::Document) -> String {
+    fn escape(text: &str, out: &mut String) {
+        for c in text.chars() {
+            match c {
+                '&' => out.push_str("&amp;"),
+                '<' => out.push_str("&lt;"),
+                '>' => out.push_str("&gt;"),
+                '"' => out.push_str("&quot;"),
+                c => out.push(c),
+            }
+        }
+    }
+    fn qualified(node: roxmltree::Node, uri: Option<&str>, name: &str, out: &mut String) {
+        if let Some(prefix) = uri.and_then(|uri| node.lookup_prefix(uri)) {
+            out.push_str(prefix);
+            out.push(':');
+        }
+        out.push_str(name);
+    }
+    fn element(node: roxmltree::Node, out: &mut String) {
+        out.push('<');
+        qualified(
+            node,
+            node.tag_name().namespace(),
+            node.tag_name().name(),
+            out,
+        );
+        let inherited: Vec<_> = node
+            .parent_element()
+            .map(|p| p.namespaces().collect())
+            .unwrap_or_default();
+        for ns in node.namespaces().filter(|ns| !inherited.contains(ns)) {
+            match ns.name() {
+                Some("xml") => continue,
+                Some(prefix) => {
+                    out.push_str(" xmlns:");
+                    out.push_str(prefix);
+                }
+                None => out.push_str(" xmlns"),
+            }
+            out.push_str("=\"");
+            escape(ns.uri(), out);
+            out.push('"');
+        }
+        for attribute in node.attributes() {
+            out.push(' ');
+            qualified(node, attribute.namespace(), attribute.name(), out);
+            out.push_str("=\"");
+            escape(attribute.value(), out);
+            out.push('"');
+        }
+        out.push('>');
+        for child in node.children() {
+            if child.is_element() {
+                element(child, out);
+            } else if let Some(text) = child.text().filter(|_| child.is_text()) {
+                escape(text, out);
+            }
+        }
+        out.push_str("</");
+        qualified(
+            node,
+            node.tag_name().namespace(),
+            node.tag_name().name(),
+            out,
+        );
+        out.push('>');
+    }
+    let mut out = String::with_capacity(doc.input_text().len());
+    element(doc.root_element(), &mut out);
+    out
 }
 
 fn find_unknown_joint_type(doc: &roxmltree::Document) -> Option<DynamicsError> {

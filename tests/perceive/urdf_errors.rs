@@ -72,3 +72,31 @@ fn fixed_links_merge_into_the_moving_body() {
     let expected = 4.0 / 3.0 * std::f64::consts::PI * 0.056 * 0.056 * 0.163 * 917.0;
     assert!((upper - expected).abs() < 1e-6, "{upper} vs {expected}");
 }
+
+#[test]
+fn instructions_comments_namespaces_and_references_leave_the_model_as_it_is() {
+    use perceive::dynamics::load_urdf_str;
+    let plain = std::fs::read_to_string(repo_path("robots/pneumatic_arm.urdf")).expect("the arm");
+    let expected = load_urdf_str(&plain).expect("the arm loads");
+    // What ROS tools leave in a URDF: a xacro namespace and attributes of it, a stylesheet
+    // instruction, a character reference, comments and CDATA (a DTD is refused). The first instruction holds a tag, which
+    // urdf-rs's XML layer read as an element and then panicked writing out.
+    let decorated = plain
+        .replacen(
+            "<robot name=\"pneumatic_arm\">",
+            "<?xml-stylesheet href=\"<a x:b=''/>\"?>\n\
+             <robot name=\"pneumatic&#95;arm\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\" xacro:note=\"x\">\n\
+             <!-- a comment --><?ignore <link name='ghost'/> ?>",
+            1,
+        )
+        .replacen("<inertial>", "<inertial><![CDATA[ ]]>", 1);
+    assert_ne!(decorated, plain);
+    assert_eq!(
+        load_urdf_str(&decorated).expect("the decorated arm loads"),
+        expected
+    );
+    // The regression input itself: an error, not a panic.
+    let found = repo_path("fuzz/corpus/urdf/regression_processing_instruction_rustyxml_panic.urdf");
+    let text = std::fs::read_to_string(found).expect("the regression input");
+    assert!(load_urdf_str(&text).is_err());
+}
