@@ -48,6 +48,10 @@ def files(folder, pattern):
 # URDF: the project's arms and the bad-input fixtures of the URDF reader.
 for p in files("robots", "*.urdf") + files("tests/fixtures/urdf", "*.urdf"):
     put("urdf", p.name, p.read_bytes())
+# A continuous joint, which no file above has (the reader's joints without limits).
+put("urdf", "human_arm_continuous_wrist.urdf", (root / "robots/human_arm_7dof.urdf").read_bytes()
+    .replace(b'<joint name="wrist_deviation" type="revolute">',
+             b'<joint name="wrist_deviation" type="continuous">', 1))
 
 # MCAP: one recording of ours (written by `perceive record`, 5 samples), foreign files of the
 # MCAP conformance suite, the corrupt ones.

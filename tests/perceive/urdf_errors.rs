@@ -100,3 +100,26 @@ fn instructions_comments_namespaces_and_references_leave_the_model_as_it_is() {
     let text = std::fs::read_to_string(found).expect("the regression input");
     assert!(load_urdf_str(&text).is_err());
 }
+
+#[test]
+fn a_continuous_joint_is_a_degree_of_freedom_without_limits() {
+    let arm = std::fs::read_to_string(repo_path("robots/human_arm_7dof.urdf")).expect("the arm");
+    let revolute = perceive::dynamics::load_urdf_str(&arm).expect("the arm loads");
+    let text = arm.replacen(
+        "<joint name=\"wrist_deviation\" type=\"revolute\">",
+        "<joint name=\"wrist_deviation\" type=\"continuous\">",
+        1,
+    );
+    assert_ne!(text, arm);
+    let continuous = perceive::dynamics::load_urdf_str(&text).expect("a continuous wrist loads");
+    assert_eq!(continuous.dof(), revolute.dof());
+    let wrist = continuous
+        .joint_index("wrist_deviation")
+        .expect("the wrist");
+    assert_eq!(continuous.joints[wrist].limits, None);
+    assert!(revolute.joints[wrist].limits.is_some());
+    assert_eq!(
+        continuous.joints[wrist].inertia,
+        revolute.joints[wrist].inertia
+    );
+}
