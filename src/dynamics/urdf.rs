@@ -64,17 +64,7 @@ pub fn load_urdf_str(text: &str) -> Result<Model, DynamicsError> {
 /// declaration, processing instruction or comment, references expanded, CDATA as text, and
 /// each namespace declared on the element that brings it into scope.
 fn plain_xml(doc: &roxmltree::Document) -> String {
-    fn escape(text: &str, out: &mut String) {
-        for c in text.chars() {
-            match c {
-                '&' => out.push_str("&amp;"),
-                '<' => out.push_str("&lt;"),
-                '>' => out.push_str("&gt;"),
-                '"' => out.push_str("&quot;"),
-                c => out.push(c),
-            }
-        }
-    }
+    use escape_xml as escape;
     fn qualified(node: roxmltree::Node, uri: Option<&str>, name: &str, out: &mut String) {
         if let Some(prefix) = uri.and_then(|uri| node.lookup_prefix(uri)) {
             out.push_str(prefix);
@@ -83,13 +73,15 @@ fn plain_xml(doc: &roxmltree::Document) -> String {
         out.push_str(name);
     }
     fn element(node: roxmltree::Node, out: &mut String) {
-        out.push('<');
+        let mut name = String::new();
         qualified(
             node,
             node.tag_name().namespace(),
             node.tag_name().name(),
-            out,
+            &mut name,
         );
+        out.push('<');
+        out.push_str(&name);
         let inherited: Vec<_> = node
             .parent_element()
             .map(|p| p.namespaces().collect())
@@ -123,17 +115,26 @@ fn plain_xml(doc: &roxmltree::Document) -> String {
             }
         }
         out.push_str("</");
-        qualified(
-            node,
-            node.tag_name().namespace(),
-            node.tag_name().name(),
-            out,
-        );
+        out.push_str(&name);
         out.push('>');
     }
     let mut out = String::with_capacity(doc.input_text().len());
     element(doc.root_element(), &mut out);
     out
+}
+
+/// Appends `text` with the characters XML gives a meaning (`&`, `<`, `>`, `"`) escaped, for text
+/// and double-quoted attribute values (also the URDF fuzz mutator's writer).
+pub(crate) fn escape_xml(text: &str, out: &mut String) {
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            c => out.push(c),
+        }
+    }
 }
 
 fn find_unknown_joint_type(doc: &roxmltree::Document) -> Option<DynamicsError> {

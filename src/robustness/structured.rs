@@ -204,15 +204,19 @@ fn interesting_float(x: f64, rng: &mut ChaCha8Rng) -> f64 {
     }
 }
 
+/// One of the document's `strings`, or the empty string when it has none.
+fn pick_string(strings: &[String], rng: &mut ChaCha8Rng) -> String {
+    match strings.len() {
+        0 => String::new(),
+        n => strings[rng.random_range(0..n)].clone(),
+    }
+}
+
 /// One mutation of the node at a random path of `root`; `strings` are the document's.
 fn mutate_once(root: &mut Node, strings: &[String], rng: &mut ChaCha8Rng) {
     let paths = root.paths();
     let path = &paths[rng.random_range(0..paths.len())];
     let donor_path = &paths[rng.random_range(0..paths.len())];
-    let pick_string = |rng: &mut ChaCha8Rng| match strings.len() {
-        0 => String::new(),
-        n => strings[rng.random_range(0..n)].clone(),
-    };
     // The root stays a table (a TOML document is one): it gets the value mutations only.
     let first = if path.is_empty() { 2 } else { 0 };
     let operation = rng.random_range(first..10);
@@ -236,7 +240,7 @@ fn mutate_once(root: &mut Node, strings: &[String], rng: &mut ChaCha8Rng) {
                 (0, Node::Int(i)) => Node::Float(*i as f64),
                 (0, Node::Float(f)) => Node::Int(*f as i64),
                 (0, _) | (1, _) => Node::Int(interesting_int(0, rng)),
-                (2, _) => Node::Text(pick_string(rng)),
+                (2, _) => Node::Text(pick_string(strings, rng)),
                 (3, other) => Node::List(vec![other.clone()]),
                 _ => Node::Map(Vec::new()),
             }
@@ -252,7 +256,7 @@ fn mutate_once(root: &mut Node, strings: &[String], rng: &mut ChaCha8Rng) {
                     1 => format!("{s}{s}"),
                     2 => s.chars().skip(1).collect(),
                     3 => "nan".into(),
-                    _ => pick_string(rng),
+                    _ => pick_string(strings, rng),
                 }
             }
             Node::List(a) => match rng.random_range(0..4) {
@@ -273,7 +277,7 @@ fn mutate_once(root: &mut Node, strings: &[String], rng: &mut ChaCha8Rng) {
                 1 if !m.is_empty() => {
                     // A key renamed to another name of the document (a misspelt or moved key).
                     let i = rng.random_range(0..m.len());
-                    m[i].0 = pick_string(rng);
+                    m[i].0 = pick_string(strings, rng);
                 }
                 _ => {
                     if let Some(donor) = renamed_copy(m, rng) {

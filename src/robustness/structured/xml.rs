@@ -13,7 +13,8 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{interesting_float, interesting_int};
+use super::{interesting_float, interesting_int, pick_string};
+use crate::dynamics::urdf::escape_xml;
 
 /// An element, with its attributes and children in document order.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,7 +62,11 @@ impl Element {
         out.push('<');
         out.push_str(&self.name);
         for (name, value) in &self.attributes {
-            out.push_str(&format!(" {name}=\"{}\"", escape(value)));
+            out.push(' ');
+            out.push_str(name);
+            out.push_str("=\"");
+            escape_xml(value, out);
+            out.push('"');
         }
         if self.children.is_empty() {
             out.push_str("/>\n");
@@ -72,7 +77,7 @@ impl Element {
             match child {
                 Child::Element(e) => e.write(depth + 1, out),
                 Child::Text(t) => {
-                    out.push_str(&escape(t));
+                    escape_xml(t, out);
                     out.push('\n');
                 }
             }
@@ -128,13 +133,6 @@ impl Element {
     }
 }
 
-fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// A name of the document fit to be an element's or an attribute's name (the values of the
 /// document are names too: a link's, a joint's).
 fn is_xml_name(s: &str) -> bool {
@@ -173,22 +171,15 @@ fn mutate_value(value: &str, strings: &[String], rng: &mut ChaCha8Rng) -> String
         _ => match rng.random_range(0..4) {
             0 => String::new(),
             1 => format!("{value} {value}"),
-            _ => pick(strings, rng),
+            _ => pick_string(strings, rng),
         },
-    }
-}
-
-fn pick(strings: &[String], rng: &mut ChaCha8Rng) -> String {
-    match strings.len() {
-        0 => String::new(),
-        n => strings[rng.random_range(0..n)].clone(),
     }
 }
 
 /// One mutation at a random element of `root`; `strings` are the document's.
 fn mutate_once(root: &mut Element, strings: &[String], rng: &mut ChaCha8Rng) {
     let paths = root.paths();
-    let path = paths[rng.random_range(0..paths.len())].clone();
+    let path = &paths[rng.random_range(0..paths.len())];
     let donor_path = &paths[rng.random_range(0..paths.len())];
     // The root stays the root: it gets the attribute and children mutations only.
     let first = if path.is_empty() { 3 } else { 0 };
@@ -221,7 +212,7 @@ fn mutate_once(root: &mut Element, strings: &[String], rng: &mut ChaCha8Rng) {
             }
         }
         _ => {
-            let Some(element) = root.at_mut(&path) else {
+            let Some(element) = root.at_mut(path) else {
                 return;
             };
             match operation {
@@ -230,7 +221,7 @@ fn mutate_once(root: &mut Element, strings: &[String], rng: &mut ChaCha8Rng) {
                     if operation == 3 {
                         element.attributes.remove(i);
                     } else {
-                        let name = pick(strings, rng);
+                        let name = pick_string(strings, rng);
                         if is_xml_name(&name) && !element.attributes.iter().any(|(n, _)| *n == name)
                         {
                             element.attributes[i].0 = name;
@@ -245,7 +236,7 @@ fn mutate_once(root: &mut Element, strings: &[String], rng: &mut ChaCha8Rng) {
                     }
                 }
                 6 => {
-                    let name = pick(strings, rng);
+                    let name = pick_string(strings, rng);
                     if is_xml_name(&name) {
                         element.name = name;
                     }
