@@ -8,7 +8,9 @@ coverage build (`cargo +nightly fuzz coverage -O -s none TARGET`, which it build
 once over a corpus, merges the profile with llvm-profdata, and reports with llvm-cov the regions
 and lines covered in the project's sources (`src/`, `train/src/`, `eval/src/`; not `vendor/`
 nor `fuzz/`) and in everything linked. Files that gained regions are listed against the
-previous snapshot.
+previous snapshot, and so are the regions gained in each package linked (a registry crate by
+its `name-version`, the standard library as `std`), which says where libFuzzer's new edges lie
+when the project's own code gains none.
 
 `--before TIME` (repeatable, `YYYY-MM-DD HH:MM:SS`, local time) also measures the corpus as it
 was at that time: the files whose modification time is not later. libFuzzer writes each new
@@ -113,8 +115,28 @@ def measure(binary, corpus_files, work):
                               check=True, capture_output=True, text=True).stdout
 
     ours, ours_total = report_totals(report(f"-ignore-filename-regex={NOT_OURS}"))
-    _, all_total = report_totals(report())
-    return ran, ours, ours_total, all_total
+    everything, all_total = report_totals(report())
+    return ran, ours, ours_total, all_total, by_crate(everything)
+
+
+def by_crate(per_file):
+    """Covered regions summed per package: a registry crate by its `name-version` folder, the
+    standard library as `std`, the project's own sources as `perceive`."""
+    summed = {}
+    for name, row in per_file.items():
+        match = re.search(r"/registry/src/[^/]+/([^/]+)/", name)
+        if match:
+            package = match.group(1)
+        elif re.search(r"/rustc/|/\.rustup/", name):
+            package = "std"
+        elif "/vendor/" in name:
+            package = "vendor/" + name.split("/vendor/", 1)[1].split("/", 1)[0]
+        elif "/fuzz/" in name:
+            package = "fuzz"
+        else:
+            package = "perceive"
+        summed[package] = summed.get(package, 0) + row[0]
+    return summed
 
 
 def uncovered_lines(binary, work, sources, functions):
@@ -189,10 +211,11 @@ def main():
         snapshots.append((when, [f for f in files if modified(f) <= stamp]))
     snapshots.append(("now", files))
 
-    previous = None
+    previous, previous_packages = None, None
     with tempfile.TemporaryDirectory(prefix="own-coverage-") as work:
         for when, chosen in snapshots:
-            ran, ours, (rc, r, lc, l), (arc, ar, alc, al) = measure(binary, chosen, work)
+            ran, ours, (rc, r, lc, l), (arc, ar, alc, al), packages = measure(
+                binary, chosen, work)
             print(f"{args.target} {when}: {ran} inputs; perceive's code: {rc}/{r} "
                   f"regions, {lc}/{l} lines; everything linked: {arc}/{ar} regions, "
                   f"{alc}/{al} lines")
@@ -201,13 +224,20 @@ def main():
                     gained = row[0] - previous.get(name, (0,))[0]
                     if gained:
                         print(f"    {name}: {gained:+d} regions")
-            previous = ours
+                gains = {name: covered - previous_packages.get(name, 0)
+                         for name, covered in packages.items()}
+                gains = sorted((g, name) for name, g in gains.items() if g)
+                if gains:
+                    print("    everything linked, regions gained by package: "
+                          + ", ".join(f"{name} {g:+d}" for g, name in reversed(gains)))
+            previous, previous_packages = ours, packages
             if args.json:
                 with open(args.json, "a") as log:
                     log.write(json.dumps({
                         "target": args.target, "corpus_at": when, "inputs": ran,
                         "own_regions": [rc, r], "own_lines": [lc, l],
                         "all_regions": [arc, ar], "all_lines": [alc, al],
+                        "covered_regions_by_package": packages,
                     }) + "\n")
         if args.uncovered:
             sources = [os.path.join(root, source) for source in args.uncovered]

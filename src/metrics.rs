@@ -40,22 +40,35 @@ pub struct TTest {
     pub p: f64,
 }
 
-/// The t-test of `differences` against 0 (None for fewer than two or no spread).
+/// The t-test of `differences` against 0 (None for fewer than two, no spread, or a mean or
+/// spread that is not finite, as when a value is NaN or the sum of finite values overflows).
 pub fn one_sample_t(differences: &[f64]) -> Option<TTest> {
-    use statrs::distribution::{ContinuousCDF, StudentsT};
     let (mean, sd) = mean_sd(differences)?;
     let n = differences.len();
     if n < 2 || sd <= 0.0 {
         return None;
     }
     let t = mean / (sd / (n as f64).sqrt());
-    let dist = StudentsT::new(0.0, 1.0, (n - 1) as f64).ok()?;
     Some(TTest {
         mean,
         t,
         df: n - 1,
-        p: 2.0 * (1.0 - dist.cdf(t.abs())),
+        p: two_sided_p(t, (n - 1) as f64)?,
     })
+}
+
+/// The two-sided p of `t` under Student's t with `df` degrees of freedom (statrs), at most 1;
+/// `None` unless `t` is finite and `df` positive and finite. Every t-test of the project takes
+/// its p here: statrs's distribution functions panic on a NaN argument (its regularized beta
+/// function unwraps an out-of-range error), so they must never see one.
+pub fn two_sided_p(t: f64, df: f64) -> Option<f64> {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    if !t.is_finite() || !df.is_finite() || df <= 0.0 {
+        return None;
+    }
+    let dist = StudentsT::new(0.0, 1.0, df).ok()?;
+    let p = (2.0 * dist.sf(t.abs())).min(1.0);
+    p.is_finite().then_some(p)
 }
 
 /// Mean and sample standard deviation (n − 1; 0 for one value) of `values`; `None` when empty.
@@ -275,5 +288,18 @@ mod tests {
         assert_eq!(m.pearson_r, vec![0.0, 0.0]);
         let neg = [3.0, 0.0, 2.0, -10.0, 1.0, -25.0];
         assert!((fit_metrics(&neg, &target, 2).pearson_r[0] + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn t_tests_of_values_that_are_not_finite_or_overflow_give_none_rather_than_panic() {
+        // statrs panics on a NaN t; a NaN difference or a sum that overflows makes one.
+        assert!(one_sample_t(&[0.1, f64::NAN, 0.3]).is_none());
+        assert!(one_sample_t(&[-1e308, -1e308]).is_none());
+        assert!(one_sample_t(&[f64::INFINITY, 1.0]).is_none());
+        assert!(two_sided_p(f64::NAN, 4.0).is_none() && two_sided_p(2.0, f64::INFINITY).is_none());
+        // Differences 0.1, 0.2, 0.3: t = 0.2 / (0.1/√3) = 3.464 at 2 df, p = 0.0742.
+        let t = one_sample_t(&[0.1, 0.2, 0.3]).expect("spread");
+        assert!((t.t - 3.4641).abs() < 1e-3 && t.df == 2, "{t:?}");
+        assert!((t.p - 0.0742).abs() < 1e-3, "{t:?}");
     }
 }

@@ -39,6 +39,46 @@ pub fn write_svg(
     Ok(())
 }
 
+/// The least and greatest of `values`, for a chart's axis. An error naming `what` when there
+/// are none, when one is not finite, or when they span more than an f64 holds (−10³⁰⁸ to
+/// 10³⁰⁸): plotters, given an axis that is not finite, never finishes drawing it.
+pub fn extent(what: &str, values: impl IntoIterator<Item = f64>) -> anyhow::Result<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values {
+        anyhow::ensure!(
+            v.is_finite(),
+            "{what}: a value is {v}, which cannot be drawn"
+        );
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    anyhow::ensure!(lo <= hi, "{what}: nothing to draw");
+    anyhow::ensure!(
+        (hi - lo).is_finite(),
+        "{what}: the values span {lo:e} to {hi:e}, wider than a chart's axis can be"
+    );
+    Ok((lo, hi))
+}
+
+/// The axis of a chart of `values`: their [`extent`] widened on each side by `pad_fraction` of
+/// its span, or of `min_span` where the span is less. Errors as [`extent`] does, and where the
+/// padding takes an end past what an f64 holds.
+pub fn padded_range(
+    what: &str,
+    values: impl IntoIterator<Item = f64>,
+    pad_fraction: f64,
+    min_span: f64,
+) -> anyhow::Result<std::ops::Range<f64>> {
+    let (lo, hi) = extent(what, values)?;
+    let pad = pad_fraction * (hi - lo).max(min_span);
+    let range = (lo - pad)..(hi + pad);
+    anyhow::ensure!(
+        (range.end - range.start).is_finite(),
+        "{what}: the values span {lo:e} to {hi:e}, wider than a chart's axis can be"
+    );
+    Ok(range)
+}
+
 /// The legend of a chart's labelled series at `position`: a white, translucent box with a
 /// black border. plotters places it at [`SeriesLabelPosition::MiddleRight`] unless told.
 pub fn draw_legend<'chart, 'svg: 'chart, CT: CoordTranslate>(
@@ -103,5 +143,28 @@ mod tests {
         write_svg(&path, (320, 200), two_lines).expect("writes");
         let written = std::fs::read_to_string(&path).expect("reads");
         assert_eq!(written, render_svg((320, 200), two_lines).expect("draws"));
+    }
+
+    #[test]
+    fn axes_of_values_that_cannot_be_drawn_are_errors_that_name_them() {
+        assert_eq!(extent("x", [2.0, -1.0, 0.5]).expect("finite"), (-1.0, 2.0));
+        let r = padded_range("x", [1.0, 1.0], 0.05, 0.1).expect("one value");
+        assert!((r.start - 0.995).abs() < 1e-12 && (r.end - 1.005).abs() < 1e-12);
+        let wide = format!(
+            "{:#}",
+            extent("keyframes", [-1e308, 1e308]).expect_err("overflows")
+        );
+        assert!(
+            wide.contains("keyframes") && wide.contains("wider"),
+            "{wide}"
+        );
+        let padded = padded_range("readings", [-8.9e307, 8.9e307], 0.05, 0.1);
+        assert!(padded.is_err(), "the padding overflows: {padded:?}");
+        let nan = format!(
+            "{:#}",
+            extent("readings", [1.0, f64::NAN]).expect_err("NaN")
+        );
+        assert!(nan.contains("NaN"), "{nan}");
+        assert!(extent("nothing", std::iter::empty()).is_err());
     }
 }

@@ -115,6 +115,14 @@ pub fn with_file(data: &[u8], extension: &str, read: impl FnOnce(&Path)) {
     }
 }
 
+/// Runs `write` on a fresh scratch directory, removed afterwards; does nothing when none can be
+/// made. For harnesses that follow a reader with what its command writes from what it read.
+pub fn with_dir(write: impl FnOnce(&Path)) {
+    if let Ok(dir) = tempfile::Builder::new().prefix("perceive-fuzz-").tempdir() {
+        write(dir.path());
+    }
+}
+
 fn urdf(data: &[u8]) {
     if let Ok(text) = std::str::from_utf8(data) {
         let _ = crate::dynamics::load_urdf_str(text);

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use perceive::robustness::{with_file, Structure, Target};
+use perceive::robustness::{with_dir, with_file, Structure, Target};
 
 /// perceive-eval's targets.
 pub const TARGETS: &[Target] = &[
@@ -24,13 +24,20 @@ pub const TARGETS: &[Target] = &[
     },
 ];
 
-/// A part of a sharded suite run, read and merged on its own.
+/// A part of a sharded suite run, read and merged on its own, then written as its report (the
+/// tables, findings and plots), as `perceive-eval merge` does.
 fn suite_part(data: &[u8]) {
     with_file(data, ".json", |p| {
         use crate::suite::{assemble, SuitePart, PART_FORMAT};
-        if let Ok((shard, part)) = perceive::shard::read_part::<SuitePart>(p, PART_FORMAT) {
-            let _ = assemble(&[("fuzz".into(), shard, part)]);
-        }
+        let Ok((shard, part)) = perceive::shard::read_part::<SuitePart>(p, PART_FORMAT) else {
+            return;
+        };
+        let Ok((suite, experiments)) = assemble(&[("fuzz".into(), shard, part)]) else {
+            return;
+        };
+        with_dir(|dir| {
+            let _ = crate::report::write(dir, &crate::report::SuiteReport { suite, experiments });
+        });
     });
 }
 

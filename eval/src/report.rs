@@ -363,18 +363,17 @@ fn plot_tracking(e: &ExperimentResult) -> anyhow::Result<String> {
                 .map(|t| (c.controller, &t.tracking_trace))
         })
         .collect();
-    let (lo, hi) = traces
-        .iter()
-        .flat_map(|(_, t)| t.iter().flatten().copied())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    let pad = 0.05 * (hi - lo).max(0.1);
+    let readings = perceive::plot::padded_range(
+        &format!("{}: the elbow's tracking traces", e.name),
+        traces.iter().flat_map(|(_, t)| t.iter().flatten().copied()),
+        0.05,
+        0.1,
+    )?;
     let at = |i: usize| i as f64 * 0.01;
     line_chart(
         format!("{}: elbow tracking (first trial)", e.name),
         0.0..TRACKING_TRACE_SECS,
-        (lo - pad)..(hi + pad),
+        readings,
         (
             "time after the skipped start (s)",
             "elbow potentiometer (V)",
@@ -423,18 +422,22 @@ fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
         })
         .collect();
     let target = e.target_volts.unwrap_or_default();
-    let (lo, hi) = series
-        .iter()
-        .flat_map(|(_, s)| s.iter().flat_map(|(m, sd)| [m - sd, m + sd]))
-        .chain([target])
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    let pad = 0.05 * (hi - lo).max(0.1);
+    let readings = perceive::plot::padded_range(
+        &format!(
+            "{}: the elbow's readings around the grasp (mean ± sd)",
+            e.name
+        ),
+        series
+            .iter()
+            .flat_map(|(_, s)| s.iter().flat_map(|(m, sd)| [m - sd, m + sd]))
+            .chain([target]),
+        0.05,
+        0.1,
+    )?;
     line_chart(
         format!("{}: elbow around the grasp", e.name),
         -1.0..2.0,
-        (lo - pad)..(hi + pad),
+        readings,
         ("time from the grasp (s)", "elbow potentiometer (V)"),
         |chart| {
             chart
@@ -514,21 +517,9 @@ fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
         .chain(strip.rods.iter().flatten().flatten())
         .map(project)
         .collect();
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for &(x, y) in &all {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    if !(x0.is_finite() && y0.is_finite()) {
-        anyhow::bail!("the arm strip has no points");
-    }
+    let what = format!("the arm strip of {}", strip.trial);
+    let (x0, x1) = perceive::plot::extent(&what, all.iter().map(|p| p.0))?;
+    let (y0, y1) = perceive::plot::extent(&what, all.iter().map(|p| p.1))?;
     // a square box around the points, so both axes share one scale
     let side = (x1 - x0).max(y1 - y0).max(0.1) * 1.1;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
@@ -536,14 +527,20 @@ fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
         cx - side / 2.0..cx + side / 2.0,
         cy - side / 2.0..cy + side / 2.0,
     );
+    anyhow::ensure!(
+        [xr.start, xr.end, yr.start, yr.end]
+            .iter()
+            .all(|v| v.is_finite()),
+        "{what}: its points span more than a chart's axes can"
+    );
     let panels = strip.times.len().max(1);
     perceive::plot::render_svg((260 * panels as u32, 300), |root| {
         for (k, area) in root.split_evenly((1, panels)).iter().enumerate() {
-            let Some(chain) = strip.chains.get(k) else {
+            let (Some(chain), Some(time)) = (strip.chains.get(k), strip.times.get(k)) else {
                 continue;
             };
             let mut chart = ChartBuilder::on(area)
-                .caption(format!("t = {:+.1} s", strip.times[k]), ("sans-serif", 15))
+                .caption(format!("t = {time:+.1} s"), ("sans-serif", 15))
                 .margin(6)
                 .x_label_area_size(24)
                 .y_label_area_size(if k == 0 { 36 } else { 6 })

@@ -1,8 +1,8 @@
 //! The t-tests of the seed's experiments (Tables 5.4, 5.6-5.8): Welch's two-sample test and the
-//! one-sample test against a target, two-sided, with p from Student's t (statrs).
+//! one-sample test against a target, two-sided, with p from Student's t
+//! ([`perceive::metrics::two_sided_p`]).
 
 use serde::Serialize;
-use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// Mean and sample standard deviation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -16,12 +16,16 @@ pub struct Sample {
 }
 
 impl Sample {
-    /// Of `values`; `None` when there are fewer than two or any is not finite.
+    /// Of `values`; `None` when there are fewer than two, any is not finite, or their mean or
+    /// spread overflows (two measures of −10³⁰⁸ sum to −∞).
     pub fn of(values: &[f64]) -> Option<Self> {
         if values.len() < 2 || values.iter().any(|v| !v.is_finite()) {
             return None;
         }
         let (mean, sd) = perceive::metrics::mean_sd(values)?;
+        if !mean.is_finite() || !sd.is_finite() {
+            return None;
+        }
         Some(Self {
             n: values.len(),
             mean,
@@ -42,9 +46,8 @@ pub struct TTest {
 }
 
 fn two_sided(t: f64, df: f64) -> Option<TTest> {
-    let dist = StudentsT::new(0.0, 1.0, df).ok()?;
-    let p = (2.0 * dist.sf(t.abs())).min(1.0);
-    (t.is_finite() && p.is_finite()).then_some(TTest { t, df, p })
+    let p = perceive::metrics::two_sided_p(t, df)?;
+    Some(TTest { t, df, p })
 }
 
 /// Welch's two-sample t-test of a − b; `None` when both samples have no spread.
@@ -95,5 +98,27 @@ mod tests {
         assert!(welch(&flat, &flat).is_none());
         assert!(Sample::of(&[1.0]).is_none());
         assert!(Sample::of(&[1.0, f64::NAN]).is_none());
+    }
+
+    #[test]
+    fn samples_whose_mean_overflows_and_statistics_that_are_not_finite_give_no_test() {
+        // Found by fuzzing suite_part: two finite measures of −10³⁰⁸ sum to −∞, the spread is
+        // NaN, and statrs panicked on the NaN t.
+        assert!(Sample::of(&[-1e308, -1e308]).is_none());
+        assert!(Sample::of(&[1.7e308, 1.7e308, 1.0]).is_none());
+        let huge = Sample {
+            n: 2,
+            mean: f64::NEG_INFINITY,
+            sd: f64::NAN,
+        };
+        let a = Sample::of(&[1.0, 1.2]).expect("sample");
+        assert!(one_sample(&huge, 0.0).is_none());
+        assert!(welch(&huge, &a).is_none() && welch(&a, &huge).is_none());
+        assert!(two_sided(f64::NAN, 3.0).is_none());
+        assert!(two_sided(1.0, f64::NAN).is_none());
+        assert!(two_sided(1.0, 0.0).is_none());
+        assert!(two_sided(f64::INFINITY, 3.0).is_none());
+        let finite = two_sided(0.0, 3.0).expect("t = 0");
+        assert_eq!(finite.p, 1.0);
     }
 }

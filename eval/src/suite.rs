@@ -966,6 +966,13 @@ pub fn assemble(
     let mut results = Vec::new();
     for (e, exp) in first.experiments.iter().enumerate() {
         let meta = &exp.meta;
+        anyhow::ensure!(
+            matches!(meta.features.len(), 0 | 2),
+            "{first_name}: {}: {} visual features where the camera measures two (the rod's \
+             length and radius) or none are given",
+            meta.name,
+            meta.features.len()
+        );
         let mut controllers = Vec::new();
         for (c, (kind, seed_figure)) in meta.controllers.iter().enumerate() {
             let mut trials: Vec<Trial> = parts

@@ -237,13 +237,12 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
     let t = &trace.time_secs;
     let desired = Trace::column(&trace.q_desired_volts, j);
     let measured = Trace::column(&trace.q_volts, j);
-    let (lo, hi) = desired
-        .iter()
-        .chain(&measured)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let pad = 0.05 * (hi - lo).max(0.1);
+    let readings = perceive::plot::padded_range(
+        &format!("{}: potentiometer readings", trace.joints[j]),
+        desired.iter().chain(&measured).copied(),
+        0.05,
+        0.1,
+    )?;
     let t_end = t.last().copied().unwrap_or(1.0).max(1e-3);
     perceive::plot::render_svg((900, 400), |root| {
         let mut chart = ChartBuilder::on(root)
@@ -254,7 +253,7 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(56)
-            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
+            .build_cartesian_2d(0.0..t_end, readings.clone())?;
         chart
             .configure_mesh()
             .x_desc("time (s)")
@@ -274,7 +273,7 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
         if let Some(g) = trace.grasp_time_secs {
             chart
                 .draw_series(LineSeries::new(
-                    [(g, lo - pad), (g, hi + pad)],
+                    [(g, readings.start), (g, readings.end)],
                     BLACK.mix(0.5),
                 ))?
                 .label("grasp")
