@@ -99,7 +99,8 @@ def measure(binary, corpus_files, work):
         ran += 1
     env = dict(os.environ, LLVM_PROFILE_FILE=os.path.join(raw, "%p-%m.profraw"))
     run = subprocess.run(
-        [binary, "-runs=0", "-rss_limit_mb=4096", "-timeout=30", inputs],
+        [binary, "-runs=0", "-rss_limit_mb=4096", "-timeout=30",
+         f"-artifact_prefix={work}/", inputs],
         env=env, capture_output=True, text=True,
     )
     if run.returncode != 0:
