@@ -67,8 +67,7 @@ pub fn two_sided_p(t: f64, df: f64) -> Option<f64> {
         return None;
     }
     let dist = StudentsT::new(0.0, 1.0, df).ok()?;
-    let p = (2.0 * dist.sf(t.abs())).min(1.0);
-    p.is_finite().then_some(p)
+    Some((2.0 * dist.sf(t.abs())).min(1.0))
 }
 
 /// Mean and sample standard deviation (n − 1; 0 for one value) of `values`; `None` when empty.
