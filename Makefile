@@ -43,6 +43,7 @@ clippy: deps
 test: deps fmt clippy check-gpu $(PY_CLIENTS)
 	python3 fuzz/corpus/generate.py --check
 	python3 fuzz/dictionary.py --check
+	python3 fuzz/grown.py check
 	PERCEIVE_PYTHON=$(abspath $(PY_CLIENTS)) PERCEIVE_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace
 
 # The GPU training backend compiles (wgpu; CUDA's build script downloads LLVM, so it is built
@@ -139,7 +140,8 @@ bench: deps peers
 # libFuzzer runs of every reader (fuzz/README.md): nightly Rust and cargo-fuzz, installed when
 # missing; at most FUZZ_SECONDS per target, or until FUZZ_PLATEAU seconds pass without a new
 # edge (0: no plateau stop; fuzz/plateau.py), new inputs kept in the target's working corpus
-# $(TARGET_DIR)/fuzz-corpus/NAME (seeded from fuzz/corpus/NAME), one JSON line per run in
+# $(TARGET_DIR)/fuzz-corpus/NAME (seeded from fuzz/corpus/NAME and the minimized corpus of
+# earlier runs, fuzz/grown/NAME, kept by fuzz/grown.py), one JSON line per run in
 # $(TARGET_DIR)/fuzz-runs.jsonl. `make test` runs the stable smoke of the same harnesses instead.
 FUZZ_SECONDS ?= 60
 FUZZ_PLATEAU ?= 0
@@ -151,7 +153,7 @@ fuzz: deps
 	for t in $(FUZZ_TARGETS); do \
 	  mkdir -p $(abspath $(TARGET_DIR))/fuzz-corpus/$$t && \
 	  python3 fuzz/plateau.py --target $$t --corpus $(abspath $(TARGET_DIR))/fuzz-corpus/$$t \
-	    --seeds corpus/$$t --max-seconds $(FUZZ_SECONDS) --plateau $(FUZZ_PLATEAU) \
+	    --seeds corpus/$$t $$( [ -d fuzz/grown/$$t ] && echo --seeds grown/$$t ) --max-seconds $(FUZZ_SECONDS) --plateau $(FUZZ_PLATEAU) \
 	    --log $(abspath $(TARGET_DIR))/fuzz-runs.jsonl -- \
 	    -rss_limit_mb=2048 -malloc_limit_mb=1100 -timeout=10 || exit 1; \
 	done

@@ -34,7 +34,12 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--target", required=True, help="cargo-fuzz target name")
     parser.add_argument("--corpus", required=True, help="working corpus directory (grows)")
-    parser.add_argument("--seeds", required=True, help="seed corpus directory (read only)")
+    parser.add_argument(
+        "--seeds",
+        required=True,
+        action="append",
+        help="seed corpus directory (read only; repeat for several, e.g. corpus/NAME and grown/NAME)",
+    )
     parser.add_argument(
         "--max-seconds", type=int, required=True, help="time cap of the run (s)"
     )
@@ -75,11 +80,11 @@ def main():
         os.makedirs(artifacts, exist_ok=True)
         command = [
             os.path.abspath(args.binary), f"-artifact_prefix={artifacts}", *limits,
-            args.corpus, args.seeds,  # like cargo fuzz's, relative to fuzz/
+            args.corpus, *args.seeds,  # like cargo fuzz's, relative to fuzz/
         ]
     else:
         command = [
-            "cargo", "+nightly", "fuzz", "run", "-O", args.target, args.corpus, args.seeds, "--",
+            "cargo", "+nightly", "fuzz", "run", "-O", args.target, args.corpus, *args.seeds, "--",
             *limits,
         ]
     started = time.monotonic()

@@ -10,7 +10,8 @@
 //!   fails `make test` without libFuzzer. For the text formats (TOML, JSON, URDF's XML), half the mutants are
 //!   structure-aware ([`structured_mutant`]): the document parsed, its values changed, and
 //!   written again, so that they reach the readers' checks of values and not only the
-//!   parsers' syntax errors.
+//!   parsers' syntax errors. [`replay`] then runs, once and unchanged, every input of the corpus
+//!   that libFuzzer grew in earlier runs, minimized and kept in `fuzz/grown/NAME/`.
 //! - **Corrupt-input corpus.** [`check_corrupt`] reads the files of tests/fixtures/corrupt/
 //!   and wants errors that name the file.
 //! - **Crash safety.** [`run_killed`] SIGKILLs a command after a delay and [`check_outputs`]
@@ -329,11 +330,27 @@ pub fn smoke(
         return Err(format!("{}: an empty corpus", dir.display()));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut slowest = Duration::ZERO;
     let inputs = files
         .iter()
         .map(|(_, b)| b.clone())
         .chain((0..mutants).map(|_| mutant(target.structure, &files, &mut rng)));
+    let (executions, slowest) = run_each(target, inputs, &format!("{seed}"))?;
+    Ok(SmokeReport {
+        executions,
+        corpus_files: files.len(),
+        slowest,
+    })
+}
+
+/// Runs `target` once on each of `inputs`: how many ran and the slowest. A panic or a hang is an
+/// error that saves the input under the system's temporary folder (its name carries `label`)
+/// and names it.
+fn run_each(
+    target: &Target,
+    inputs: impl Iterator<Item = Vec<u8>>,
+    label: &str,
+) -> Result<(usize, Duration), String> {
+    let mut slowest = Duration::ZERO;
     let mut executions = 0;
     let hang = hang_limit();
     for (i, input) in inputs.enumerate() {
@@ -347,7 +364,7 @@ pub fn smoke(
             Ok(()) if took > hang => "hung",
             Ok(()) => continue,
         };
-        let saved = std::env::temp_dir().join(format!("perceive-fuzz-{}-{seed}-{i}", target.name));
+        let saved = std::env::temp_dir().join(format!("perceive-fuzz-{}-{label}-{i}", target.name));
         let note = match std::fs::write(&saved, &input) {
             Ok(()) => format!("saved as {}", saved.display()),
             Err(e) => format!("not saved: {e}"),
@@ -358,6 +375,15 @@ pub fn smoke(
             input.len()
         ));
     }
+    Ok((executions, slowest))
+}
+
+/// Runs `target` once on every file of the folder `dir` unchanged: the corpus that libFuzzer
+/// grew in earlier runs, minimized and kept in the repository (fuzz/grown/NAME, written by
+/// fuzz/grown.py). A panic or a hang is an error as in [`smoke`].
+pub fn replay(target: &Target, dir: &Path) -> Result<SmokeReport, String> {
+    let files = corpus(dir)?;
+    let (executions, slowest) = run_each(target, files.iter().map(|(_, b)| b.clone()), "grown")?;
     Ok(SmokeReport {
         executions,
         corpus_files: files.len(),
@@ -369,7 +395,8 @@ pub fn smoke(
 pub const SMOKE_MUTANTS: usize = 2000;
 
 /// [`smoke`] of each of `targets` over its folder `fuzz_dir/corpus/NAME`, with
-/// [`SMOKE_MUTANTS`] mutants (or `PERCEIVE_FUZZ_MUTANTS`), seed 0, printing a line per target;
+/// [`SMOKE_MUTANTS`] mutants (or `PERCEIVE_FUZZ_MUTANTS`), seed 0, then [`replay`] of its grown
+/// corpus `fuzz_dir/grown/NAME` where there is one, printing a line for each;
 /// also checks that each target has its cargo-fuzz binary (`fuzz_dir/fuzz_targets/NAME.rs`,
 /// declared in `fuzz_dir/Cargo.toml`). Returns the failures, one line each.
 pub fn smoke_all(targets: &[Target], fuzz_dir: &Path) -> Vec<String> {
@@ -400,6 +427,20 @@ pub fn smoke_all(targets: &[Target], fuzz_dir: &Path) -> Vec<String> {
                 r.slowest
             ),
             Err(e) => failures.push(e),
+        }
+        let grown = fuzz_dir.join("grown").join(target.name);
+        if grown.is_dir() {
+            let start = Instant::now();
+            match replay(target, &grown) {
+                Ok(r) => println!(
+                    "fuzz replay {:<18} {:>6} grown inputs in {:>6.2} s (slowest {:?})",
+                    target.name,
+                    r.executions,
+                    start.elapsed().as_secs_f64(),
+                    r.slowest
+                ),
+                Err(e) => failures.push(e),
+            }
         }
     }
     failures
@@ -634,5 +675,31 @@ mod tests {
             error.contains("panicked") && error.contains("saved as"),
             "{error}"
         );
+    }
+
+    #[test]
+    fn a_grown_corpus_is_replayed_unchanged_and_a_panic_on_it_names_the_input() {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, bytes) in [("a", &b"fine"[..]), ("b", b"also fine"), ("c", b"")] {
+            std::fs::write(dir.path().join(name), bytes).unwrap();
+        }
+        let never_panics = Target {
+            name: "never_panics",
+            run: |_| {},
+            structure: Structure::Bytes,
+        };
+        let report = replay(&never_panics, dir.path()).unwrap();
+        assert_eq!((report.executions, report.corpus_files), (3, 3));
+        let panics_on_empty = Target {
+            name: "panics_on_empty_grown",
+            run: |d| assert!(!d.is_empty()),
+            structure: Structure::Bytes,
+        };
+        let error = replay(&panics_on_empty, dir.path()).unwrap_err();
+        assert!(
+            error.contains("input 2 (0 bytes) panicked") && error.contains("grown"),
+            "{error}"
+        );
+        assert!(replay(&never_panics, &dir.path().join("missing")).is_err());
     }
 }

@@ -1,0 +1,117 @@
+#!/usr/bin/env python3
+"""Keeps the corpora that libFuzzer grew, minimized, in the repository (fuzz/grown/NAME/), so that
+a later run on another machine goes on from them instead of from the seeds again, and so that
+`make test`'s smoke replays every one of them.
+
+    python3 fuzz/grown.py pack TARGET --binary BIN --corpus DIR   # minimize DIR into fuzz/grown/TARGET
+    python3 fuzz/grown.py check                                   # every kept input is well named
+
+`pack` runs the fuzz binary's set-cover merge (`-set_cover_merge=1`: the fewest inputs that keep
+every feature that DIR and the inputs already kept reach) into a scratch directory, then replaces
+fuzz/grown/TARGET with the inputs it kept, each named by the SHA-1 of its bytes as libFuzzer
+names them. `make fuzz` gives fuzz/grown/TARGET to libFuzzer as a second seed directory.
+`check` (run by `make test`) fails on a folder that is not a fuzz target's or a file whose name
+is not the SHA-1 of its bytes.
+"""
+
+import argparse
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+FUZZ_DIR = os.path.dirname(os.path.abspath(__file__))
+GROWN_DIR = os.path.join(FUZZ_DIR, "grown")
+
+
+def files_of(directory):
+    return [
+        os.path.join(directory, name)
+        for name in sorted(os.listdir(directory))
+        if os.path.isfile(os.path.join(directory, name))
+    ]
+
+
+def sha1_of(path):
+    with open(path, "rb") as f:
+        return hashlib.sha1(f.read()).hexdigest()
+
+
+def pack(args):
+    if not os.path.isdir(args.corpus) or not files_of(args.corpus):
+        sys.exit(f"error: the corpus {args.corpus} is missing or empty")
+    kept_before = os.path.join(GROWN_DIR, args.target)
+    sources = [os.path.abspath(args.corpus)]
+    if os.path.isdir(kept_before):
+        sources.append(kept_before)
+    with tempfile.TemporaryDirectory(prefix=f"grown-{args.target}-") as scratch:
+        kept = os.path.join(scratch, "kept")
+        os.mkdir(kept)
+        command = [
+            os.path.abspath(args.binary), "-set_cover_merge=1", "-rss_limit_mb=2048",
+            "-malloc_limit_mb=1100", "-timeout=10", f"-artifact_prefix={scratch}/",
+            kept, *sources,
+        ]
+        merged = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        if merged.returncode != 0 or not files_of(kept):
+            tail = merged.stderr.decode(errors="replace").splitlines()[-5:]
+            sys.exit(
+                f"error: the merge of {args.corpus} kept nothing or failed "
+                f"(exit {merged.returncode}):\n" + "\n".join(tail)
+            )
+        # the new folder is complete before it replaces the old one
+        staged = os.path.join(GROWN_DIR, f".{args.target}.partial")
+        shutil.rmtree(staged, ignore_errors=True)
+        os.makedirs(staged)
+        total = 0
+        for path in files_of(kept):
+            name = sha1_of(path)
+            shutil.copyfile(path, os.path.join(staged, name))
+            total += os.path.getsize(path)
+        kept_count = len(files_of(staged))
+        shutil.rmtree(kept_before, ignore_errors=True)
+        os.replace(staged, kept_before)
+    print(
+        f"{args.target}: {len(files_of(args.corpus))} inputs -> {kept_count} kept "
+        f"({total} bytes) in {os.path.relpath(kept_before)}"
+    )
+
+
+def check(_args):
+    failures = []
+    counted = []
+    if os.path.isdir(GROWN_DIR):
+        for target in sorted(os.listdir(GROWN_DIR)):
+            folder = os.path.join(GROWN_DIR, target)
+            if not os.path.isfile(os.path.join(FUZZ_DIR, "fuzz_targets", f"{target}.rs")):
+                failures.append(f"{folder}: not the folder of a fuzz target")
+                continue
+            names = sorted(os.listdir(folder))
+            for name in names:
+                path = os.path.join(folder, name)
+                if not os.path.isfile(path) or sha1_of(path) != name:
+                    failures.append(f"{path}: not an input named by the SHA-1 of its bytes")
+            counted.append(f"{target} {len(names)}")
+    if failures:
+        sys.exit("error: " + "\n".join(failures))
+    print("grown corpora: " + (", ".join(counted) or "none"))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    packing = commands.add_parser("pack", help="minimize a working corpus into fuzz/grown/")
+    packing.add_argument("target")
+    packing.add_argument("--binary", required=True, help="the target's built fuzz binary")
+    packing.add_argument("--corpus", required=True, help="the working corpus to minimize")
+    packing.set_defaults(run=pack)
+    checking = commands.add_parser("check", help="every input in fuzz/grown/ is well named")
+    checking.set_defaults(run=check)
+    args = parser.parse_args()
+    args.run(args)
+
+
+if __name__ == "__main__":
+    main()
