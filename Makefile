@@ -153,7 +153,7 @@ fuzz: deps
 	for t in $(FUZZ_TARGETS); do \
 	  mkdir -p $(abspath $(TARGET_DIR))/fuzz-corpus/$$t && \
 	  python3 fuzz/plateau.py --target $$t --corpus $(abspath $(TARGET_DIR))/fuzz-corpus/$$t \
-	    --seeds corpus/$$t $$( [ -d fuzz/grown/$$t ] && echo --seeds grown/$$t ) --max-seconds $(FUZZ_SECONDS) --plateau $(FUZZ_PLATEAU) \
+	    --seeds corpus/$$t --max-seconds $(FUZZ_SECONDS) --plateau $(FUZZ_PLATEAU) \
 	    --log $(abspath $(TARGET_DIR))/fuzz-runs.jsonl -- \
 	    -rss_limit_mb=2048 -malloc_limit_mb=1100 -timeout=10 || exit 1; \
 	done

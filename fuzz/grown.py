@@ -9,7 +9,8 @@ a later run on another machine goes on from them instead of from the seeds again
 `pack` runs the fuzz binary's set-cover merge (`-set_cover_merge=1`: the fewest inputs that keep
 every feature that DIR and the inputs already kept reach) into a scratch directory, then replaces
 fuzz/grown/TARGET with the inputs it kept, each named by the SHA-1 of its bytes as libFuzzer
-names them. `make fuzz` gives fuzz/grown/TARGET to libFuzzer as a second seed directory.
+names them. fuzz/plateau.py (so `make fuzz`) gives fuzz/grown/TARGET to libFuzzer as a second seed
+directory.
 `check` (run by `make test`) fails on a folder that is not a fuzz target's or a file whose name
 is not the SHA-1 of its bytes.
 """

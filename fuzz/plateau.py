@@ -10,7 +10,8 @@ timeout or out-of-memory found by libFuzzer ends the run with libFuzzer's own ex
 its input stays in fuzz/artifacts/TARGET/.
 
 Used by `make fuzz` (FUZZ_SECONDS, FUZZ_PLATEAU). Each run appends one JSON line to `--log`.
-A target with a dictionary in fuzz/dict/ (written by fuzz/dictionary.py) gets it as `-dict=`.
+A target with a dictionary in fuzz/dict/ (written by fuzz/dictionary.py) gets it as `-dict=`, and one
+with a grown corpus in fuzz/grown/ (kept by fuzz/grown.py) gets that folder as a second seed folder.
 """
 
 import argparse
@@ -34,12 +35,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--target", required=True, help="cargo-fuzz target name")
     parser.add_argument("--corpus", required=True, help="working corpus directory (grows)")
-    parser.add_argument(
-        "--seeds",
-        required=True,
-        action="append",
-        help="seed corpus directory (read only; repeat for several, e.g. corpus/NAME and grown/NAME)",
-    )
+    parser.add_argument("--seeds", required=True, help="seed corpus directory (read only)")
     parser.add_argument(
         "--max-seconds", type=int, required=True, help="time cap of the run (s)"
     )
@@ -75,16 +71,20 @@ def main():
         and not any(a.startswith("-dict=") for a in args.libfuzzer)
     ):
         limits.append(f"-dict={words}")
+    # the corpus that earlier runs grew, kept minimized in the repository (fuzz/grown.py)
+    seeds = [args.seeds]
+    if os.path.isdir(os.path.join(fuzz_dir, "grown", args.target)):
+        seeds.append(os.path.join("grown", args.target))
     if args.binary:
         artifacts = os.path.join(fuzz_dir, "artifacts", args.target) + os.sep
         os.makedirs(artifacts, exist_ok=True)
         command = [
             os.path.abspath(args.binary), f"-artifact_prefix={artifacts}", *limits,
-            args.corpus, *args.seeds,  # like cargo fuzz's, relative to fuzz/
+            args.corpus, *seeds,  # like cargo fuzz's, relative to fuzz/
         ]
     else:
         command = [
-            "cargo", "+nightly", "fuzz", "run", "-O", args.target, args.corpus, *args.seeds, "--",
+            "cargo", "+nightly", "fuzz", "run", "-O", args.target, args.corpus, *seeds, "--",
             *limits,
         ]
     started = time.monotonic()
@@ -165,6 +165,7 @@ def main():
         else None,
         "ended": ended,
         "dictionary": any(a.startswith("-dict=") for a in limits),
+        "grown": len(seeds) > 1,
         "edges_at_start": edges_at_start,
         **(last or {}),
     }

@@ -383,10 +383,11 @@ fn run_each(
 /// fuzz/grown.py). A panic or a hang is an error as in [`smoke`].
 pub fn replay(target: &Target, dir: &Path) -> Result<SmokeReport, String> {
     let files = corpus(dir)?;
-    let (executions, slowest) = run_each(target, files.iter().map(|(_, b)| b.clone()), "grown")?;
+    let corpus_files = files.len();
+    let (executions, slowest) = run_each(target, files.into_iter().map(|(_, b)| b), "grown")?;
     Ok(SmokeReport {
         executions,
-        corpus_files: files.len(),
+        corpus_files,
         slowest,
     })
 }
