@@ -6,10 +6,11 @@ a later run on another machine goes on from them instead of from the seeds again
     python3 fuzz/grown.py pack TARGET --binary BIN --corpus DIR   # minimize DIR into fuzz/grown/TARGET
     python3 fuzz/grown.py check                                   # every kept input is well named
 
-`pack` runs the fuzz binary's set-cover merge (`-set_cover_merge=1`: the fewest inputs that keep
-every feature that DIR and the inputs already kept reach) into a scratch directory, then replaces
-fuzz/grown/TARGET with the inputs it kept, each named by the SHA-1 of its bytes as libFuzzer
-names them. fuzz/plateau.py (so `make fuzz`) gives fuzz/grown/TARGET to libFuzzer as a second seed
+`pack` keeps every input fuzz/grown/TARGET holds and adds those of DIR that reach a feature
+they do not: the fuzz binary's set-cover merge (`-set_cover_merge=1`) into a scratch directory
+that starts with the kept inputs, which libFuzzer counts as merged already. Each input is named by
+the SHA-1 of its bytes, as libFuzzer names them. So a round only adds files, and the repository's
+history holds each kept input once. fuzz/plateau.py (so `make fuzz`) gives fuzz/grown/TARGET to libFuzzer as a second seed
 directory.
 `check` (run by `make test`) fails on a folder that is not a fuzz target's or a file whose name
 is not the SHA-1 of its bytes.
@@ -44,25 +45,35 @@ def pack(args):
     if not os.path.isdir(args.corpus) or not files_of(args.corpus):
         sys.exit(f"error: the corpus {args.corpus} is missing or empty")
     kept_before = os.path.join(GROWN_DIR, args.target)
-    sources = [os.path.abspath(args.corpus)]
-    if os.path.isdir(kept_before):
-        sources.append(kept_before)
+    set_aside = os.path.join(GROWN_DIR, f".{args.target}.old")
+    if os.path.isdir(set_aside) and not os.path.isdir(kept_before):
+        # a pack that stopped between its two renames (below): the old inputs go back first
+        os.replace(set_aside, kept_before)
+    shutil.rmtree(set_aside, ignore_errors=True)
     with tempfile.TemporaryDirectory(prefix=f"grown-{args.target}-") as scratch:
         kept = os.path.join(scratch, "kept")
         os.mkdir(kept)
+        before = files_of(kept_before) if os.path.isdir(kept_before) else []
+        for path in before:
+            shutil.copyfile(path, os.path.join(kept, os.path.basename(path)))
         command = [
             os.path.abspath(args.binary), "-set_cover_merge=1", "-rss_limit_mb=2048",
             "-malloc_limit_mb=1100", "-timeout=10", f"-artifact_prefix={scratch}/",
-            kept, *sources,
+            kept, os.path.abspath(args.corpus),
         ]
-        merged = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        # from the repository root, as plateau.py and make test's smoke run the harnesses
+        merged = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                cwd=os.path.dirname(FUZZ_DIR))
         if merged.returncode != 0 or not files_of(kept):
             tail = merged.stderr.decode(errors="replace").splitlines()[-5:]
             sys.exit(
                 f"error: the merge of {args.corpus} kept nothing or failed "
                 f"(exit {merged.returncode}):\n" + "\n".join(tail)
             )
-        # the new folder is complete before it replaces the old one
+        # the new folder is complete before it takes the old one's place, and the old one is
+        # moved aside, not removed, until it has: each step is one rename, so a stop at any
+        # point leaves the old inputs or the new ones under fuzz/grown/TARGET, or the old ones in
+        # .TARGET.old, which the next pack puts back
         staged = os.path.join(GROWN_DIR, f".{args.target}.partial")
         shutil.rmtree(staged, ignore_errors=True)
         os.makedirs(staged)
@@ -72,11 +83,18 @@ def pack(args):
             shutil.copyfile(path, os.path.join(staged, name))
             total += os.path.getsize(path)
         kept_count = len(files_of(staged))
-        shutil.rmtree(kept_before, ignore_errors=True)
+        lost = {os.path.basename(p) for p in before} - set(os.listdir(staged))
+        if lost:  # the merge is to add to the kept inputs, never to drop one
+            shutil.rmtree(staged)
+            sys.exit(f"error: the merge dropped {len(lost)} of the inputs kept before "
+                     f"(e.g. {sorted(lost)[0]}); {kept_before} is left as it was")
+        if os.path.isdir(kept_before):
+            os.replace(kept_before, set_aside)
         os.replace(staged, kept_before)
+        shutil.rmtree(set_aside, ignore_errors=True)
     print(
         f"{args.target}: {len(files_of(args.corpus))} inputs -> {kept_count} kept "
-        f"({total} bytes) in {os.path.relpath(kept_before)}"
+        f"({kept_count - len(before)} added, {total} bytes) in {os.path.relpath(kept_before)}"
     )
 
 
@@ -86,6 +104,10 @@ def check(_args):
     if os.path.isdir(GROWN_DIR):
         for target in sorted(os.listdir(GROWN_DIR)):
             folder = os.path.join(GROWN_DIR, target)
+            if target.startswith(".") and target.endswith((".old", ".partial")):
+                failures.append(f"{folder}: left by a pack that stopped part-way; run the pack "
+                                f"again (it puts .old back) or remove the folder")
+                continue
             if not os.path.isfile(os.path.join(FUZZ_DIR, "fuzz_targets", f"{target}.rs")):
                 failures.append(f"{folder}: not the folder of a fuzz target")
                 continue

@@ -26,10 +26,17 @@ that the whole corpus never ran, so what a reader's checks still miss can be rea
 `--coverage-binary FILE` measures with a coverage build kept elsewhere, such as an older
 commit's, so that rounds measured before and after a change of the readers still compare.
 
+`--edges` measures with the fuzzing build itself instead (`cargo +nightly fuzz build -O`, or a
+copy given by `--fuzz-binary FILE`), so it needs no coverage build: libFuzzer runs the corpus
+once with `-print_coverage=1` and lists the edges it covered in each function with the
+function's source, and those edges sum to the very `cov` that libFuzzer reports and that
+fuzz/plateau.py watches. So it says, package by package, where a run's new edges lie. It counts
+edges, not llvm-cov's regions and lines, and cannot list uncovered lines.
+
 usage: python3 fuzz/own_coverage.py --target config --corpus target/fuzz-corpus/config \\
            [--before "2026-12-15 17:38:56"] [--json FILE] \\
            [--uncovered src/config.rs [--functions 'validate|load']] \\
-           [--coverage-binary target/fuzz-coverage-80cd25b/config]
+           [--coverage-binary target/fuzz-coverage-80cd25b/config | --edges [--fuzz-binary F]]
 Needs nightly Rust with the llvm-tools component (rustup component add llvm-tools-preview).
 """
 
@@ -48,7 +55,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 BINARY = os.path.join(
     HERE, "target/x86_64-unknown-linux-gnu/coverage/x86_64-unknown-linux-gnu/release"
 )
-NOT_OURS = r"(/\.cargo/|/rustc/|/\.rustup/|/vendor/|/fuzz/)"
+FUZZ_BINARY = os.path.join(HERE, "target/x86_64-unknown-linux-gnu/release")
+# libFuzzer's -print_coverage=1: one line per instrumented function, its source last
+FUNCTION_EDGES = re.compile(
+    r"^(UN)?COVERED_FUNC: hits: \d+ edges: (\d+)/(\d+) .* (\S+?)(?::\d+)?$"
+)
+# the standard library is under /rustc/HASH/ and its own dependencies under /rust/deps/
+NOT_OURS = r"(/\.cargo/|/rustc/|^/rust/|/\.rustup/|/vendor/|/fuzz/)"
 
 
 def llvm_tool(name):
@@ -80,16 +93,16 @@ def report_totals(lines):
     return per_file, total
 
 
-def measure(binary, corpus_files, work):
-    raw = os.path.join(work, "raw")
-    shutil.rmtree(raw, ignore_errors=True)
-    os.makedirs(raw)
+def linked_inputs(corpus_files, work):
+    """A scratch folder holding the corpus files (hard links where it can), and their count."""
     inputs = os.path.join(work, "inputs")
     shutil.rmtree(inputs, ignore_errors=True)
     os.makedirs(inputs)
     ran = 0
-    for path in corpus_files:
-        name = os.path.join(inputs, os.path.basename(path))
+    for index, path in enumerate(corpus_files):
+        # a name of its own for each: two corpora often hold an input under the same name (its
+        # SHA-1), and a copy onto the link already there would write through to the corpus
+        name = os.path.join(inputs, f"{index:07d}-{os.path.basename(path)}")
         try:
             os.link(path, name)
         except FileNotFoundError:
@@ -97,11 +110,19 @@ def measure(binary, corpus_files, work):
         except OSError:  # another file system
             shutil.copy(path, name)
         ran += 1
+    return inputs, ran
+
+
+def measure(binary, corpus_files, work):
+    raw = os.path.join(work, "raw")
+    shutil.rmtree(raw, ignore_errors=True)
+    os.makedirs(raw)
+    inputs, ran = linked_inputs(corpus_files, work)
     env = dict(os.environ, LLVM_PROFILE_FILE=os.path.join(raw, "%p-%m.profraw"))
     run = subprocess.run(
         [binary, "-runs=0", "-rss_limit_mb=4096", "-timeout=30",
          f"-artifact_prefix={work}/", inputs],
-        env=env, capture_output=True, text=True,
+        env=env, capture_output=True, text=True, cwd=os.path.dirname(HERE),
     )
     if run.returncode != 0:
         sys.exit(f"{binary}: the coverage binary failed on the corpus (rc {run.returncode}):\n"
@@ -120,6 +141,33 @@ def measure(binary, corpus_files, work):
     return ran, ours, ours_total, all_total, by_crate(everything)
 
 
+def measure_edges(binary, corpus_files, work):
+    """As `measure`, in libFuzzer's edges of the fuzzing build: (covered, edges) per source."""
+    inputs, ran = linked_inputs(corpus_files, work)
+    run = subprocess.run(
+        [binary, "-runs=0", "-print_coverage=1", "-rss_limit_mb=4096", "-timeout=30",
+         f"-artifact_prefix={work}/", inputs],
+        capture_output=True, text=True, cwd=os.path.dirname(HERE),  # as plateau.py runs it
+    )
+    if run.returncode != 0:
+        sys.exit(f"{binary}: the fuzz binary failed on the corpus (rc {run.returncode}):\n"
+                 + run.stderr[-2000:])
+    per_file = {}
+    for line in run.stderr.splitlines():
+        match = FUNCTION_EDGES.match(line)
+        if match:
+            covered, edges = per_file.get(match.group(4), (0, 0))
+            per_file[match.group(4)] = (covered + int(match.group(2)), edges + int(match.group(3)))
+    if not per_file:
+        sys.exit(f"{binary}: printed no coverage (-print_coverage=1); is it a libFuzzer build?")
+    ours = {name: row for name, row in per_file.items() if not re.search(NOT_OURS, name)}
+
+    def total(rows):
+        return tuple(sum(column) for column in zip(*rows)) if rows else (0, 0)
+
+    return ran, ours, total(ours.values()), total(per_file.values()), by_crate(per_file)
+
+
 def by_crate(per_file):
     """Covered regions summed per package: a registry crate by its `name-version` folder, the
     standard library as `std`, the project's own sources as `perceive`."""
@@ -128,7 +176,7 @@ def by_crate(per_file):
         match = re.search(r"/registry/src/[^/]+/([^/]+)/", name)
         if match:
             package = match.group(1)
-        elif re.search(r"/rustc/|/\.rustup/", name):
+        elif re.search(r"/rustc/|^/rust/|/\.rustup/", name):
             package = "std"
         elif "/vendor/" in name:
             package = "vendor/" + name.split("/vendor/", 1)[1].split("/", 1)[0]
@@ -180,6 +228,11 @@ def main():
     parser.add_argument("--coverage-binary",
                         help="a coverage build of the target kept elsewhere (an older commit's, "
                              "so that rounds compare), instead of cargo fuzz coverage's")
+    parser.add_argument("--edges", action="store_true",
+                        help="measure libFuzzer's edges with the fuzzing build, not a coverage "
+                             "build's regions and lines")
+    parser.add_argument("--fuzz-binary",
+                        help="with --edges: the fuzz build to run (default: cargo fuzz build's)")
     args = parser.parse_args()
     root = os.path.dirname(HERE)
     for source in args.uncovered:
@@ -191,10 +244,22 @@ def main():
         except re.error as error:
             sys.exit(f"--functions {args.functions!r}: not a regular expression ({error})")
 
-    binary = args.coverage_binary or os.path.join(BINARY, args.target)
+    if args.edges and (args.uncovered or args.coverage_binary):
+        sys.exit("--edges measures with the fuzzing build: it takes neither --uncovered nor "
+                 "--coverage-binary")
+    if args.fuzz_binary and not args.edges:
+        sys.exit("--fuzz-binary goes with --edges")
+    if args.edges:
+        binary = args.fuzz_binary or os.path.join(FUZZ_BINARY, args.target)
+        if not os.path.isfile(binary):
+            sys.exit(f"{binary}: no fuzz build of {args.target} "
+                     f"(cd fuzz && cargo +nightly fuzz build -O {args.target})")
+    else:
+        binary = args.coverage_binary or os.path.join(BINARY, args.target)
     if args.coverage_binary and not os.path.isfile(binary):
         sys.exit(f"--coverage-binary {binary}: no such file")
-    if not os.path.exists(binary):
+    binary = os.path.abspath(binary)  # it runs from the repository root
+    if not args.edges and not os.path.exists(binary):
         subprocess.run(["cargo", "+nightly", "fuzz", "coverage", "-O", "-s", "none",
                         args.target, os.path.join(HERE, "corpus", args.target)],
                        cwd=HERE, check=True)
@@ -212,33 +277,40 @@ def main():
         snapshots.append((when, [f for f in files if modified(f) <= stamp]))
     snapshots.append(("now", files))
 
+    unit = "edges" if args.edges else "regions"
     previous, previous_packages = None, None
     with tempfile.TemporaryDirectory(prefix="own-coverage-") as work:
         for when, chosen in snapshots:
-            ran, ours, (rc, r, lc, l), (arc, ar, alc, al), packages = measure(
-                binary, chosen, work)
-            print(f"{args.target} {when}: {ran} inputs; perceive's code: {rc}/{r} "
-                  f"regions, {lc}/{l} lines; everything linked: {arc}/{ar} regions, "
-                  f"{alc}/{al} lines")
+            if args.edges:
+                ran, ours, own, linked, packages = measure_edges(binary, chosen, work)
+                print(f"{args.target} {when}: {ran} inputs; perceive's code: {own[0]}/{own[1]} "
+                      f"edges; everything linked: {linked[0]}/{linked[1]} edges")
+                totals = {"own_edges": list(own), "all_edges": list(linked)}
+            else:
+                ran, ours, (rc, r, lc, l), (arc, ar, alc, al), packages = measure(
+                    binary, chosen, work)
+                print(f"{args.target} {when}: {ran} inputs; perceive's code: {rc}/{r} "
+                      f"regions, {lc}/{l} lines; everything linked: {arc}/{ar} regions, "
+                      f"{alc}/{al} lines")
+                totals = {"own_regions": [rc, r], "own_lines": [lc, l],
+                          "all_regions": [arc, ar], "all_lines": [alc, al]}
             if previous is not None:
                 for name, row in sorted(ours.items()):
                     gained = row[0] - previous.get(name, (0,))[0]
                     if gained:
-                        print(f"    {name}: {gained:+d} regions")
+                        print(f"    {name}: {gained:+d} {unit}")
                 gains = {name: covered - previous_packages.get(name, 0)
                          for name, covered in packages.items()}
                 gains = sorted((g, name) for name, g in gains.items() if g)
                 if gains:
-                    print("    everything linked, regions gained by package: "
+                    print(f"    everything linked, {unit} gained by package: "
                           + ", ".join(f"{name} {g:+d}" for g, name in reversed(gains)))
             previous, previous_packages = ours, packages
             if args.json:
                 with open(args.json, "a") as log:
                     log.write(json.dumps({
-                        "target": args.target, "corpus_at": when, "inputs": ran,
-                        "own_regions": [rc, r], "own_lines": [lc, l],
-                        "all_regions": [arc, ar], "all_lines": [alc, al],
-                        "covered_regions_by_package": packages,
+                        "target": args.target, "corpus_at": when, "inputs": ran, **totals,
+                        f"covered_{unit}_by_package": packages,
                     }) + "\n")
         if args.uncovered:
             sources = [os.path.join(root, source) for source in args.uncovered]

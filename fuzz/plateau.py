@@ -12,6 +12,10 @@ its input stays in fuzz/artifacts/TARGET/.
 Used by `make fuzz` (FUZZ_SECONDS, FUZZ_PLATEAU). Each run appends one JSON line to `--log`.
 A target with a dictionary in fuzz/dict/ (written by fuzz/dictionary.py) gets it as `-dict=`, and one
 with a grown corpus in fuzz/grown/ (kept by fuzz/grown.py) gets that folder as a second seed folder.
+The fuzzer runs from the repository root, as `make test`'s smoke of the same harnesses does (cargo
+test runs there), so a path that an input names relative to it resolves in both: a tune part's
+arm names its URDF as robots/pneumatic_arm.urdf. `--corpus` and `--seeds` are relative to fuzz/,
+as cargo fuzz's are.
 """
 
 import argparse
@@ -72,19 +76,20 @@ def main():
     ):
         limits.append(f"-dict={words}")
     # the corpus that earlier runs grew, kept minimized in the repository (fuzz/grown.py)
-    seeds = [args.seeds]
+    corpus = os.path.join(fuzz_dir, args.corpus)  # an absolute path stays as it is
+    seeds = [os.path.join(fuzz_dir, args.seeds)]
     if os.path.isdir(os.path.join(fuzz_dir, "grown", args.target)):
-        seeds.append(os.path.join("grown", args.target))
+        seeds.append(os.path.join(fuzz_dir, "grown", args.target))
     if args.binary:
         artifacts = os.path.join(fuzz_dir, "artifacts", args.target) + os.sep
         os.makedirs(artifacts, exist_ok=True)
         command = [
             os.path.abspath(args.binary), f"-artifact_prefix={artifacts}", *limits,
-            args.corpus, *seeds,  # like cargo fuzz's, relative to fuzz/
+            corpus, *seeds,
         ]
     else:
         command = [
-            "cargo", "+nightly", "fuzz", "run", "-O", args.target, args.corpus, *seeds, "--",
+            "cargo", "+nightly", "fuzz", "run", "-O", args.target, corpus, *seeds, "--",
             *limits,
         ]
     started = time.monotonic()
@@ -96,7 +101,7 @@ def main():
     stopped_on_plateau = False
     process = subprocess.Popen(
         command,
-        cwd=fuzz_dir,
+        cwd=os.path.dirname(fuzz_dir),
         stderr=subprocess.PIPE,
         stdout=subprocess.DEVNULL,
         text=True,
