@@ -7,8 +7,8 @@ a later run on another machine goes on from them instead of from the seeds again
     python3 fuzz/grown.py check                                   # every kept input is well named
 
 `pack` keeps every input fuzz/grown/TARGET holds and adds those of DIR that reach a feature
-they do not: the fuzz binary's set-cover merge (`-set_cover_merge=1`) into a scratch directory
-that starts with the kept inputs, which libFuzzer counts as merged already. Each input is named by
+they do not: the fuzz binary's set-cover merge (`-set_cover_merge=1`) into a copy of the folder
+beside it (.TARGET.partial), whose inputs libFuzzer counts as merged already. Each input is named by
 the SHA-1 of its bytes, as libFuzzer names them. So a round only adds files, and the repository's
 history holds each kept input once. fuzz/plateau.py (so `make fuzz`) gives fuzz/grown/TARGET to libFuzzer as a second seed
 directory.
@@ -50,48 +50,45 @@ def pack(args):
         # a pack that stopped between its two renames (below): the old inputs go back first
         os.replace(set_aside, kept_before)
     shutil.rmtree(set_aside, ignore_errors=True)
+    # the new folder is built beside the old one, complete before it takes the old one's place,
+    # and the old one is moved aside, not removed, until it has: each step is one rename, so a
+    # stop at any point leaves the old inputs or the new ones under fuzz/grown/TARGET, or the old
+    # ones in .TARGET.old, which the next pack puts back
+    staged = os.path.join(GROWN_DIR, f".{args.target}.partial")
+    shutil.rmtree(staged, ignore_errors=True)
+    os.makedirs(staged)
+    before = files_of(kept_before) if os.path.isdir(kept_before) else []
+    for path in before:
+        shutil.copyfile(path, os.path.join(staged, os.path.basename(path)))
     with tempfile.TemporaryDirectory(prefix=f"grown-{args.target}-") as scratch:
-        kept = os.path.join(scratch, "kept")
-        os.mkdir(kept)
-        before = files_of(kept_before) if os.path.isdir(kept_before) else []
-        for path in before:
-            shutil.copyfile(path, os.path.join(kept, os.path.basename(path)))
         command = [
             os.path.abspath(args.binary), "-set_cover_merge=1", "-rss_limit_mb=2048",
             "-malloc_limit_mb=1100", "-timeout=10", f"-artifact_prefix={scratch}/",
-            kept, os.path.abspath(args.corpus),
+            staged, os.path.abspath(args.corpus),
         ]
         # from the repository root, as plateau.py and make test's smoke run the harnesses
         merged = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                 cwd=os.path.dirname(FUZZ_DIR))
-        if merged.returncode != 0 or not files_of(kept):
-            tail = merged.stderr.decode(errors="replace").splitlines()[-5:]
-            sys.exit(
-                f"error: the merge of {args.corpus} kept nothing or failed "
-                f"(exit {merged.returncode}):\n" + "\n".join(tail)
-            )
-        # the new folder is complete before it takes the old one's place, and the old one is
-        # moved aside, not removed, until it has: each step is one rename, so a stop at any
-        # point leaves the old inputs or the new ones under fuzz/grown/TARGET, or the old ones in
-        # .TARGET.old, which the next pack puts back
-        staged = os.path.join(GROWN_DIR, f".{args.target}.partial")
-        shutil.rmtree(staged, ignore_errors=True)
-        os.makedirs(staged)
-        total = 0
-        for path in files_of(kept):
-            name = sha1_of(path)
-            shutil.copyfile(path, os.path.join(staged, name))
-            total += os.path.getsize(path)
-        kept_count = len(files_of(staged))
-        lost = {os.path.basename(p) for p in before} - set(os.listdir(staged))
-        if lost:  # the merge is to add to the kept inputs, never to drop one
-            shutil.rmtree(staged)
-            sys.exit(f"error: the merge dropped {len(lost)} of the inputs kept before "
-                     f"(e.g. {sorted(lost)[0]}); {kept_before} is left as it was")
-        if os.path.isdir(kept_before):
-            os.replace(kept_before, set_aside)
-        os.replace(staged, kept_before)
-        shutil.rmtree(set_aside, ignore_errors=True)
+    lost = {os.path.basename(p) for p in before} - set(os.listdir(staged))
+    if merged.returncode != 0 or not files_of(staged) or lost:
+        shutil.rmtree(staged)
+        tail = merged.stderr.decode(errors="replace").splitlines()[-5:]
+        sys.exit(
+            f"error: the merge of {args.corpus} failed (exit {merged.returncode}), kept nothing "
+            f"or dropped {len(lost)} of the inputs kept before; {kept_before} is left as it "
+            f"was:\n" + "\n".join(tail)
+        )
+    total = 0
+    for path in files_of(staged):  # libFuzzer names what it adds by its SHA-1; make sure
+        name = sha1_of(path)
+        if os.path.basename(path) != name:
+            os.replace(path, os.path.join(staged, name))
+        total += os.path.getsize(os.path.join(staged, name))
+    kept_count = len(files_of(staged))
+    if os.path.isdir(kept_before):
+        os.replace(kept_before, set_aside)
+    os.replace(staged, kept_before)
+    shutil.rmtree(set_aside, ignore_errors=True)
     print(
         f"{args.target}: {len(files_of(args.corpus))} inputs -> {kept_count} kept "
         f"({kept_count - len(before)} added, {total} bytes) in {os.path.relpath(kept_before)}"
