@@ -61,7 +61,8 @@ FUNCTION_EDGES = re.compile(
     r"^(UN)?COVERED_FUNC: hits: \d+ edges: (\d+)/(\d+) .* (\S+?)(?::\d+)?$"
 )
 # the standard library is under /rustc/HASH/ and its own dependencies under /rust/deps/
-NOT_OURS = r"(/\.cargo/|/rustc/|^/rust/|/\.rustup/|/vendor/|/fuzz/)"
+STD = r"/rustc/|^/rust/|/\.rustup/"
+NOT_OURS = rf"(/\.cargo/|{STD}|/vendor/|/fuzz/)"
 
 
 def llvm_tool(name):
@@ -113,20 +114,26 @@ def linked_inputs(corpus_files, work):
     return inputs, ran
 
 
+def run_once(binary, inputs, work, *flags, env=None):
+    """libFuzzer's run of every input once, from the repository root as plateau.py runs it."""
+    run = subprocess.run(
+        [binary, "-runs=0", *flags, "-rss_limit_mb=4096", "-timeout=30",
+         f"-artifact_prefix={work}/", inputs],
+        env=env, capture_output=True, text=True, cwd=os.path.dirname(HERE),
+    )
+    if run.returncode != 0:
+        sys.exit(f"{binary}: the binary failed on the corpus (rc {run.returncode}):\n"
+                 + run.stderr[-2000:])
+    return run.stderr
+
+
 def measure(binary, corpus_files, work):
     raw = os.path.join(work, "raw")
     shutil.rmtree(raw, ignore_errors=True)
     os.makedirs(raw)
     inputs, ran = linked_inputs(corpus_files, work)
-    env = dict(os.environ, LLVM_PROFILE_FILE=os.path.join(raw, "%p-%m.profraw"))
-    run = subprocess.run(
-        [binary, "-runs=0", "-rss_limit_mb=4096", "-timeout=30",
-         f"-artifact_prefix={work}/", inputs],
-        env=env, capture_output=True, text=True, cwd=os.path.dirname(HERE),
-    )
-    if run.returncode != 0:
-        sys.exit(f"{binary}: the coverage binary failed on the corpus (rc {run.returncode}):\n"
-                 + run.stderr[-2000:])
+    run_once(binary, inputs, work,
+             env=dict(os.environ, LLVM_PROFILE_FILE=os.path.join(raw, "%p-%m.profraw")))
     profdata = os.path.join(work, "merged.profdata")
     subprocess.run([llvm_tool("llvm-profdata"), "merge", "-sparse", *glob.glob(raw + "/*"),
                     "-o", profdata], check=True)
@@ -144,16 +151,8 @@ def measure(binary, corpus_files, work):
 def measure_edges(binary, corpus_files, work):
     """As `measure`, in libFuzzer's edges of the fuzzing build: (covered, edges) per source."""
     inputs, ran = linked_inputs(corpus_files, work)
-    run = subprocess.run(
-        [binary, "-runs=0", "-print_coverage=1", "-rss_limit_mb=4096", "-timeout=30",
-         f"-artifact_prefix={work}/", inputs],
-        capture_output=True, text=True, cwd=os.path.dirname(HERE),  # as plateau.py runs it
-    )
-    if run.returncode != 0:
-        sys.exit(f"{binary}: the fuzz binary failed on the corpus (rc {run.returncode}):\n"
-                 + run.stderr[-2000:])
     per_file = {}
-    for line in run.stderr.splitlines():
+    for line in run_once(binary, inputs, work, "-print_coverage=1").splitlines():
         match = FUNCTION_EDGES.match(line)
         if match:
             covered, edges = per_file.get(match.group(4), (0, 0))
@@ -176,7 +175,7 @@ def by_crate(per_file):
         match = re.search(r"/registry/src/[^/]+/([^/]+)/", name)
         if match:
             package = match.group(1)
-        elif re.search(r"/rustc/|^/rust/|/\.rustup/", name):
+        elif re.search(STD, name):
             package = "std"
         elif "/vendor/" in name:
             package = "vendor/" + name.split("/vendor/", 1)[1].split("/", 1)[0]
