@@ -139,12 +139,14 @@ bench: deps peers
 
 # libFuzzer runs of every reader (fuzz/README.md): nightly Rust and cargo-fuzz, installed when
 # missing; at most FUZZ_SECONDS per target, or until FUZZ_PLATEAU seconds pass without a new
-# edge (0: no plateau stop; fuzz/plateau.py), new inputs kept in the target's working corpus
+# edge (0: no plateau stop; fuzz/plateau.py) or FUZZ_OWN_PLATEAU seconds without a new edge in
+# perceive's own sources (measured every 300 s; 0: not measured), new inputs kept in the target's working corpus
 # $(TARGET_DIR)/fuzz-corpus/NAME (seeded from fuzz/corpus/NAME and the minimized corpus of
 # earlier runs, fuzz/grown/NAME, kept by fuzz/grown.py), one JSON line per run in
 # $(TARGET_DIR)/fuzz-runs.jsonl. `make test` runs the stable smoke of the same harnesses instead.
 FUZZ_SECONDS ?= 60
 FUZZ_PLATEAU ?= 0
+FUZZ_OWN_PLATEAU ?= 0
 FUZZ_TARGETS ?= $(basename $(notdir $(wildcard fuzz/fuzz_targets/*.rs)))
 fuzz: deps
 	rustup toolchain list | grep -q nightly || rustup toolchain install nightly --profile minimal
@@ -154,6 +156,7 @@ fuzz: deps
 	  mkdir -p $(abspath $(TARGET_DIR))/fuzz-corpus/$$t && \
 	  python3 fuzz/plateau.py --target $$t --corpus $(abspath $(TARGET_DIR))/fuzz-corpus/$$t \
 	    --seeds corpus/$$t --max-seconds $(FUZZ_SECONDS) --plateau $(FUZZ_PLATEAU) \
+	    --own-plateau $(FUZZ_OWN_PLATEAU) \
 	    --log $(abspath $(TARGET_DIR))/fuzz-runs.jsonl -- \
 	    -rss_limit_mb=2048 -malloc_limit_mb=1100 -timeout=10 || exit 1; \
 	done

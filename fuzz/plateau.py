@@ -16,6 +16,16 @@ The fuzzer runs from the repository root, as `make test`'s smoke of the same har
 test runs there), so a path that an input names relative to it resolves in both: a tune part's
 arm names its URDF as robots/pneumatic_arm.urdf. `--corpus` and `--seeds` are relative to fuzz/,
 as cargo fuzz's are.
+
+`--own-plateau SECONDS` also stops the run once the project's own code (perceive's sources, not
+its dependencies; fuzz/own_coverage.py --edges) has gained no edge for that long, even while the
+parsers it links still gain. Every `--own-every` seconds a second process runs the seed folders
+and the inputs that this run has added so far once (`-runs=0 -print_coverage=1`) and sums the
+edges it covers in the project's sources. It leaves out the working corpus's older inputs:
+`grown.py pack` has kept an input for each of their features in grown/NAME, a seed folder, and
+where it has not, the sum can only fall short of the corpus's, never grow without it: an input
+that reaches an edge new to the corpus reaches one new to the seeds too. So a sum that stays
+the same is a plateau of the project's own code. Each measure appends to the run's JSON line.
 """
 
 import argparse
@@ -26,8 +36,12 @@ import re
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from own_coverage import FUZZ_BINARY, measure_edges  # noqa: E402
 
 STATUS = re.compile(
     r"^#(\d+)\s+(\w+)\s+cov: (\d+) ft: (\d+) corp: (\d+)/(\S+)"
@@ -60,10 +74,25 @@ def main():
         action="store_true",
         help="do not pass fuzz/dict/TARGET.dict (to measure what the dictionary brings)",
     )
+    parser.add_argument(
+        "--own-plateau",
+        type=int,
+        default=0,
+        help="also stop after this many seconds in which perceive's own code gained no edge "
+        "(measured every --own-every seconds; 0: do not measure)",
+    )
+    parser.add_argument(
+        "--own-every",
+        type=int,
+        default=300,
+        help="with --own-plateau: seconds between two measures of perceive's own edges",
+    )
     parser.add_argument("libfuzzer", nargs="*", help="further libFuzzer flags (after --)")
     args = parser.parse_args()
-    if args.max_seconds <= 0 or args.plateau < 0:
-        parser.error("--max-seconds must be positive and --plateau not negative")
+    if args.max_seconds <= 0 or args.plateau < 0 or args.own_plateau < 0:
+        parser.error("--max-seconds must be positive, --plateau and --own-plateau not negative")
+    if args.own_every <= 0:
+        parser.error("--own-every must be positive")
 
     fuzz_dir = os.path.dirname(os.path.abspath(__file__))
     limits = [f"-max_total_time={args.max_seconds}", "-print_final_stats=1", *args.libfuzzer]
@@ -93,12 +122,13 @@ def main():
             *limits,
         ]
     started = time.monotonic()
+    run_began = time.time() - 1  # inputs the run adds to the working corpus are newer
     fuzzing_since = None  # when libFuzzer finished loading the corpus (INITED)
     last_new_edge = None
     last = None  # the newest status line's figures
     edges_at_start = None  # once the corpus is loaded
     executed = None
-    stopped_on_plateau = False
+    stopped_on_plateau = own_plateau = False
     process = subprocess.Popen(
         command,
         cwd=os.path.dirname(fuzz_dir),
@@ -118,6 +148,9 @@ def main():
 
     reader = threading.Thread(target=read_lines, daemon=True)
     reader.start()
+    own = OwnEdges(args, command[0] if args.binary else None, corpus, seeds, run_began)
+    if args.own_plateau:
+        own.start()
     while reader.is_alive() or not lines.empty():
         try:
             line = lines.get(timeout=1.0)
@@ -153,9 +186,24 @@ def main():
         ):
             stopped_on_plateau = True
             os.killpg(process.pid, signal.SIGINT)
+        if own.failed and not stopped_on_plateau:
+            stopped_on_plateau = True  # the record says why
+            os.killpg(process.pid, signal.SIGINT)
+        if (
+            args.own_plateau
+            and not stopped_on_plateau
+            and own.stalled_for() >= args.own_plateau
+        ):
+            stopped_on_plateau = own_plateau = True
+            os.killpg(process.pid, signal.SIGINT)
     code = process.wait()
+    own.stop()
     elapsed = time.monotonic() - started
-    if stopped_on_plateau:
+    if own.failed:
+        ended = f"the measure of perceive's own edges failed: {own.failed}"
+    elif own_plateau:
+        ended = f"no new edge of perceive's own code in the last {args.own_plateau} s"
+    elif stopped_on_plateau:
         ended = f"no new edge in the last {args.plateau} s"
     elif code == 0:
         ended = f"time cap ({args.max_seconds} s)"
@@ -176,15 +224,86 @@ def main():
     }
     if executed is not None:
         record["executions"] = executed
+    if own.measures:
+        # (seconds into the run, perceive's covered edges) of each measure
+        record["own_edges"] = own.measures[-1][1]
+        record["own_edges_measured"] = [[round(t - started), e] for t, e in own.measures]
     summary = json.dumps(record)
     print(summary)
     if args.log:
         with open(args.log, "a", encoding="utf-8") as log:
             log.write(summary + "\n")
     # An interrupt we sent is a finished run; anything else non-zero is a finding.
+    if own.failed:
+        return 1
     if stopped_on_plateau:
         return 0
     return code
+
+
+class OwnEdges(threading.Thread):
+    """Measures perceive's own covered edges every --own-every seconds (see the module doc)."""
+
+    def __init__(self, args, binary, corpus, seeds, run_began):
+        super().__init__(daemon=True)
+        self.binary = binary or os.path.join(FUZZ_BINARY, args.target)
+        self.every = args.own_every
+        self.corpus, self.seeds, self.run_began = corpus, seeds, run_began
+        self.measures = []  # (monotonic time of the corpus snapshot, own covered edges)
+        self.failed = None
+        self.halt = threading.Event()
+        self.scratch = tempfile.TemporaryDirectory(prefix="plateau-own-")
+        self.work = self.scratch.name
+
+    def inputs(self):
+        files = [os.path.join(d, f) for d in self.seeds for f in sorted(os.listdir(d))]
+        for name in sorted(os.listdir(self.corpus)):
+            path = os.path.join(self.corpus, name)
+            try:
+                if os.path.getmtime(path) >= self.run_began:
+                    files.append(path)
+            except FileNotFoundError:
+                pass  # replaced by a smaller input meanwhile
+        return files
+
+    def run(self):
+        if self.measure():  # the seeds alone, where the run starts from
+            while not self.halt.wait(self.every) and self.measure():
+                pass
+
+    def measure(self):
+        """One measure of the seeds and the run's inputs so far; False once one failed."""
+        snapshot = time.monotonic()
+        try:
+            _, _, (covered, _), _, _ = measure_edges(self.binary, self.inputs(), self.work)
+        except SystemExit as failure:  # own_coverage's message for a failed run
+            self.failed = str(failure.code).splitlines()[0]
+            return False
+        except OSError as failure:  # a corpus folder that is not there
+            self.failed = str(failure)
+            return False
+        self.measures.append((snapshot, covered))
+        print(f"plateau.py: perceive's own edges: {covered}", file=sys.stderr)
+        return True
+
+    def stalled_for(self):
+        """Seconds from the first measure that reached the most edges so far to the last one.
+        (The most, since a measure may find a few edges fewer than the one before: the
+        standard library's randomized hashing takes other paths.)"""
+        if not self.measures:
+            return 0
+        most = max(c for _, c in self.measures)
+        first = next(t for t, c in self.measures if c == most)
+        return self.measures[-1][0] - first
+
+    def stop(self):
+        """Ends the measures, then measures the run's inputs once more (unless one failed)."""
+        self.halt.set()
+        if self.is_alive():
+            self.join()
+        if self.measures and not self.failed:
+            self.measure()
+        self.scratch.cleanup()
 
 
 if __name__ == "__main__":
