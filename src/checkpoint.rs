@@ -510,10 +510,13 @@ impl CheckpointFile {
         } else {
             path.to_path_buf()
         };
-        let bytes = std::fs::read(&file).map_err(|source| CheckpointError::Io {
-            path: file.display().to_string(),
-            source,
-        })?;
+        let bytes =
+            crate::io::read_bounded(&file, crate::io::MAX_LARGE_INPUT_BYTES).map_err(|source| {
+                CheckpointError::Io {
+                    path: file.display().to_string(),
+                    source,
+                }
+            })?;
         Self::from_bytes(&file, &bytes)
     }
 
@@ -649,10 +652,13 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 
 /// SHA-256 of a file, lower-case hex.
 pub fn file_sha256(path: &Path) -> Result<String, CheckpointError> {
-    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let bytes =
+        crate::io::read_bounded(path, crate::io::MAX_LARGE_INPUT_BYTES).map_err(|source| {
+            CheckpointError::Io {
+                path: path.display().to_string(),
+                source,
+            }
+        })?;
     Ok(sha256_hex(&bytes))
 }
 

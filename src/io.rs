@@ -1,8 +1,11 @@
 //! Crash-safe output: every file is written to a temporary sibling and renamed into place, so
-//! a reader never sees a half-written file under its final name. Also the bound that the image
-//! readers put on a PNG header, whose declared pixels are allocated before they are decoded.
+//! a reader never sees a half-written file under its final name. Bounded input: every reader
+//! reads its file through [`read_bounded`] or [`read_text`], so a path that names something
+//! endless (`/dev/zero`, a pipe) or a file far larger than its format gets an error instead of
+//! all the memory there is. Also the bound that the image readers put on a PNG header, whose
+//! declared pixels are allocated before they are decoded.
 
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::Path;
 
 /// Errors of output writing, naming the file.
@@ -29,6 +32,66 @@ pub fn restore_sigpipe() {
     // before starting threads.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+/// The most bytes that a text input (a TOML setting, a URDF, a CSV of fixations, a JSON part)
+/// or an image is read to: far more than any of them needs.
+pub const MAX_INPUT_BYTES: u64 = 256 << 20;
+
+/// The most bytes that a point cloud (PCD) or a checkpoint (safetensors) is read to.
+pub const MAX_LARGE_INPUT_BYTES: u64 = 4 << 30;
+
+/// Reads the whole of `path`, or fails (`InvalidData`, saying the bound) once more than `limit`
+/// bytes come: before reading a regular file whose length is over it, and after `limit + 1`
+/// bytes of something whose length is not known (a device, a pipe), which is read to at most
+/// [`MAX_INPUT_BYTES`] whatever `limit` is. So memory stays bounded by `limit`. The caller's
+/// error names the path.
+pub fn read_bounded(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    let file = std::fs::File::open(path)?;
+    let (length, limit) = match file.metadata() {
+        Ok(m) if m.is_file() => (m.len(), limit),
+        _ => (0, limit.min(MAX_INPUT_BYTES)),
+    };
+    let too_large = || {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "larger than {}, the most that is read of an input of this kind",
+                byte_size(limit)
+            ),
+        )
+    };
+    if length > limit {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(length).unwrap_or(0));
+    file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large());
+    }
+    Ok(bytes)
+}
+
+/// [`read_bounded`] to [`MAX_INPUT_BYTES`], as UTF-8 text (`InvalidData` where it is not, as
+/// `std::fs::read_to_string` says).
+pub fn read_text(path: &Path) -> std::io::Result<String> {
+    String::from_utf8(read_bounded(path, MAX_INPUT_BYTES)?).map_err(|e| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "stream did not contain valid UTF-8 (at byte {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
+}
+
+fn byte_size(bytes: u64) -> String {
+    match bytes {
+        b if b >= 1 << 30 && b % (1 << 30) == 0 => format!("{} GiB", b >> 30),
+        b if b >= 1 << 20 && b % (1 << 20) == 0 => format!("{} MiB", b >> 20),
+        b => format!("{b} bytes"),
     }
 }
 
@@ -99,6 +162,33 @@ pub fn check_png_declared_size(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bounded_read_refuses_more_than_its_bound_from_a_file_or_an_endless_device() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("input");
+        std::fs::write(&path, vec![b'x'; 2048]).unwrap();
+        assert_eq!(read_bounded(&path, 2048).unwrap().len(), 2048);
+        let error = read_bounded(&path, 2047).unwrap_err();
+        assert_eq!(error.kind(), std::io::ErrorKind::InvalidData);
+        assert!(
+            error.to_string().contains("larger than 2047 bytes"),
+            "{error}"
+        );
+        // /dev/zero's length is 0 and it never ends: the read stops one byte past the bound.
+        let error = read_bounded(Path::new("/dev/zero"), 1 << 20).unwrap_err();
+        assert!(error.to_string().contains("larger than 1 MiB"), "{error}");
+        // Not there is the OS's error, for the caller to name.
+        let missing = read_bounded(&dir.path().join("missing"), 10).unwrap_err();
+        assert_eq!(missing.kind(), std::io::ErrorKind::NotFound);
+        // Text that is not UTF-8 says where it stops being.
+        std::fs::write(&path, b"ab\xffcd").unwrap();
+        let error = read_text(&path).unwrap_err();
+        assert!(
+            error.to_string().contains("valid UTF-8 (at byte 2)"),
+            "{error}"
+        );
+    }
 
     #[test]
     fn a_png_header_may_declare_what_deflate_can_expand_its_file_to_and_no_more() {

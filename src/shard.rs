@@ -88,7 +88,8 @@ pub fn write_part<T: Serialize>(
 /// Reads a part written by [`write_part`] with the same `format`; anything else is an error
 /// naming the file.
 pub fn read_part<T: DeserializeOwned>(path: &Path, format: &str) -> Result<(Shard, T)> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading part {}", path.display()))?;
+    let bytes = crate::io::read_bounded(path, crate::io::MAX_INPUT_BYTES)
+        .with_context(|| format!("reading part {}", path.display()))?;
     let file: PartFile<T> = serde_json::from_slice(&bytes).map_err(|e| {
         anyhow::anyhow!(
             "part {}: not a {format:?} part written with --shard: {e}",

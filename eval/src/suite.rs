@@ -273,7 +273,7 @@ pub fn arm_strip(
     if w.times.is_empty() {
         return Ok(None);
     }
-    let urdf = std::fs::read_to_string(&config.urdf)
+    let urdf = perceive::io::read_text(&config.urdf)
         .map_err(|e| anyhow::anyhow!("reading {}: {e}", config.urdf.display()))?;
     let model = perceive::dynamics::urdf::load_urdf_str(&urdf)?;
     let mut scene = perceive::vision::scene::ArmScene::from_urdf(&urdf, &config.grasp_frame)?;
@@ -375,7 +375,7 @@ pub type SuiteResult<T> = anyhow::Result<T>;
 impl Suite {
     /// Reads a suite file; relative paths in it are relative to the working directory.
     pub fn load(path: &Path) -> SuiteResult<Self> {
-        let text = std::fs::read_to_string(path)
+        let text = perceive::io::read_text(path)
             .map_err(|e| anyhow::anyhow!("reading suite {}: {e}", path.display()))?;
         let suite: Suite =
             toml::from_str(&text).map_err(|e| anyhow::anyhow!("suite {}: {e}", path.display()))?;
@@ -422,7 +422,7 @@ pub fn measure_features(
     frames: usize,
     seed: u64,
 ) -> SuiteResult<(Vec<f64>, RodSummary)> {
-    let urdf = std::fs::read_to_string(&config.urdf)
+    let urdf = perceive::io::read_text(&config.urdf)
         .map_err(|e| anyhow::anyhow!("reading {}: {e}", config.urdf.display()))?;
     let mut arm = PneumaticArm::new(config.clone(), seed)?;
     let settings = CaptureSettings {

@@ -23,6 +23,18 @@ fn every_corrupt_suite_is_a_clear_error() {
 }
 
 #[test]
+fn an_endless_suite_is_refused_at_the_bound() {
+    let error = format!(
+        "{:#}",
+        perceive_eval::suite::Suite::load(Path::new("/dev/zero")).expect_err("accepted")
+    );
+    assert!(
+        error.contains("/dev/zero") && error.contains("larger than 256 MiB"),
+        "{error}"
+    );
+}
+
+#[test]
 fn a_part_whose_measures_overflow_merges_without_a_test_of_them() {
     // Found by the structure-aware suite_part fuzzer: the learned controller's two measures are
     // −10³⁰⁸, whose sum overflows, and statrs panicked on the NaN t of the test against the

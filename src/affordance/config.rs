@@ -64,7 +64,7 @@ pub struct AffordanceConfig {
 impl AffordanceConfig {
     /// Reads a TOML file; errors name the file and the entry.
     pub fn read(path: &Path) -> Result<Self, AffordanceError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = crate::io::read_text(path).map_err(|e| {
             AffordanceError::config(path.display().to_string(), format!("cannot read: {e}"))
         })?;
         let config: Self = toml::from_str(&text).map_err(|e| {

@@ -103,7 +103,7 @@ fn load_toml<T: serde::de::DeserializeOwned + Default>(
         return Ok(T::default());
     };
     let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        perceive::io::read_text(path).with_context(|| format!("reading {}", path.display()))?;
     toml::from_str(&text).with_context(|| format!("{}: {what}", path.display()))
 }
 
@@ -356,7 +356,7 @@ fn simulate(
 ) -> Result<Simulated> {
     let scenario = Scenario::load(scenario_path).context("loading the scenario")?;
     let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
-    let urdf = std::fs::read_to_string(&config.urdf)
+    let urdf = perceive::io::read_text(&config.urdf)
         .with_context(|| format!("reading {}", config.urdf.display()))?;
     let mut arm = PneumaticArm::new(config, args.seed)
         .with_context(|| format!("building the arm of {}", args.arm.display()))?;

@@ -57,7 +57,7 @@ pub fn run(args: RecordArgs) -> Result<()> {
         scenario.duration_secs = s;
     }
     let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
-    let urdf = std::fs::read_to_string(&config.urdf)
+    let urdf = perceive::io::read_text(&config.urdf)
         .with_context(|| format!("reading {}", config.urdf.display()))?;
     let mut arm = PneumaticArm::new(config, args.seed)
         .with_context(|| format!("building the arm of {}", args.arm.display()))?;

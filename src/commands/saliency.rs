@@ -144,7 +144,7 @@ pub fn read_emi_settings(path: Option<&Path>) -> Result<EmiSettings> {
         return Ok(EmiSettings::default());
     };
     let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        perceive::io::read_text(path).with_context(|| format!("reading {}", path.display()))?;
     let settings: EmiSettings =
         toml::from_str(&text).with_context(|| format!("{}: EMI settings", path.display()))?;
     settings

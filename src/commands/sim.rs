@@ -79,7 +79,7 @@ pub fn run(args: SimArgs) -> Result<()> {
             (None, false) => None,
         };
         if let Some(sink) = sink {
-            let urdf = std::fs::read_to_string(&viewer_config.urdf)
+            let urdf = perceive::io::read_text(&viewer_config.urdf)
                 .with_context(|| format!("reading {}", viewer_config.urdf.display()))?;
             perceive::viewer::stream(
                 sink,

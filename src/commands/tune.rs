@@ -145,8 +145,8 @@ fn run_shard(
     let stage = match &args.after {
         Some(dir) => {
             let path = dir.join("stage.json");
-            let bytes =
-                std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+            let bytes = perceive::io::read_bounded(&path, perceive::io::MAX_INPUT_BYTES)
+                .with_context(|| format!("reading {}", path.display()))?;
             let stage: TuneStage = serde_json::from_slice(&bytes).map_err(|e| {
                 anyhow::anyhow!(
                     "{}: not a stage written by `perceive tune-merge`: {e}",

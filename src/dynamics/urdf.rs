@@ -20,7 +20,7 @@ const SUPPORTED: &[&str] = &["revolute", "continuous", "fixed"];
 /// Reads and builds a model from a URDF file.
 pub fn load_urdf_file(path: impl AsRef<Path>) -> Result<Model, DynamicsError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| DynamicsError::Io {
+    let text = crate::io::read_text(path).map_err(|e| DynamicsError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
     })?;

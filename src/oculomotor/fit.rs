@@ -231,8 +231,8 @@ impl SaccadeSegments {
 
     /// Reads and checks a segments file; errors name the file.
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("reading {}: {e}", path.display()))?;
+        let text =
+            crate::io::read_text(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
         let segments: Self = toml::from_str(&text)
             .map_err(|e| format!("{}: saccade segments: {e}", path.display()))?;
         segments

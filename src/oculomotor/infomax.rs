@@ -90,8 +90,8 @@ impl InfomaxParams {
     /// Reads parameters (TOML, the fields of this struct) from `path` and checks them; errors
     /// name the file.
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("reading {}: {e}", path.display()))?;
+        let text =
+            crate::io::read_text(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
         let params: Self = toml::from_str(&text)
             .map_err(|e| format!("{}: infomax parameters: {e}", path.display()))?;
         params

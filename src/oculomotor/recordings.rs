@@ -42,7 +42,7 @@ pub fn read_trials(path: &Path) -> Result<Vec<Trial>, RecordingError> {
         path: path.display().to_string(),
         reason,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| err(format!("reading: {e}")))?;
+    let text = crate::io::read_text(path).map_err(|e| err(format!("reading: {e}")))?;
     let mut lines = text.lines().enumerate();
     let header: Vec<&str> = lines
         .next()

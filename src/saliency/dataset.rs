@@ -65,7 +65,7 @@ struct FixationsToml {
 impl DatasetToml {
     /// Reads a dataset's `dataset.toml`.
     pub(crate) fn read(path: &Path) -> Result<Self, SaliencyError> {
-        let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+        let text = crate::io::read_text(path).map_err(io_err(path))?;
         let config: Self = toml::from_str(&text).map_err(|e| format_err(path, e.to_string()))?;
         if let Some(origin) = config.fixations.origin {
             if !origin.is_finite() {
@@ -236,7 +236,7 @@ pub fn read_fixations_csv(
     origin: f64,
     names: &[String],
 ) -> Result<BTreeMap<String, Vec<Fixation>>, SaliencyError> {
-    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    let text = crate::io::read_text(path).map_err(io_err(path))?;
     let mut lines = text.lines().enumerate();
     let header: Vec<&str> = match lines.next() {
         Some((_, h)) => h.split(',').map(str::trim).collect(),

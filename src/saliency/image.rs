@@ -88,10 +88,7 @@ impl RgbImage {
     /// Reads a JPEG or PNG file (grey images become three equal channels) of at most
     /// [`MAX_DECODED_BYTES`] decoded.
     pub fn read(path: &Path) -> Result<Self, SaliencyError> {
-        let bytes = std::fs::read(path).map_err(|source| SaliencyError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = SaliencyError::read_file(path)?;
         let format = |e: image::ImageError| SaliencyError::Format {
             path: path.to_path_buf(),
             reason: format!(

@@ -58,3 +58,14 @@ pub enum SaliencyError {
     #[error(transparent)]
     Output(#[from] crate::io::OutputError),
 }
+
+impl SaliencyError {
+    /// Reads the whole of an input file (an image, a model) of at most
+    /// [`crate::io::MAX_INPUT_BYTES`], or says which could not be read.
+    pub(crate) fn read_file(path: &std::path::Path) -> Result<Vec<u8>, Self> {
+        crate::io::read_bounded(path, crate::io::MAX_INPUT_BYTES).map_err(|source| Self::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}

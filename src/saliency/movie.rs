@@ -80,7 +80,7 @@ pub struct MovieConfig {
 impl MovieConfig {
     /// Reads and checks a settings file; errors name the file and the setting.
     pub fn load(path: &std::path::Path) -> Result<Self, SaliencyError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SaliencyError::Io {
+        let text = crate::io::read_text(path).map_err(|source| SaliencyError::Io {
             path: path.to_path_buf(),
             source,
         })?;

@@ -211,10 +211,7 @@ impl SunModel {
 
     /// Reads a model written by [`SunModel::write`].
     pub fn read(path: &std::path::Path) -> Result<Self, SaliencyError> {
-        let bytes = std::fs::read(path).map_err(|source| SaliencyError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = SaliencyError::read_file(path)?;
         let model: Self = serde_json::from_slice(&bytes).map_err(|e| SaliencyError::Format {
             path: path.to_path_buf(),
             reason: format!("not a SUN model: {e}"),

@@ -143,7 +143,7 @@ fn default_max_speed() -> f64 {
 impl ArmConfig {
     /// Reads a config file; the URDF path is resolved against the file's directory.
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
+        let text = crate::io::read_text(path).map_err(|e| SimError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;

@@ -53,7 +53,7 @@ impl Intrinsics {
 
     /// Reads intrinsics from a TOML file (the fields of [`Intrinsics`]).
     pub fn load(path: &Path) -> Result<Self, VisionError> {
-        let text = std::fs::read_to_string(path).map_err(|e| VisionError::Io {
+        let text = crate::io::read_text(path).map_err(|e| VisionError::Io {
             path: path.to_path_buf(),
             source: e,
         })?;

@@ -252,10 +252,13 @@ fn unpack_colour(bits: u32) -> [u8; 3] {
 impl PointCloud {
     /// Reads a PCD file.
     pub fn read_pcd(path: &Path) -> Result<Self, VisionError> {
-        let bytes = std::fs::read(path).map_err(|e| VisionError::Io {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
+        let bytes =
+            crate::io::read_bounded(path, crate::io::MAX_LARGE_INPUT_BYTES).map_err(|e| {
+                VisionError::Io {
+                    path: path.to_path_buf(),
+                    source: e,
+                }
+            })?;
         Self::from_pcd_bytes(path, &bytes)
     }
 

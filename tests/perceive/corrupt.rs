@@ -69,6 +69,31 @@ fn every_corrupt_file_is_a_clear_error() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// A path that names something endless (`/dev/zero`) is refused by every reader, after at most
+/// `perceive::io::MAX_INPUT_BYTES`, with an error that names it; the readers that read a whole
+/// file say the bound.
+#[test]
+fn an_endless_input_is_refused_by_every_reader() {
+    let endless = Path::new("/dev/zero");
+    for prefix in PREFIXES {
+        let error = read(prefix, endless).unwrap_or_else(|| panic!("{prefix}: accepted"));
+        assert!(error.contains("/dev/zero"), "{prefix}: {error}");
+        if [
+            "arm",
+            "urdf",
+            "scenario",
+            "intrinsics",
+            "segments",
+            "movie",
+            "checkpoint",
+        ]
+        .contains(&prefix)
+        {
+            assert!(error.contains("larger than 256 MiB"), "{prefix}: {error}");
+        }
+    }
+}
+
 /// Heap a child may use to read one file that declares a huge size (its data segment, with
 /// the test binary's own): a reader that allocated what the file declares would fail.
 const CHILD_DATA_LIMIT: u64 = 512 << 20;

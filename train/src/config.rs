@@ -202,7 +202,7 @@ impl RunConfig {
     /// Reads and checks a config file.
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         use anyhow::Context;
-        let text = std::fs::read_to_string(path)
+        let text = perceive::io::read_text(path)
             .with_context(|| format!("reading config {}", path.display()))?;
         let config: RunConfig =
             toml::from_str(&text).with_context(|| format!("parsing config {}", path.display()))?;

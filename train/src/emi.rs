@@ -87,7 +87,7 @@ impl EmiFitConfig {
     /// Reads and checks a configuration; errors name the file and the field.
     pub fn load(path: &Path) -> Result<Self> {
         let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            perceive::io::read_text(path).with_context(|| format!("reading {}", path.display()))?;
         let c: Self =
             toml::from_str(&text).with_context(|| format!("{}: EMI fit config", path.display()))?;
         c.validate().with_context(|| path.display().to_string())?;

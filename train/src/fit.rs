@@ -167,7 +167,8 @@ pub fn write_tensors(path: &Path, tensors: &BTreeMap<String, StoredTensor>) -> a
 
 /// Reads a plain safetensors file of F32 tensors.
 pub fn read_tensors(path: &Path) -> anyhow::Result<BTreeMap<String, StoredTensor>> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let bytes = perceive::io::read_bounded(path, perceive::io::MAX_LARGE_INPUT_BYTES)
+        .with_context(|| format!("reading {}", path.display()))?;
     Ok(perceive::checkpoint::tensors_from_bytes(path, &bytes)?)
 }
 
@@ -217,7 +218,7 @@ pub fn fit<M: Module, S: Batches>(
     };
     let mut resumed_from = None;
     if session.resume && files.exists() {
-        let text = std::fs::read_to_string(files.state())
+        let text = perceive::io::read_text(&files.state())
             .with_context(|| format!("reading {}", files.state().display()))?;
         state = serde_json::from_str(&text)
             .with_context(|| format!("parsing {}", files.state().display()))?;

@@ -25,6 +25,18 @@ fn every_corrupt_training_config_is_a_clear_error() {
 }
 
 #[test]
+fn an_endless_training_config_is_refused_at_the_bound() {
+    let error = format!(
+        "{:#}",
+        perceive_train::config::RunConfig::load(Path::new("/dev/zero")).expect_err("accepted")
+    );
+    assert!(
+        error.contains("/dev/zero") && error.contains("larger than 256 MiB"),
+        "{error}"
+    );
+}
+
+#[test]
 fn device_lists_are_checked_when_the_config_is_read() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/corrupt");
     for (file, says) in [
