@@ -19,13 +19,14 @@ as cargo fuzz's are.
 
 `--own-plateau SECONDS` also stops the run once the project's own code (perceive's sources, not
 its dependencies; fuzz/own_coverage.py --edges) has gained no edge for that long, even while the
-parsers it links still gain. Every `--own-every` seconds a second process runs the seed folders
-and the inputs that this run has added so far once (`-runs=0 -print_coverage=1`) and sums the
-edges it covers in the project's sources. It leaves out the working corpus's older inputs:
-`grown.py pack` has kept an input for each of their features in grown/NAME, a seed folder, and
-where it has not, the sum can only fall short of the corpus's, never grow without it: an input
-that reaches an edge new to the corpus reaches one new to the seeds too. So a sum that stays
-the same is a plateau of the project's own code. Each measure appends to the run's JSON line.
+parsers it links still gain. Once the corpus is loaded, and then every `--own-every` seconds,
+a second process runs the seed folders and the inputs that this run has added so far once
+(`-runs=0 -print_coverage=1`) and sums the edges it covers in the project's sources. The
+working corpus's older inputs are left out: `grown.py pack` keeps an input for each of their
+features in grown/NAME, a seed folder. Where it has not, the sum falls short of the corpus's,
+but it still grows whenever the corpus's does (an input that reaches an edge new to the corpus
+reaches one new to the seeds), so a sum that stays the same is a plateau of the project's own
+code. The run's JSON line gets each measure (seconds of fuzzing, edges).
 """
 
 import argparse
@@ -149,8 +150,6 @@ def main():
     reader = threading.Thread(target=read_lines, daemon=True)
     reader.start()
     own = OwnEdges(args, command[0] if args.binary else None, corpus, seeds, run_began)
-    if args.own_plateau:
-        own.start()
     while reader.is_alive() or not lines.empty():
         try:
             line = lines.get(timeout=1.0)
@@ -172,6 +171,8 @@ def main():
                 edges_at_start = figures["edges"]
                 fuzzing_since = now
                 last_new_edge = now
+                if args.own_plateau:
+                    own.start()  # from here: the corpus's loading is no fuzzing time
             elif last is not None and figures["edges"] > last["edges"]:
                 last_new_edge = now
             last = figures
@@ -225,9 +226,9 @@ def main():
     if executed is not None:
         record["executions"] = executed
     if own.measures:
-        # (seconds into the run, perceive's covered edges) of each measure
+        # (seconds of fuzzing, perceive's covered edges) of each measure
         record["own_edges"] = own.measures[-1][1]
-        record["own_edges_measured"] = [[round(t - started), e] for t, e in own.measures]
+        record["own_edges_measured"] = [[round(t - fuzzing_since), e] for t, e in own.measures]
     summary = json.dumps(record)
     print(summary)
     if args.log:
