@@ -5,7 +5,7 @@
 //! type is refused with an error that names the joint and its child link. Each link's inertia is
 //! checked for physical consistency before it is used.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
@@ -225,7 +225,10 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<RigidInertia, DynamicsError> {
 
 /// Builds the model from a parsed URDF.
 pub fn build_model<'r>(robot: &'r urdf_rs::Robot) -> Result<Model, DynamicsError> {
-    let mut links: HashMap<&'r str, &'r urdf_rs::Link> = HashMap::new();
+    // Ordered maps, not hashed ones: the same document takes the same path through the lookups
+    // every time (with std's randomly seeded hashing, libFuzzer counted a few edges more or
+    // fewer on each replay of one corpus).
+    let mut links: BTreeMap<&'r str, &'r urdf_rs::Link> = BTreeMap::new();
     for link in &robot.links {
         if links.insert(link.name.as_str(), link).is_some() {
             return Err(DynamicsError::InvalidLink {
@@ -234,8 +237,8 @@ pub fn build_model<'r>(robot: &'r urdf_rs::Robot) -> Result<Model, DynamicsError
             });
         }
     }
-    let mut parent_of: HashMap<&str, &str> = HashMap::new();
-    let mut children: HashMap<&'r str, Vec<&'r urdf_rs::Joint>> = HashMap::new();
+    let mut parent_of: BTreeMap<&str, &str> = BTreeMap::new();
+    let mut children: BTreeMap<&'r str, Vec<&'r urdf_rs::Joint>> = BTreeMap::new();
     for joint in &robot.joints {
         let (parent, child) = (joint.parent.link.as_str(), joint.child.link.as_str());
         for (role, name) in [("parent", parent), ("child", child)] {
@@ -357,8 +360,7 @@ pub fn build_model<'r>(robot: &'r urdf_rs::Robot) -> Result<Model, DynamicsError
         }
     }
     if model.frames.len() != robot.links.len() {
-        let reached: std::collections::HashSet<&str> =
-            model.frames.iter().map(|f| f.name.as_str()).collect();
+        let reached: BTreeSet<&str> = model.frames.iter().map(|f| f.name.as_str()).collect();
         let missing = robot
             .links
             .iter()
