@@ -198,8 +198,9 @@ def main():
             stopped_on_plateau = own_plateau = True
             os.killpg(process.pid, signal.SIGINT)
     code = process.wait()
-    own.stop()
-    elapsed = time.monotonic() - started
+    finished = time.monotonic()
+    own.stop()  # its last measure is no fuzzing time
+    elapsed = finished - started
     if own.failed:
         ended = f"the measure of perceive's own edges failed: {own.failed}"
     elif own_plateau:
@@ -213,8 +214,8 @@ def main():
     record = {
         "target": args.target,
         "seconds": round(elapsed),
-        "fuzzing_seconds": round(time.monotonic() - fuzzing_since) if fuzzing_since else 0,
-        "seconds_since_new_edge": round(time.monotonic() - last_new_edge)
+        "fuzzing_seconds": round(finished - fuzzing_since) if fuzzing_since else 0,
+        "seconds_since_new_edge": round(finished - last_new_edge)
         if last_new_edge
         else None,
         "ended": ended,
