@@ -254,8 +254,7 @@ class OwnEdges(threading.Thread):
         self.measures = []  # (monotonic time of the corpus snapshot, own covered edges)
         self.failed = None
         self.halt = threading.Event()
-        self.scratch = tempfile.TemporaryDirectory(prefix="plateau-own-")
-        self.work = self.scratch.name
+        self.scratch = None  # made by the first measure: most runs measure nothing
 
     def inputs(self):
         files = [os.path.join(d, f) for d in self.seeds for f in sorted(os.listdir(d))]
@@ -276,8 +275,10 @@ class OwnEdges(threading.Thread):
     def measure(self):
         """One measure of the seeds and the run's inputs so far; False once one failed."""
         snapshot = time.monotonic()
+        if self.scratch is None:
+            self.scratch = tempfile.TemporaryDirectory(prefix="plateau-own-")
         try:
-            _, _, (covered, _), _, _ = measure_edges(self.binary, self.inputs(), self.work)
+            _, _, (covered, _), _, _ = measure_edges(self.binary, self.inputs(), self.scratch.name)
         except SystemExit as failure:  # own_coverage's message for a failed run
             self.failed = str(failure.code).splitlines()[0]
             return False
@@ -305,7 +306,8 @@ class OwnEdges(threading.Thread):
             self.join()
         if self.measures and not self.failed:
             self.measure()
-        self.scratch.cleanup()
+        if self.scratch is not None:
+            self.scratch.cleanup()
 
 
 if __name__ == "__main__":

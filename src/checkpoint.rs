@@ -646,20 +646,43 @@ pub fn tensors_from_bytes(
 /// SHA-256 of `bytes`, lower-case hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
-    let digest = sha2::Sha256::digest(bytes);
+    lower_hex(&sha2::Sha256::digest(bytes))
+}
+
+fn lower_hex(digest: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// SHA-256 of a file, lower-case hex.
+/// SHA-256 of a file, lower-case hex. The file is streamed through the hash, so a recording
+/// of hours is hashed in constant memory; something whose length is not known (a device, a
+/// pipe) is hashed to at most [`crate::io::MAX_INPUT_BYTES`].
 pub fn file_sha256(path: &Path) -> Result<String, CheckpointError> {
-    let bytes =
-        crate::io::read_bounded(path, crate::io::MAX_LARGE_INPUT_BYTES).map_err(|source| {
-            CheckpointError::Io {
-                path: path.display().to_string(),
-                source,
-            }
-        })?;
-    Ok(sha256_hex(&bytes))
+    use sha2::Digest;
+    use std::io::Read;
+    let err = |source| CheckpointError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(err)?;
+    let regular = file.metadata().map(|m| m.is_file()).unwrap_or(false);
+    let limit = if regular {
+        u64::MAX
+    } else {
+        crate::io::MAX_INPUT_BYTES
+    };
+    let mut hasher = sha2::Sha256::new();
+    let hashed = std::io::copy(&mut file.take(limit), &mut hasher).map_err(err)?;
+    if !regular && hashed == limit {
+        return Err(err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "larger than 256 MiB, the most that is read of an input of this kind",
+        )));
+    }
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 /// Serialises `tensors` with `manifest` into safetensors bytes (the reference writer; burn's
@@ -705,4 +728,24 @@ pub fn tensors_to_bytes(
         path: "<memory>".into(),
         what: e.to_string(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_streamed_file_hash_is_the_hash_of_its_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("recording");
+        let bytes: Vec<u8> = (0..100_000u32).map(|i| (i * 7 % 251) as u8).collect();
+        std::fs::write(&path, &bytes).unwrap();
+        assert_eq!(
+            super::file_sha256(&path).unwrap(),
+            super::sha256_hex(&bytes)
+        );
+        let endless = super::file_sha256(std::path::Path::new("/dev/zero")).unwrap_err();
+        assert!(
+            endless.to_string().contains("larger than 256 MiB"),
+            "{endless}"
+        );
+    }
 }
