@@ -31,7 +31,11 @@ copy given by `--fuzz-binary FILE`), so it needs no coverage build: libFuzzer ru
 once with `-print_coverage=1` and lists the edges it covered in each function with the
 function's source, and those edges sum to the very `cov` that libFuzzer reports and that
 fuzz/plateau.py watches. So it says, package by package, where a run's new edges lie. It counts
-edges, not llvm-cov's regions and lines, and cannot list uncovered lines.
+edges, not llvm-cov's regions and lines, and cannot list uncovered lines. A function's edges
+count for the source of its definition, which includes the library code inlined into it, so
+between two snapshots it also prints the edges gained in perceive's own lines after inlining
+(`own_source_gains`: libFuzzer names the source of each uncovered edge by its innermost inlined
+frame), the count that plateau.py's --own-plateau watches.
 
 usage: python3 fuzz/own_coverage.py --target config --corpus target/fuzz-corpus/config \\
            [--before "2026-12-15 17:38:56"] [--json FILE] \\
@@ -41,6 +45,7 @@ Needs nightly Rust with the llvm-tools component (rustup component add llvm-tool
 """
 
 import argparse
+import collections
 import datetime
 import glob
 import json
@@ -58,8 +63,11 @@ BINARY = os.path.join(
 FUZZ_BINARY = os.path.join(HERE, "target/x86_64-unknown-linux-gnu/release")
 # libFuzzer's -print_coverage=1: one line per instrumented function, its source last
 FUNCTION_EDGES = re.compile(
-    r"^(UN)?COVERED_FUNC: hits: \d+ edges: (\d+)/(\d+) .* (\S+?)(?::\d+)?$"
+    r"^(UN)?COVERED_FUNC: hits: \d+ edges: (\d+)/(\d+) (.*) (\S+?)(?::\d+)?$"
 )
+# and under each function it ran, one line per edge it did not, named by the source of that
+# edge's code after inlining
+UNCOVERED_EDGE = re.compile(r"^\s+UNCOVERED_PC: (\S+?)(?::\d+)*$")
 # the standard library is under /rustc/HASH/ and its own dependencies under /rust/deps/
 STD = r"/rustc/|^/rust/|/\.rustup/"
 NOT_OURS = rf"(/\.cargo/|{STD}|/vendor/|/fuzz/)"
@@ -149,14 +157,14 @@ def measure(binary, corpus_files, work):
 
 
 def measure_edges(binary, corpus_files, work):
-    """As `measure`, in libFuzzer's edges of the fuzzing build: (covered, edges) per source."""
+    """As `measure`, in libFuzzer's edges of the fuzzing build: (covered, edges) per source,
+    and last the functions as `function_coverage` reads them (for `own_source_gains`)."""
     inputs, ran = linked_inputs(corpus_files, work)
     per_file = {}
-    for line in run_once(binary, inputs, work, "-print_coverage=1").splitlines():
-        match = FUNCTION_EDGES.match(line)
-        if match:
-            covered, edges = per_file.get(match.group(4), (0, 0))
-            per_file[match.group(4)] = (covered + int(match.group(2)), edges + int(match.group(3)))
+    functions = function_coverage(run_once(binary, inputs, work, "-print_coverage=1"))
+    for _, source, covered, edges, _ in functions:
+        had_covered, had_edges = per_file.get(source, (0, 0))
+        per_file[source] = (had_covered + covered, had_edges + edges)
     if not per_file:
         sys.exit(f"{binary}: printed no coverage (-print_coverage=1); is it a libFuzzer build?")
     ours = {name: row for name, row in per_file.items() if not re.search(NOT_OURS, name)}
@@ -164,7 +172,57 @@ def measure_edges(binary, corpus_files, work):
     def total(rows):
         return tuple(sum(column) for column in zip(*rows)) if rows else (0, 0)
 
-    return ran, ours, total(ours.values()), total(per_file.values()), by_crate(per_file)
+    return (ran, ours, total(ours.values()), total(per_file.values()), by_crate(per_file),
+            functions)
+
+
+def function_coverage(printed):
+    """libFuzzer's -print_coverage=1 output, one row per instrumented function in the binary's
+    order: (name, source of its definition, covered edges, edges, a Counter of the sources of
+    its uncovered edges). libFuzzer names the source of each uncovered edge after inlining (the
+    innermost inlined frame), which tells the standard library's and the parsers' code that the
+    optimizer inlined into a function of perceive's from perceive's own lines."""
+    functions = []
+    for line in printed.splitlines():
+        match = FUNCTION_EDGES.match(line)
+        if match:
+            functions.append((match.group(4), match.group(5), int(match.group(2)),
+                              int(match.group(3)), collections.Counter()))
+            continue
+        match = UNCOVERED_EDGE.match(line)
+        if match and functions:
+            functions[-1][4][match.group(1)] += 1
+    return functions
+
+
+def own_source_gains(before, after):
+    """The edges that `after` covers and `before` does not, per source after inlining, counting
+    only perceive's own sources: {source: edges}. Both are `function_coverage` rows of one
+    binary (so the functions line up). In a function covered in both, the edges gained from a
+    source are the uncovered edges of that source that went (exact: a function's edges are fixed
+    by the binary). In a function `before` never ran, libFuzzer lists only the uncovered edges, so
+    its covered ones count for its definition's source when that is perceive's, or when the
+    function is a generic instantiated with perceive's code (its name names perceive: the
+    iterator adapters and closures that inline perceive's closures)."""
+    if len(before) != len(after):
+        sys.exit("own_source_gains: the two measures come from different binaries")
+    gains = collections.Counter()
+    for (name, source, covered_before, _, missed_before), (_, _, covered, _, missed) in zip(
+            before, after):
+        if covered_before:
+            for where, count in (missed_before - missed).items():
+                if not re.search(NOT_OURS, where):
+                    gains[where] += count
+        elif covered and not re.search(NOT_OURS, source):
+            gains[source] += covered
+        elif covered and "perceive" in name:  # its own lines are not told from the library's
+            gains[GENERICS] += covered
+    return dict(gains)
+
+
+# where own_source_gains counts a library generic, newly run, that is instantiated with perceive's
+# types or closures
+GENERICS = "(library generics of perceive's types or closures, newly run)"
 
 
 def by_crate(per_file):
@@ -281,7 +339,7 @@ def main():
     with tempfile.TemporaryDirectory(prefix="own-coverage-") as work:
         for when, chosen in snapshots:
             if args.edges:
-                ran, ours, own, linked, packages = measure_edges(binary, chosen, work)
+                ran, ours, own, linked, packages, functions = measure_edges(binary, chosen, work)
                 print(f"{args.target} {when}: {ran} inputs; perceive's code: {own[0]}/{own[1]} "
                       f"edges; everything linked: {linked[0]}/{linked[1]} edges")
                 totals = {"own_edges": list(own), "all_edges": list(linked)}
@@ -293,6 +351,11 @@ def main():
                       f"{alc}/{al} lines")
                 totals = {"own_regions": [rc, r], "own_lines": [lc, l],
                           "all_regions": [arc, ar], "all_lines": [alc, al]}
+            if previous is not None and args.edges:
+                gains = own_source_gains(previous_functions, functions)
+                totals["own_source_edges_gained"] = gains
+                print(f"    perceive's own sources, after inlining: {sum(gains.values()):+d} edges"
+                      + "".join(f"; {name} {count:+d}" for name, count in sorted(gains.items())))
             if previous is not None:
                 for name, row in sorted(ours.items()):
                     gained = row[0] - previous.get(name, (0,))[0]
@@ -305,6 +368,7 @@ def main():
                     print(f"    everything linked, {unit} gained by package: "
                           + ", ".join(f"{name} {g:+d}" for g, name in reversed(gains)))
             previous, previous_packages = ours, packages
+            previous_functions = functions if args.edges else None
             if args.json:
                 with open(args.json, "a") as log:
                     log.write(json.dumps({

@@ -26,7 +26,13 @@ working corpus's older inputs are left out: `grown.py pack` keeps an input for e
 features in grown/NAME, a seed folder. Where it has not, the sum falls short of the corpus's,
 but it still grows whenever the corpus's does (an input that reaches an edge new to the corpus
 reaches one new to the seeds), so a sum that stays the same is a plateau of the project's own
-code. The run's JSON line gets each measure (seconds of fuzzing, edges).
+code. What the plateau watches is the edges of the project's own lines after inlining: the sum
+counts a function by the source of its definition, so the standard library's and the parsers'
+code that the optimizer inlined into a function of perceive's counts in it, and grows as they
+do; libFuzzer names the source of each uncovered edge after inlining, so the edges of
+perceive's own lines gained since the first measure are counted apart (own_coverage.py's
+`own_source_gains`), and it is their count that must stay the same. The run's JSON line gets
+each measure (seconds of fuzzing, edges, own lines' edges gained since the first measure).
 """
 
 import argparse
@@ -42,7 +48,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from own_coverage import FUZZ_BINARY, measure_edges  # noqa: E402
+from own_coverage import FUZZ_BINARY, measure_edges, own_source_gains  # noqa: E402
 
 STATUS = re.compile(
     r"^#(\d+)\s+(\w+)\s+cov: (\d+) ft: (\d+) corp: (\d+)/(\S+)"
@@ -79,8 +85,8 @@ def main():
         "--own-plateau",
         type=int,
         default=0,
-        help="also stop after this many seconds in which perceive's own code gained no edge "
-        "(measured every --own-every seconds; 0: do not measure)",
+        help="also stop after this many seconds in which perceive's own lines (after inlining) "
+        "gained no edge (measured every --own-every seconds; 0: do not measure)",
     )
     parser.add_argument(
         "--own-every",
@@ -204,7 +210,7 @@ def main():
     if own.failed:
         ended = f"the measure of perceive's own edges failed: {own.failed}"
     elif own_plateau:
-        ended = f"no new edge of perceive's own code in the last {args.own_plateau} s"
+        ended = f"no new edge of perceive's own lines in the last {args.own_plateau} s"
     elif stopped_on_plateau:
         ended = f"no new edge in the last {args.plateau} s"
     elif code == 0:
@@ -227,9 +233,12 @@ def main():
     if executed is not None:
         record["executions"] = executed
     if own.measures:
-        # (seconds of fuzzing, perceive's covered edges) of each measure
+        # (seconds of fuzzing, perceive's covered edges, those of its own lines after inlining
+        # gained since the first measure) of each measure
         record["own_edges"] = own.measures[-1][1]
-        record["own_edges_measured"] = [[round(t - fuzzing_since), e] for t, e in own.measures]
+        record["own_lines_edges_gained"] = own.measures[-1][2]
+        record["own_edges_measured"] = [
+            [round(t - fuzzing_since), e, g] for t, e, g in own.measures]
     summary = json.dumps(record)
     print(summary)
     if args.log:
@@ -251,7 +260,10 @@ class OwnEdges(threading.Thread):
         self.binary = binary or os.path.join(FUZZ_BINARY, args.target)
         self.every = args.own_every
         self.corpus, self.seeds, self.run_began = corpus, seeds, run_began
-        self.measures = []  # (monotonic time of the corpus snapshot, own covered edges)
+        # (monotonic time of the corpus snapshot, own covered edges, edges of perceive's own
+        # lines after inlining gained since the first measure)
+        self.measures = []
+        self.first_functions = None  # the first measure's functions, which the gains count from
         self.failed = None
         self.halt = threading.Event()
         self.scratch = None  # made by the first measure: most runs measure nothing
@@ -278,25 +290,30 @@ class OwnEdges(threading.Thread):
         if self.scratch is None:
             self.scratch = tempfile.TemporaryDirectory(prefix="plateau-own-")
         try:
-            _, _, (covered, _), _, _ = measure_edges(self.binary, self.inputs(), self.scratch.name)
+            _, _, (covered, _), _, _, functions = measure_edges(
+                self.binary, self.inputs(), self.scratch.name)
         except SystemExit as failure:  # own_coverage's message for a failed run
             self.failed = str(failure.code).splitlines()[0]
             return False
         except OSError as failure:  # a corpus folder that is not there
             self.failed = str(failure)
             return False
-        self.measures.append((snapshot, covered))
-        print(f"plateau.py: perceive's own edges: {covered}", file=sys.stderr)
+        if self.first_functions is None:
+            self.first_functions = functions
+        gained = sum(own_source_gains(self.first_functions, functions).values())
+        self.measures.append((snapshot, covered, gained))
+        print(f"plateau.py: perceive's own edges: {covered} (of its own lines after inlining: "
+              f"{gained:+d} since the first measure)", file=sys.stderr)
         return True
 
     def stalled_for(self):
-        """Seconds from the first measure that reached the most edges so far to the last one.
-        (The most, since a measure may find a few edges fewer than the one before: the
-        standard library's randomized hashing takes other paths.)"""
+        """Seconds from the first measure that reached the most edges of perceive's own lines so
+        far to the last one. (The most, since a measure may find a few edges fewer than the one
+        before: the standard library's randomized hashing takes other paths.)"""
         if not self.measures:
             return 0
-        most = max(c for _, c in self.measures)
-        first = next(t for t, c in self.measures if c == most)
+        most = max(g for _, _, g in self.measures)
+        first = next(t for t, _, g in self.measures if g == most)
         return self.measures[-1][0] - first
 
     def stop(self):
