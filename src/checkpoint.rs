@@ -678,11 +678,7 @@ pub fn file_sha256(path: &Path) -> Result<String, CheckpointError> {
             "larger than 256 MiB, the most that is read of an input of this kind",
         )));
     }
-    Ok(hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    Ok(lower_hex(&hasher.finalize()))
 }
 
 /// Serialises `tensors` with `manifest` into safetensors bytes (the reference writer; burn's
