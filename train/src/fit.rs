@@ -95,8 +95,8 @@ pub struct FitOutcome {
 /// Paths of the resume state inside a run directory: `state.json` and the weights and optimiser
 /// state of the epoch it records (`model-E.safetensors`, `optimizer-E.bpk`, E = epochs done).
 /// Each is written under a temporary name and renamed; the state file is written last and the
-/// files of earlier epochs are removed after it, so a run killed at any moment leaves a state
-/// whose own epoch's files are whole.
+/// files of earlier epochs are removed after it, and a finished run removes it first, so a run
+/// killed at any moment leaves either no state or a state whose own epoch's files are whole.
 pub struct ResumeFiles {
     dir: PathBuf,
 }
@@ -148,8 +148,17 @@ impl ResumeFiles {
     pub fn exists(&self) -> bool {
         self.state().is_file()
     }
-    /// Removes the state (after a finished run).
+    /// Removes the state (after a finished run). `state.json` goes first, so a run killed
+    /// while the rest is removed leaves no state naming files that are already gone; the
+    /// leftovers are ignored by a later run (and removed by its first [`Self::save`]).
     pub fn remove(&self) -> anyhow::Result<()> {
+        match std::fs::remove_file(self.state()) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => {
+                return Err(e).with_context(|| format!("removing {}", self.state().display()))
+            }
+        }
         if self.dir.exists() {
             std::fs::remove_dir_all(&self.dir)
                 .with_context(|| format!("removing {}", self.dir.display()))?;

@@ -260,23 +260,41 @@ fn position_velocity_effort_bags_train_the_same_way() {
     assert_eq!(file.manifest.expert().unwrap().width, 3);
 }
 
-/// Resuming with another architecture, or from damaged state, is an error, not a panic.
-#[test]
-fn resume_state_is_checked() {
+/// Trains an expert on `data` into `out` in one session; the error as its whole chain.
+fn train_session(
+    config: &RunConfig,
+    data: &Path,
+    out: &Path,
+    resume: bool,
+    pause_after: Option<usize>,
+) -> Result<(), String> {
+    let session = Session {
+        resume,
+        pause_after,
+    };
+    perceive_train::expert::train_expert(config, &[data.to_path_buf()], out, session, false)
+        .map(|_| ())
+        .map_err(|e| format!("{e:#}"))
+}
+
+/// A folder holding 20 s of recording (`obj1.mcap`) and the small configuration without the
+/// physics model.
+fn twenty_seconds_without_physics() -> (tempfile::TempDir, std::path::PathBuf, RunConfig) {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("obj1.mcap");
     record(&data, "1", 20.0, 1);
     let mut config = small_config();
     config.physics = None;
+    (dir, data, config)
+}
+
+/// Resuming with another architecture, or from damaged state, is an error, not a panic.
+#[test]
+fn resume_state_is_checked() {
+    let (dir, data, config) = twenty_seconds_without_physics();
     let out = dir.path().join("run");
     let run = |c: &RunConfig, resume: bool, pause_after: Option<usize>| {
-        let session = Session {
-            resume,
-            pause_after,
-        };
-        perceive_train::expert::train_expert(c, std::slice::from_ref(&data), &out, session, false)
-            .map(|_| ())
-            .map_err(|e| format!("{e:#}"))
+        train_session(c, &data, &out, resume, pause_after)
     };
     run(&config, false, Some(1)).unwrap();
     let mut other = config.clone();
@@ -287,6 +305,33 @@ fn resume_state_is_checked() {
     std::fs::write(out.join("resume/model-1.safetensors"), b"damaged").unwrap();
     let e = run(&config, true, None).err().unwrap();
     assert!(e.contains("resume/model-1.safetensors"), "{e}");
+}
+
+/// A finished run killed while it removes its resume state leaves the weights and optimiser
+/// files without `state.json` (which goes first): `--resume` then trains afresh to the same
+/// model instead of looking for the removed files, and clears the leftovers.
+#[test]
+fn leftovers_of_removed_resume_state_are_not_resumed_from() {
+    let (dir, data, mut config) = twenty_seconds_without_physics();
+    config.training.epochs = 2;
+    let run = |out: &Path, resume: bool| train_session(&config, &data, out, resume, None);
+    let whole = dir.path().join("whole");
+    run(&whole, false).unwrap();
+    assert!(!whole.join("resume").exists());
+
+    let killed = dir.path().join("killed");
+    run(&killed, false).unwrap();
+    let resume = killed.join("resume");
+    std::fs::create_dir_all(&resume).unwrap();
+    std::fs::write(resume.join("model-2.safetensors"), b"half removed").unwrap();
+    std::fs::write(resume.join("optimizer-2.bpk"), b"half removed").unwrap();
+    run(&killed, true).unwrap();
+    assert!(!resume.exists(), "the leftovers were not removed");
+    assert_eq!(
+        std::fs::read(killed.join(WEIGHTS_FILE)).unwrap(),
+        std::fs::read(whole.join(WEIGHTS_FILE)).unwrap(),
+        "training afresh over the leftovers gave another model"
+    );
 }
 
 /// `perceive-train emi`: the fit through the differentiable EMI layer lowers its surrogate
