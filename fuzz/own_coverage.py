@@ -335,7 +335,7 @@ def main():
     snapshots.append(("now", files))
 
     unit = "edges" if args.edges else "regions"
-    previous, previous_packages = None, None
+    previous, previous_packages, previous_functions = None, None, None
     with tempfile.TemporaryDirectory(prefix="own-coverage-") as work:
         for when, chosen in snapshots:
             if args.edges:
@@ -351,12 +351,15 @@ def main():
                       f"{alc}/{al} lines")
                 totals = {"own_regions": [rc, r], "own_lines": [lc, l],
                           "all_regions": [arc, ar], "all_lines": [alc, al]}
-            if previous is not None and args.edges:
-                gains = own_source_gains(previous_functions, functions)
-                totals["own_source_edges_gained"] = gains
-                print(f"    perceive's own sources, after inlining: {sum(gains.values()):+d} edges"
-                      + "".join(f"; {name} {count:+d}" for name, count in sorted(gains.items())))
+                functions = None
             if previous is not None:
+                if args.edges:
+                    own_gains = own_source_gains(previous_functions, functions)
+                    totals["own_source_edges_gained"] = own_gains
+                    print(f"    perceive's own sources, after inlining: "
+                          f"{sum(own_gains.values()):+d} edges"
+                          + "".join(f"; {name} {count:+d}"
+                                    for name, count in sorted(own_gains.items())))
                 for name, row in sorted(ours.items()):
                     gained = row[0] - previous.get(name, (0,))[0]
                     if gained:
@@ -367,8 +370,7 @@ def main():
                 if gains:
                     print(f"    everything linked, {unit} gained by package: "
                           + ", ".join(f"{name} {g:+d}" for g, name in reversed(gains)))
-            previous, previous_packages = ours, packages
-            previous_functions = functions if args.edges else None
+            previous, previous_packages, previous_functions = ours, packages, functions
             if args.json:
                 with open(args.json, "a") as log:
                     log.write(json.dumps({

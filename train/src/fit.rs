@@ -152,12 +152,9 @@ impl ResumeFiles {
     /// while the rest is removed leaves no state naming files that are already gone; the
     /// leftovers are ignored by a later run (and removed by its first [`Self::save`]).
     pub fn remove(&self) -> anyhow::Result<()> {
-        match std::fs::remove_file(self.state()) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => {
-                return Err(e).with_context(|| format!("removing {}", self.state().display()))
-            }
+        if self.exists() {
+            std::fs::remove_file(self.state())
+                .with_context(|| format!("removing {}", self.state().display()))?;
         }
         if self.dir.exists() {
             std::fs::remove_dir_all(&self.dir)
