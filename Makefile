@@ -140,7 +140,8 @@ bench: deps peers
 # libFuzzer runs of every reader (fuzz/README.md): nightly Rust and cargo-fuzz, installed when
 # missing; at most FUZZ_SECONDS per target, or until FUZZ_PLATEAU seconds pass without a new
 # edge (0: no plateau stop; fuzz/plateau.py) or FUZZ_OWN_PLATEAU seconds without a new edge in
-# perceive's own sources (measured every 300 s; 0: not measured), new inputs kept in the target's working corpus
+# perceive's own sources (measured every 300 s with llvm-symbolizer, from Debian's llvm; 0: not
+# measured), new inputs kept in the target's working corpus
 # $(TARGET_DIR)/fuzz-corpus/NAME (seeded from fuzz/corpus/NAME and the minimized corpus of
 # earlier runs, fuzz/grown/NAME, kept by fuzz/grown.py), one JSON line per run in
 # $(TARGET_DIR)/fuzz-runs.jsonl. `make test` runs the stable smoke of the same harnesses instead.
@@ -149,6 +150,7 @@ FUZZ_PLATEAU ?= 0
 FUZZ_OWN_PLATEAU ?= 0
 FUZZ_TARGETS ?= $(basename $(notdir $(wildcard fuzz/fuzz_targets/*.rs)))
 fuzz: deps
+	@$(MAKE) --no-print-directory apt PACKAGES="llvm"
 	rustup toolchain list | grep -q nightly || rustup toolchain install nightly --profile minimal
 	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
 	cd fuzz && cargo +nightly fuzz build -O

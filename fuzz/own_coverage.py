@@ -35,23 +35,29 @@ edges, not llvm-cov's regions and lines, and cannot list uncovered lines. A func
 count for the source of its definition, which includes the library code inlined into it, so
 between two snapshots it also prints the edges gained in perceive's own lines after inlining
 (`own_source_gains`: libFuzzer names the source of each uncovered edge by its innermost inlined
-frame), the count that plateau.py's --own-plateau watches.
+frame, and `edge_sources` names every edge of the binary the same way, so the covered edges of
+a function not run before are told apart by source too), the count that plateau.py's
+--own-plateau watches.
 
 usage: python3 fuzz/own_coverage.py --target config --corpus target/fuzz-corpus/config \\
            [--before "2026-12-15 17:38:56"] [--json FILE] \\
            [--uncovered src/config.rs [--functions 'validate|load']] \\
            [--coverage-binary target/fuzz-coverage-80cd25b/config | --edges [--fuzz-binary F]]
-Needs nightly Rust with the llvm-tools component (rustup component add llvm-tools-preview).
+Needs nightly Rust with the llvm-tools component (rustup component add llvm-tools-preview);
+--edges needs llvm-symbolizer (Debian's llvm package), which libFuzzer uses too.
 """
 
 import argparse
 import collections
 import datetime
+import functools
 import glob
 import json
+import mmap
 import os
 import re
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -161,7 +167,8 @@ def measure_edges(binary, corpus_files, work):
     and last the functions as `function_coverage` reads them (for `own_source_gains`)."""
     inputs, ran = linked_inputs(corpus_files, work)
     per_file = {}
-    functions = function_coverage(run_once(binary, inputs, work, "-print_coverage=1"))
+    functions = function_coverage(run_once(binary, inputs, work, "-print_coverage=1"),
+                                  edge_sources(binary, binary_identity(binary)), binary)
     for _, source, covered, edges, _ in functions:
         had_covered, had_edges = per_file.get(source, (0, 0))
         per_file[source] = (had_covered + covered, had_edges + edges)
@@ -176,12 +183,15 @@ def measure_edges(binary, corpus_files, work):
             functions)
 
 
-def function_coverage(printed):
+def function_coverage(printed, sources, binary):
     """libFuzzer's -print_coverage=1 output, one row per instrumented function in the binary's
     order: (name, source of its definition, covered edges, edges, a Counter of the sources of
-    its uncovered edges). libFuzzer names the source of each uncovered edge after inlining (the
-    innermost inlined frame), which tells the standard library's and the parsers' code that the
-    optimizer inlined into a function of perceive's from perceive's own lines."""
+    its covered edges). libFuzzer lists only the uncovered edges, and only of the functions it
+    ran, each named by its source after inlining (the innermost inlined frame, which tells the
+    standard library's and the parsers' code that the optimizer inlined into a function of
+    perceive's from perceive's own lines); the covered ones are the rest of the function's
+    edges in `sources` (`edge_sources`), so they are named the same way whether or not the
+    function ran before."""
     functions = []
     for line in printed.splitlines():
         match = FUNCTION_EDGES.match(line)
@@ -192,37 +202,96 @@ def function_coverage(printed):
         match = UNCOVERED_EDGE.match(line)
         if match and functions:
             functions[-1][4][match.group(1)] += 1
+    if len(functions) != len(sources):
+        sys.exit(f"{binary}: libFuzzer printed {len(functions)} functions, its table of edges "
+                 f"holds {len(sources)}")
+    rows = []
+    for (name, source, covered, edges, missed), every in zip(functions, sources):
+        if sum(every.values()) != edges or missed - every:
+            sys.exit(f"{binary}: {name}: libFuzzer's {edges} edges and their sources disagree "
+                     "with the binary's table of edges")
+        rows.append((name, source, covered, edges,
+                     every - missed if covered else collections.Counter()))
+    return rows
+
+
+def binary_identity(binary):
+    """What tells one build at `binary` from another: for `edge_sources`'s cache."""
+    status = os.stat(binary)
+    return os.path.realpath(binary), status.st_size, status.st_mtime_ns
+
+
+@functools.lru_cache(maxsize=2)
+def edge_sources(binary, identity):
+    """The source of each instrumented edge of a fuzzing build, after inlining, as a Counter per
+    function in the binary's order. The sanitizer coverage's PC table (`__sancov_pcs`: one
+    (PC, flags) pair per edge, flag 1 where a function begins) is filled in at load time by
+    relative relocations, so its PCs are read from `.rela.dyn`; llvm-symbolizer names each as
+    libFuzzer names an uncovered edge (the next instruction's innermost inlined frame; with the
+    function names asked for, as libFuzzer asks, an edge without line information is named by
+    its compilation unit, not ""). About 20 s for a binary of 300,000 edges; `identity`
+    (`binary_identity`) keys the cache."""
+    del identity  # only the cache's key
+    with open(binary, "rb") as elf:
+        data = mmap.mmap(elf.fileno(), 0, access=mmap.ACCESS_READ)
+    if data[:5] != b"\x7fELF\x02":
+        sys.exit(f"{binary}: not a 64-bit ELF binary")
+    table_at, entry_size, count, names_index = struct.unpack_from("<QxxxxxxxxxxHHH", data, 0x28)
+    headers = [struct.unpack_from("<IIQQQQ", data, table_at + i * entry_size)
+               for i in range(count)]
+    names_at = headers[names_index][4]
+    sections = {data[names_at + name:data.find(b"\0", names_at + name)].decode(): header
+                for name, *header in headers}
+    if "__sancov_pcs" not in sections or ".rela.dyn" not in sections:
+        sys.exit(f"{binary}: no __sancov_pcs or .rela.dyn section; is it a libFuzzer build?")
+    _, _, table, _, size = sections["__sancov_pcs"]
+    _, _, _, relocations_at, relocations_size = sections[".rela.dyn"]
+    pcs = [None] * (size // 16)
+    for place, _, addend in struct.iter_unpack(
+            "<QQq", data[relocations_at:relocations_at + relocations_size]):
+        if table <= place < table + size and (place - table) % 16 == 0:
+            pcs[(place - table) // 16] = addend
+    if None in pcs:
+        sys.exit(f"{binary}: {pcs.count(None)} of the {len(pcs)} PCs of __sancov_pcs have no "
+                 "relocation; is it a position-independent build?")
+    table_offset = sections["__sancov_pcs"][3]
+    begins = [struct.unpack_from("<Q", data, table_offset + 16 * i + 8)[0] & 1
+              for i in range(len(pcs))]
+    data.close()
+    symbolizer = shutil.which("llvm-symbolizer")
+    if symbolizer is None:
+        sys.exit("llvm-symbolizer not found on PATH: apt-get install llvm (make fuzz does)")
+    with tempfile.TemporaryFile("w+") as addresses:
+        addresses.writelines(f"0x{pc + 1:x}\n" for pc in pcs)
+        addresses.seek(0)
+        with subprocess.Popen([symbolizer, "--output-style=JSON", "--no-demangle",
+                               f"--obj={binary}"], stdin=addresses, stdout=subprocess.PIPE,
+                              text=True) as run:
+            named = [json.loads(line)["Symbol"][0]["FileName"] for line in run.stdout]
+    if run.returncode != 0 or len(named) != len(pcs):
+        sys.exit(f"{binary}: llvm-symbolizer named {len(named)} of {len(pcs)} edges "
+                 f"(rc {run.returncode})")
+    functions = []
+    for begins_function, source in zip(begins, named):
+        if begins_function or not functions:
+            functions.append(collections.Counter())
+        functions[-1][source] += 1
     return functions
 
 
 def own_source_gains(before, after):
     """The edges that `after` covers and `before` does not, per source after inlining, counting
     only perceive's own sources: {source: edges}. Both are `function_coverage` rows of one
-    binary (so the functions line up). In a function covered in both, the edges gained from a
-    source are the uncovered edges of that source that went (exact: a function's edges are fixed
-    by the binary). In a function `before` never ran, libFuzzer lists only the uncovered edges, so
-    its covered ones count for its definition's source when that is perceive's, or when the
-    function is a generic instantiated with perceive's code (its name names perceive: the
-    iterator adapters and closures that inline perceive's closures)."""
+    binary (so the functions line up), so this is exact: the covered edges of each function are
+    named, whether it ran in both or only in `after`."""
     if len(before) != len(after):
         sys.exit("own_source_gains: the two measures come from different binaries")
     gains = collections.Counter()
-    for (name, source, covered_before, _, missed_before), (_, _, covered, _, missed) in zip(
-            before, after):
-        if covered_before:
-            for where, count in (missed_before - missed).items():
-                if not re.search(NOT_OURS, where):
-                    gains[where] += count
-        elif covered and not re.search(NOT_OURS, source):
-            gains[source] += covered
-        elif covered and "perceive" in name:  # its own lines are not told from the library's
-            gains[GENERICS] += covered
+    for (_, _, _, _, covered_before), (_, _, _, _, covered) in zip(before, after):
+        for where, count in (covered - covered_before).items():
+            if not re.search(NOT_OURS, where):
+                gains[where] += count
     return dict(gains)
-
-
-# where own_source_gains counts a library generic, newly run, that is instantiated with perceive's
-# types or closures
-GENERICS = "(library generics of perceive's types or closures, newly run)"
 
 
 def by_crate(per_file):

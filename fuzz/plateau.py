@@ -29,9 +29,10 @@ reaches one new to the seeds), so a sum that stays the same is a plateau of the 
 code. What the plateau watches is the edges of the project's own lines after inlining: the sum
 counts a function by the source of its definition, so the standard library's and the parsers'
 code that the optimizer inlined into a function of perceive's counts in it, and grows as they
-do; libFuzzer names the source of each uncovered edge after inlining, so the edges of
-perceive's own lines gained since the first measure are counted apart (own_coverage.py's
-`own_source_gains`), and it is their count that must stay the same. The run's JSON line gets
+do; libFuzzer names the source of each uncovered edge after inlining, and the binary's table of
+edges names every edge the same way (own_coverage.py's `edge_sources`, symbolized once per run),
+so the edges of perceive's own lines gained since the first measure are counted apart
+(`own_source_gains`), and it is their count that must stay the same. The run's JSON line gets
 each measure (seconds of fuzzing, edges, own lines' edges gained since the first measure).
 """
 
