@@ -21,7 +21,8 @@ the coverage then. A fuzzer may be running on the corpus meanwhile.
 
 `--uncovered SOURCE` (repeatable, a path under the repository) lists the lines of that source
 that the whole corpus never ran, so what a reader's checks still miss can be read line by line;
-`--functions REGEX` limits the listing to the functions whose (mangled) names match.
+`--functions REGEX` limits the listing to the functions whose (mangled) names match (with
+--edges: the names libFuzzer prints, demangled).
 
 `--coverage-binary FILE` measures with a coverage build kept elsewhere, such as an older
 commit's, so that rounds measured before and after a change of the readers still compare.
@@ -31,7 +32,8 @@ copy given by `--fuzz-binary FILE`), so it needs no coverage build: libFuzzer ru
 once with `-print_coverage=1` and lists the edges it covered in each function with the
 function's source, and those edges sum to the very `cov` that libFuzzer reports and that
 fuzz/plateau.py watches. So it says, package by package, where a run's new edges lie. It counts
-edges, not llvm-cov's regions and lines, and cannot list uncovered lines. A function's edges
+edges, not llvm-cov's regions and lines; `--uncovered` then lists the lines with edges never
+run, and how many, from the binary's table of edges (`edge_sources`). A function's edges
 count for the source of its definition, which includes the library code inlined into it, so
 between two snapshots it also prints the edges gained in perceive's own lines after inlining
 (`own_source_gains`: libFuzzer names the source of each uncovered edge by its innermost inlined
@@ -73,7 +75,7 @@ FUNCTION_EDGES = re.compile(
 )
 # and under each function it ran, one line per edge it did not, named by the source of that
 # edge's code after inlining
-UNCOVERED_EDGE = re.compile(r"^\s+UNCOVERED_PC: (\S+?)(?::\d+)*$")
+UNCOVERED_EDGE = re.compile(r"^\s+UNCOVERED_PC: (\S+?)(?::(\d+))?(?::\d+)*$")
 # the standard library is under /rustc/HASH/ and its own dependencies under /rust/deps/
 STD = r"/rustc/|^/rust/|/\.rustup/"
 NOT_OURS = rf"(/\.cargo/|{STD}|/vendor/|/fuzz/)"
@@ -169,7 +171,7 @@ def measure_edges(binary, corpus_files, work):
     per_file = {}
     functions = function_coverage(run_once(binary, inputs, work, "-print_coverage=1"),
                                   edge_sources(binary, binary_identity(binary)), binary)
-    for _, source, covered, edges, _ in functions:
+    for _, source, covered, edges, _, _ in functions:
         had_covered, had_edges = per_file.get(source, (0, 0))
         per_file[source] = (had_covered + covered, had_edges + edges)
     if not per_file:
@@ -186,7 +188,7 @@ def measure_edges(binary, corpus_files, work):
 def function_coverage(printed, sources, binary):
     """libFuzzer's -print_coverage=1 output, one row per instrumented function in the binary's
     order: (name, source of its definition, covered edges, edges, a Counter of the sources of
-    its covered edges). libFuzzer lists only the uncovered edges, and only of the functions it
+    its covered edges, a Counter of the (source, line) of its uncovered edges). libFuzzer lists only the uncovered edges, and only of the functions it
     ran, each named by its source after inlining (the innermost inlined frame, which tells the
     standard library's and the parsers' code that the optimizer inlined into a function of
     perceive's from perceive's own lines); the covered ones are the rest of the function's
@@ -201,17 +203,24 @@ def function_coverage(printed, sources, binary):
             continue
         match = UNCOVERED_EDGE.match(line)
         if match and functions:
-            functions[-1][4][match.group(1)] += 1
+            functions[-1][4][(match.group(1), int(match.group(2) or 0))] += 1
     if len(functions) != len(sources):
         sys.exit(f"{binary}: libFuzzer printed {len(functions)} functions, its table of edges "
                  f"holds {len(sources)}")
     rows = []
-    for (name, source, covered, edges, missed), every in zip(functions, sources):
-        if sum(every.values()) != edges or missed - every:
+    for (name, source, covered, edges, missed), lines in zip(functions, sources):
+        every = collections.Counter(where for where, _ in lines)
+        missed_sources = collections.Counter()
+        for (where, _), count in missed.items():
+            missed_sources[where] += count
+        if len(lines) != edges or missed_sources - every:
             sys.exit(f"{binary}: {name}: libFuzzer's {edges} edges and their sources disagree "
                      "with the binary's table of edges")
-        rows.append((name, source, covered, edges,
-                     every - missed if covered else collections.Counter()))
+        if covered:
+            rows.append((name, source, covered, edges, every - missed_sources, missed))
+        else:
+            rows.append((name, source, covered, edges, collections.Counter(),
+                         collections.Counter(lines)))
     return rows
 
 
@@ -223,8 +232,8 @@ def binary_identity(binary):
 
 @functools.lru_cache(maxsize=2)
 def edge_sources(binary, identity):
-    """The source of each instrumented edge of a fuzzing build, after inlining, as a Counter per
-    function in the binary's order. The sanitizer coverage's PC table (`__sancov_pcs`: one
+    """The source and line of each instrumented edge of a fuzzing build, after inlining, as a
+    list of (source, line) per function in the binary's order. The sanitizer coverage's PC table (`__sancov_pcs`: one
     (PC, flags) pair per edge, flag 1 where a function begins) is filled in at load time by
     relative relocations, so its PCs are read from `.rela.dyn`; llvm-symbolizer names each as
     libFuzzer names an uncovered edge (the next instruction's innermost inlined frame; with the
@@ -267,15 +276,16 @@ def edge_sources(binary, identity):
         with subprocess.Popen([symbolizer, "--output-style=JSON", "--no-demangle",
                                f"--obj={binary}"], stdin=addresses, stdout=subprocess.PIPE,
                               text=True) as run:
-            named = [json.loads(line)["Symbol"][0]["FileName"] for line in run.stdout]
+            named = [(frame["FileName"], frame["Line"])
+                     for frame in (json.loads(line)["Symbol"][0] for line in run.stdout)]
     if run.returncode != 0 or len(named) != len(pcs):
         sys.exit(f"{binary}: llvm-symbolizer named {len(named)} of {len(pcs)} edges "
                  f"(rc {run.returncode})")
     functions = []
-    for begins_function, source in zip(begins, named):
+    for begins_function, edge in zip(begins, named):
         if begins_function or not functions:
-            functions.append(collections.Counter())
-        functions[-1][source] += 1
+            functions.append([])
+        functions[-1].append(edge)
     return functions
 
 
@@ -287,7 +297,7 @@ def own_source_gains(before, after):
     if len(before) != len(after):
         sys.exit("own_source_gains: the two measures come from different binaries")
     gains = collections.Counter()
-    for (_, _, _, _, covered_before), (_, _, _, _, covered) in zip(before, after):
+    for (_, _, _, _, covered_before, _), (_, _, _, _, covered, _) in zip(before, after):
         for where, count in (covered - covered_before).items():
             if not re.search(NOT_OURS, where):
                 gains[where] += count
@@ -332,6 +342,31 @@ def uncovered_lines(binary, work, sources, functions):
     return sorted(set(found))
 
 
+def uncovered_edges(functions, sources, names):
+    """(source, line number, uncovered edges, text) of each line of `sources` (absolute paths)
+    with an edge that the last measured corpus never ran, from `function_coverage` rows:
+    libFuzzer's uncovered edges in the functions it ran, and every edge of the others, each
+    line as the innermost inlined frame names it. `names`: only functions whose names (as
+    libFuzzer prints them, demangled) match this regular expression."""
+    wanted = {os.path.realpath(source): source for source in sources}
+    per_line = collections.Counter()
+    for name, _, _, _, _, uncovered in functions:
+        if names and not re.search(names, name):
+            continue
+        for (where, number), count in uncovered.items():
+            if os.path.realpath(where) in wanted:
+                per_line[(wanted[os.path.realpath(where)], number)] += count
+    found = []
+    texts = {}
+    for (source, number), count in sorted(per_line.items()):
+        if source not in texts:
+            with open(source, encoding="utf-8", errors="replace") as text:
+                texts[source] = text.read().splitlines()
+        text = texts[source][number - 1] if 0 < number <= len(texts[source]) else ""
+        found.append((os.path.relpath(source, os.path.dirname(HERE)), number, count, text))
+    return found
+
+
 def modified(path):
     """The file's modification time; infinity for a file a running fuzzer removed meanwhile."""
     try:
@@ -370,9 +405,8 @@ def main():
         except re.error as error:
             sys.exit(f"--functions {args.functions!r}: not a regular expression ({error})")
 
-    if args.edges and (args.uncovered or args.coverage_binary):
-        sys.exit("--edges measures with the fuzzing build: it takes neither --uncovered nor "
-                 "--coverage-binary")
+    if args.edges and args.coverage_binary:
+        sys.exit("--edges measures with the fuzzing build: it takes no --coverage-binary")
     if args.fuzz_binary and not args.edges:
         sys.exit("--fuzz-binary goes with --edges")
     if args.edges:
@@ -448,11 +482,18 @@ def main():
                     }) + "\n")
         if args.uncovered:
             sources = [os.path.join(root, source) for source in args.uncovered]
-            lines = uncovered_lines(binary, work, sources, args.functions)
-            print(f"{len(lines)} lines never run in {', '.join(args.uncovered)}"
-                  + (f" (functions matching {args.functions!r})" if args.functions else ""))
-            for source, number, text in lines:
-                print(f"    {source}:{number}:{text}")
+            matching = f" (functions matching {args.functions!r})" if args.functions else ""
+            if args.edges:
+                lines = uncovered_edges(functions, sources, args.functions)
+                print(f"{len(lines)} lines with edges never run in {', '.join(args.uncovered)}"
+                      f"{matching}, {sum(count for _, _, count, _ in lines)} edges")
+                for source, number, count, text in lines:
+                    print(f"    {source}:{number}: {count} {text}")
+            else:
+                lines = uncovered_lines(binary, work, sources, args.functions)
+                print(f"{len(lines)} lines never run in {', '.join(args.uncovered)}{matching}")
+                for source, number, text in lines:
+                    print(f"    {source}:{number}:{text}")
 
 
 if __name__ == "__main__":
