@@ -188,12 +188,12 @@ def measure_edges(binary, corpus_files, work):
 def function_coverage(printed, sources, binary):
     """libFuzzer's -print_coverage=1 output, one row per instrumented function in the binary's
     order: (name, source of its definition, covered edges, edges, a Counter of the sources of
-    its covered edges, a Counter of the (source, line) of its uncovered edges). libFuzzer lists only the uncovered edges, and only of the functions it
-    ran, each named by its source after inlining (the innermost inlined frame, which tells the
-    standard library's and the parsers' code that the optimizer inlined into a function of
-    perceive's from perceive's own lines); the covered ones are the rest of the function's
-    edges in `sources` (`edge_sources`), so they are named the same way whether or not the
-    function ran before."""
+    its covered edges, a Counter of the (source, line) of its uncovered edges). libFuzzer lists
+    only the uncovered edges, and only of the functions it ran, each named by its source after
+    inlining (the innermost inlined frame, which tells the standard library's and the parsers'
+    code that the optimizer inlined into a function of perceive's from perceive's own lines);
+    the covered ones are the rest of the function's edges in `sources` (`edge_sources`), so they
+    are named the same way whether or not the function ran before."""
     functions = []
     for line in printed.splitlines():
         match = FUNCTION_EDGES.match(line)
@@ -233,13 +233,13 @@ def binary_identity(binary):
 @functools.lru_cache(maxsize=2)
 def edge_sources(binary, identity):
     """The source and line of each instrumented edge of a fuzzing build, after inlining, as a
-    list of (source, line) per function in the binary's order. The sanitizer coverage's PC table (`__sancov_pcs`: one
-    (PC, flags) pair per edge, flag 1 where a function begins) is filled in at load time by
-    relative relocations, so its PCs are read from `.rela.dyn`; llvm-symbolizer names each as
-    libFuzzer names an uncovered edge (the next instruction's innermost inlined frame; with the
-    function names asked for, as libFuzzer asks, an edge without line information is named by
-    its compilation unit, not ""). About 20 s for a binary of 300,000 edges; `identity`
-    (`binary_identity`) keys the cache."""
+    list of (source, line) per function in the binary's order. The sanitizer coverage's PC table
+    (`__sancov_pcs`: one (PC, flags) pair per edge, flag 1 where a function begins) is filled in
+    at load time by relative relocations, so its PCs are read from `.rela.dyn`; llvm-symbolizer
+    names each as libFuzzer names an uncovered edge (the next instruction's innermost inlined
+    frame; with the function names asked for, as libFuzzer asks, an edge without line
+    information is named by its compilation unit, not ""). About 20 s for a binary of 300,000
+    edges; `identity` (`binary_identity`) keys the cache."""
     del identity  # only the cache's key
     with open(binary, "rb") as elf:
         data = mmap.mmap(elf.fileno(), 0, access=mmap.ACCESS_READ)
