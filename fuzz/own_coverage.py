@@ -170,7 +170,7 @@ def measure_edges(binary, corpus_files, work):
     inputs, ran = linked_inputs(corpus_files, work)
     per_file = {}
     functions = function_coverage(run_once(binary, inputs, work, "-print_coverage=1"),
-                                  edge_sources(binary, binary_identity(binary)), binary)
+                                  edge_sources(binary), binary)
     for _, source, covered, edges, _, _ in functions:
         had_covered, had_edges = per_file.get(source, (0, 0))
         per_file[source] = (had_covered + covered, had_edges + edges)
@@ -224,14 +224,14 @@ def function_coverage(printed, sources, binary):
     return rows
 
 
-def binary_identity(binary):
-    """What tells one build at `binary` from another: for `edge_sources`'s cache."""
+def edge_sources(binary):
+    """`table_edge_sources` of the build now at `binary`, read once per build."""
     status = os.stat(binary)
-    return os.path.realpath(binary), status.st_size, status.st_mtime_ns
+    return table_edge_sources(os.path.realpath(binary), status.st_size, status.st_mtime_ns)
 
 
 @functools.lru_cache(maxsize=2)
-def edge_sources(binary, identity):
+def table_edge_sources(binary, size, modified):
     """The source and line of each instrumented edge of a fuzzing build, after inlining, as a
     list of (source, line) per function in the binary's order. The sanitizer coverage's PC table
     (`__sancov_pcs`: one (PC, flags) pair per edge, flag 1 where a function begins) is filled in
@@ -239,8 +239,7 @@ def edge_sources(binary, identity):
     names each as libFuzzer names an uncovered edge (the next instruction's innermost inlined
     frame; with the function names asked for, as libFuzzer asks, an edge without line
     information is named by its compilation unit, not ""). About 20 s for a binary of 300,000
-    edges; `identity` (`binary_identity`) keys the cache."""
-    del identity  # only the cache's key
+    edges; `size` and `modified` (its mtime in ns) only key the cache."""
     with open(binary, "rb") as elf:
         data = mmap.mmap(elf.fileno(), 0, access=mmap.ACCESS_READ)
     if data[:5] != b"\x7fELF\x02":
