@@ -348,13 +348,16 @@ def uncovered_edges(functions, sources, names):
     line as the innermost inlined frame names it. `names`: only functions whose names (as
     libFuzzer prints them, demangled) match this regular expression."""
     wanted = {os.path.realpath(source): source for source in sources}
+    asked = {}  # each edge's source, resolved once: the source of `sources` it is, or None
     per_line = collections.Counter()
     for name, _, _, _, _, uncovered in functions:
         if names and not re.search(names, name):
             continue
         for (where, number), count in uncovered.items():
-            if os.path.realpath(where) in wanted:
-                per_line[(wanted[os.path.realpath(where)], number)] += count
+            if where not in asked:
+                asked[where] = wanted.get(os.path.realpath(where))
+            if asked[where]:
+                per_line[(asked[where], number)] += count
     found = []
     texts = {}
     for (source, number), count in sorted(per_line.items()):
