@@ -16,7 +16,7 @@ APT_PACKAGES := pkg-config g++ clang libclang-dev libopencv-dev libpcl-dev libei
 # Extra packages for the benchmark peers (Eigen headers for native Pinocchio).
 APT_BENCH_PACKAGES := pkg-config libeigen3-dev g++
 
-.PHONY: all demo test bench fuzz golden deps deps-bench apt fmt clippy check-gpu clean peers
+.PHONY: all demo test bench fuzz fuzz-tools fuzz-pack fuzz-coverage golden deps deps-bench apt fmt clippy check-gpu clean peers
 
 all: test
 
@@ -43,7 +43,6 @@ clippy: deps
 test: deps fmt clippy check-gpu $(PY_CLIENTS)
 	python3 fuzz/corpus/generate.py --check
 	python3 fuzz/dictionary.py --check
-	python3 fuzz/grown.py check
 	PERCEIVE_PYTHON=$(abspath $(PY_CLIENTS)) PERCEIVE_REQUIRE_PYTHON=1 $(CARGO) test --release --workspace
 
 # The GPU training backend compiles (wgpu; CUDA's build script downloads LLVM, so it is built
@@ -138,29 +137,52 @@ bench: deps peers
 	PERCEIVE_PEER_DIR=$(abspath $(TARGET_DIR))/peers RAYON_NUM_THREADS=1 $(CARGO) bench -p perceive-eval --bench inference
 
 # libFuzzer runs of every reader (fuzz/README.md): nightly Rust and cargo-fuzz, installed when
-# missing; at most FUZZ_SECONDS per target, or until FUZZ_PLATEAU seconds pass without a new
-# edge (0: no plateau stop; fuzz/plateau.py) or FUZZ_OWN_PLATEAU seconds without a new edge in
-# perceive's own sources (measured every 300 s with llvm-symbolizer, from Debian's llvm; 0: not
-# measured), new inputs kept in the target's working corpus
-# $(TARGET_DIR)/fuzz-corpus/NAME (seeded from fuzz/corpus/NAME and the minimized corpus of
-# earlier runs, fuzz/grown/NAME, kept by fuzz/grown.py), one JSON line per run in
-# $(TARGET_DIR)/fuzz-runs.jsonl. `make test` runs the stable smoke of the same harnesses instead.
+# missing; from the repository root, as the smoke runs, so that paths inside inputs (a tune part's
+# arm, robots/pneumatic_arm.urdf) resolve in both; FUZZ_SECONDS per target (libFuzzer's -max_total_time), with the target's dictionary
+# (fuzz/dict/NAME.dict); new inputs go to the working corpus $(FUZZ_CORPUS)/NAME, unpacked
+# from the kept inputs of earlier runs (fuzz/grown/NAME.tar.gz) and seeded by fuzz/corpus/NAME.
+# `make fuzz-pack` keeps what they found, `make fuzz-coverage` measures perceive's own lines.
+# `make test` runs the stable smoke of the same harnesses instead.
 FUZZ_SECONDS ?= 60
-FUZZ_PLATEAU ?= 0
-FUZZ_OWN_PLATEAU ?= 0
 FUZZ_TARGETS ?= $(basename $(notdir $(wildcard fuzz/fuzz_targets/*.rs)))
-fuzz: deps
-	@$(MAKE) --no-print-directory apt PACKAGES="llvm"
-	rustup toolchain list | grep -q nightly || rustup toolchain install nightly --profile minimal
+FUZZ_CORPUS := $(abspath $(TARGET_DIR))/fuzz-corpus
+FUZZ_FLAGS := -rss_limit_mb=2048 -malloc_limit_mb=1100 -timeout=10
+PACK := tar --sort=name --mtime=@0 --owner=0 --group=0 --numeric-owner
+fuzz-tools: deps
+	rustup toolchain list | grep -q nightly || rustup toolchain install nightly --profile minimal --component llvm-tools-preview
 	command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
-	cd fuzz && cargo +nightly fuzz build -O
+
+fuzz: fuzz-tools
+	cargo +nightly fuzz build --fuzz-dir fuzz -O
 	for t in $(FUZZ_TARGETS); do \
-	  mkdir -p $(abspath $(TARGET_DIR))/fuzz-corpus/$$t && \
-	  python3 fuzz/plateau.py --target $$t --corpus $(abspath $(TARGET_DIR))/fuzz-corpus/$$t \
-	    --seeds corpus/$$t --max-seconds $(FUZZ_SECONDS) --plateau $(FUZZ_PLATEAU) \
-	    --own-plateau $(FUZZ_OWN_PLATEAU) \
-	    --log $(abspath $(TARGET_DIR))/fuzz-runs.jsonl -- \
-	    -rss_limit_mb=2048 -malloc_limit_mb=1100 -timeout=10 || exit 1; \
+	  mkdir -p $(FUZZ_CORPUS)/$$t && tar -xzf fuzz/grown/$$t.tar.gz -C $(FUZZ_CORPUS)/$$t && \
+	  cargo +nightly fuzz run --fuzz-dir fuzz -O $$t $(FUZZ_CORPUS)/$$t fuzz/corpus/$$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) $$([ -f fuzz/dict/$$t.dict ] && echo -dict=fuzz/dict/$$t.dict) \
+	    $(FUZZ_FLAGS) || exit 1; \
+	done
+
+# Keeps the inputs of the working corpora that reach a feature the kept ones do not
+# (libFuzzer's -set_cover_merge=1), each named by its SHA-1, packed again reproducibly.
+fuzz-pack: fuzz-tools
+	for t in $(FUZZ_TARGETS); do \
+	  rm -rf $(FUZZ_CORPUS)/.kept-$$t && mkdir -p $(FUZZ_CORPUS)/.kept-$$t && \
+	  tar -xzf fuzz/grown/$$t.tar.gz -C $(FUZZ_CORPUS)/.kept-$$t && \
+	  cargo +nightly fuzz run --fuzz-dir fuzz -O $$t $(FUZZ_CORPUS)/.kept-$$t $(FUZZ_CORPUS)/$$t -- \
+	    -set_cover_merge=1 $(FUZZ_FLAGS) && \
+	  $(PACK) -C $(FUZZ_CORPUS)/.kept-$$t -cf - . | gzip -n -9 > fuzz/grown/.partial-$$t.tar.gz && \
+	  mv fuzz/grown/.partial-$$t.tar.gz fuzz/grown/$$t.tar.gz || exit 1; \
+	done
+
+# Line coverage of perceive's own sources by each target's kept inputs: cargo fuzz coverage,
+# then llvm-cov report without the dependencies' files.
+fuzz-coverage: fuzz-tools
+	for t in $(FUZZ_TARGETS); do \
+	  mkdir -p $(FUZZ_CORPUS)/$$t && tar -xzf fuzz/grown/$$t.tar.gz -C $(FUZZ_CORPUS)/$$t && \
+	  (cd fuzz && cargo +nightly fuzz coverage $$t $(FUZZ_CORPUS)/$$t corpus/$$t && \
+	    host=$$(rustc +nightly -vV | sed -n 's/host: //p') && \
+	    $$(rustc +nightly --print sysroot)/lib/rustlib/$$host/bin/llvm-cov report \
+	      target/$$host/coverage/$$host/release/$$t -instr-profile=coverage/$$t/coverage.profdata \
+	      --ignore-filename-regex='(\.cargo|rustc|vendor|fuzz)/' | tail -1) || exit 1; \
 	done
 
 clean:

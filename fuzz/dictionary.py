@@ -6,7 +6,7 @@ The readers of settings, suites, parts, URDFs and checkpoint headers accept text
 grammars (TOML with many optional tables, JSON, XML, the safetensors JSON header). Mutating
 bytes alone, libFuzzer reaches a new key or table name only by chance; with the words of the
 format in a dictionary (`-dict=`), it inserts them whole and reaches the checks behind them
-sooner. `plateau.py` passes `dict/TARGET.dict` to libFuzzer when the file exists.
+sooner. `make fuzz` passes `dict/TARGET.dict` to libFuzzer (-dict=) when the file exists.
 
 usage: python3 fuzz/dictionary.py            (re)writes fuzz/dict/*.dict from fuzz/corpus/
        python3 fuzz/dictionary.py --check    fails when a committed dictionary is stale

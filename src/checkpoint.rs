@@ -19,6 +19,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::io::InvalidValue;
+
 /// Key of the JSON manifest in the safetensors `__metadata__`.
 pub const MANIFEST_KEY: &str = "perceive_manifest";
 /// The manifest format this build writes and reads.
@@ -220,15 +222,17 @@ impl ExpertArchitecture {
     }
 
     /// Checks the sizes are usable.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         if self.joints == 0 || self.width == 0 {
-            return Err(format!(
+            return Err(InvalidValue::from(format!(
                 "joints ({}) and width ({}) must be positive",
                 self.joints, self.width
-            ));
+            )));
         }
         if self.branch.contains(&0) || self.trunk.contains(&0) {
-            return Err("layer widths must be positive".into());
+            return Err(InvalidValue::from(
+                "layer widths must be positive".to_string(),
+            ));
         }
         Ok(())
     }
@@ -380,59 +384,60 @@ impl Manifest {
     }
 
     /// Checks the manifest's own consistency (sizes of the normalisation, names, kind).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         if self.format != FORMAT {
-            return Err(format!(
+            return Err(InvalidValue::from(format!(
                 "format {:?} is not {FORMAT:?} (written by another version?)",
                 self.format
-            ));
+            )));
         }
         let j = self.joint_names.len();
         let n = &self.normalisation;
-        let check = |what: &str, v: &[f64], len: usize, positive: bool| -> Result<(), String> {
-            if v.len() != len {
-                return Err(format!(
-                    "normalisation.{what} has {} values, expected {len}",
-                    v.len()
-                ));
-            }
-            if let Some(i) = v
-                .iter()
-                .position(|x| !x.is_finite() || (positive && *x <= 0.0))
-            {
-                return Err(format!(
-                    "normalisation.{what}[{i}] = {} is not a finite{} number",
-                    v[i],
-                    if positive { " positive" } else { "" }
-                ));
-            }
-            Ok(())
-        };
+        let check =
+            |what: &str, v: &[f64], len: usize, positive: bool| -> Result<(), InvalidValue> {
+                if v.len() != len {
+                    return Err(InvalidValue::from(format!(
+                        "normalisation.{what} has {} values, expected {len}",
+                        v.len()
+                    )));
+                }
+                if let Some(i) = v
+                    .iter()
+                    .position(|x| !x.is_finite() || (positive && *x <= 0.0))
+                {
+                    return Err(InvalidValue::from(format!(
+                        "normalisation.{what}[{i}] = {} is not a finite{} number",
+                        v[i],
+                        if positive { " positive" } else { "" }
+                    )));
+                }
+                Ok(())
+            };
         match (&self.architecture, self.kind) {
             (Architecture::Expert(a), ModelKind::Expert | ModelKind::ExpertWithFeatures) => {
                 a.validate()?;
                 if a.joints != j {
-                    return Err(format!(
+                    return Err(InvalidValue::from(format!(
                         "architecture has {} joints but joint_names has {j}",
                         a.joints
-                    ));
+                    )));
                 }
                 let expected_width = match self.input_form {
                     InputForm::Potentiometer => self.window_before + self.window_after + 1,
                     InputForm::PositionVelocityAcceleration => 3,
                 };
                 if a.width != expected_width {
-                    return Err(format!(
+                    return Err(InvalidValue::from(format!(
                         "architecture width {} does not match the {:?} input form with b = {}, f = {} ({expected_width})",
                         a.width, self.input_form, self.window_before, self.window_after
-                    ));
+                    )));
                 }
                 if (self.kind == ModelKind::Expert) != (a.features == 0) {
-                    return Err(format!(
+                    return Err(InvalidValue::from(format!(
                         "kind {} with {} visual features",
                         self.kind.name(),
                         a.features
-                    ));
+                    )));
                 }
                 check("input_mean", &n.input_mean, j * a.width, false)?;
                 check("input_std", &n.input_std, j * a.width, true)?;
@@ -441,41 +446,43 @@ impl Manifest {
                 check("feature_mean", &n.feature_mean, a.features, false)?;
                 check("feature_std", &n.feature_std, a.features, true)?;
                 if self.feature_names.len() != a.features {
-                    return Err(format!(
+                    return Err(InvalidValue::from(format!(
                         "{} feature names for {} features",
                         self.feature_names.len(),
                         a.features
-                    ));
+                    )));
                 }
             }
             (Architecture::Gating(g), ModelKind::Gating) => {
                 if g.features == 0 || g.experts == 0 || g.hidden.contains(&0) {
-                    return Err("gating sizes must be positive".into());
+                    return Err(InvalidValue::from(
+                        "gating sizes must be positive".to_string(),
+                    ));
                 }
                 if g.experts != self.experts.len() {
-                    return Err(format!(
+                    return Err(InvalidValue::from(format!(
                         "architecture mixes {} experts but the manifest lists {}",
                         g.experts,
                         self.experts.len()
-                    ));
+                    )));
                 }
                 check("feature_mean", &n.feature_mean, g.features, false)?;
                 check("feature_std", &n.feature_std, g.features, true)?;
                 check("target_mean", &n.target_mean, j, false)?;
                 check("target_std", &n.target_std, j, true)?;
                 if self.feature_names.len() != g.features {
-                    return Err(format!(
+                    return Err(InvalidValue::from(format!(
                         "{} feature names for {} features",
                         self.feature_names.len(),
                         g.features
-                    ));
+                    )));
                 }
             }
             (_, kind) => {
-                return Err(format!(
+                return Err(InvalidValue::from(format!(
                     "kind {} does not match its architecture",
                     kind.name()
-                ))
+                )))
             }
         }
         Ok(())
@@ -542,9 +549,10 @@ impl CheckpointFile {
                 path: p(),
                 what: e.to_string(),
             })?;
-        manifest
-            .validate()
-            .map_err(|what| CheckpointError::Manifest { path: p(), what })?;
+        manifest.validate().map_err(|e| CheckpointError::Manifest {
+            path: p(),
+            what: e.0,
+        })?;
         let mut stored = tensors_from_bytes(path, bytes)?;
         let kind = manifest.kind.name().to_string();
         let expected = manifest.tensors();

@@ -9,6 +9,30 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 /// Errors of output writing, naming the file.
+/// A value that a file or an argument gives outside its domain; the message names the value
+/// and says what it must be.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidValue(pub String);
+
+impl From<String> for InvalidValue {
+    fn from(message: String) -> Self {
+        Self(message)
+    }
+}
+
+/// A name that is not one of the choices (`FromStr` of the command-line and file choices).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {what} {given:?} ({choices})")]
+pub struct UnknownName {
+    /// What kind of name (`model`, `colour space`, …).
+    pub what: &'static str,
+    /// The name given.
+    pub given: String,
+    /// The choices, comma-separated.
+    pub choices: &'static str,
+}
+
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum OutputError {
@@ -145,16 +169,16 @@ pub fn check_png_declared_size(
     height: u32,
     bits_per_pixel: u32,
     file_len: u64,
-) -> Result<(), String> {
+) -> Result<(), InvalidValue> {
     let bits = u128::from(width) * u128::from(height) * u128::from(bits_per_pixel);
     let data = bits / 8;
     let most = u128::from(file_len) * u128::from(DEFLATE_MAX_RATIO);
     if data > most {
-        return Err(format!(
+        return Err(InvalidValue::from(format!(
             "the PNG header declares {width}×{height} pixels of {bits_per_pixel} bits, at least \
              {data} bytes of image data, more than the {file_len}-byte file can hold (deflate \
              expands at most {DEFLATE_MAX_RATIO}:1, so {most} bytes)"
-        ));
+        )));
     }
     Ok(())
 }
@@ -194,7 +218,7 @@ mod tests {
     fn a_png_header_may_declare_what_deflate_can_expand_its_file_to_and_no_more() {
         // 1032 bytes of 8-bit grey pixels fit in a 1-byte file, 1033 do not.
         assert!(check_png_declared_size(1032, 1, 8, 1).is_ok());
-        let error = check_png_declared_size(1033, 1, 8, 1).unwrap_err();
+        let error = check_png_declared_size(1033, 1, 8, 1).unwrap_err().0;
         assert!(error.contains("1033×1 pixels of 8 bits"), "{error}");
         assert!(error.contains("1-byte file"), "{error}");
         // One bit per pixel packs eight pixels a byte.

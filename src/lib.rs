@@ -12,7 +12,6 @@ pub mod metrics;
 pub mod oculomotor;
 pub mod plot;
 pub mod pneumatics;
-pub mod robustness;
 pub mod saliency;
 pub mod shard;
 pub mod sim;

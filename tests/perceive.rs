@@ -8,7 +8,6 @@ mod perceive {
     mod dataset;
     mod density;
     mod dynamics_properties;
-    mod fuzz_smoke;
     mod mcap_conformance;
     mod oculomotor;
     mod physics_model;

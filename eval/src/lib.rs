@@ -9,7 +9,6 @@
 //! fastest on one thread.
 
 pub mod controller;
-pub mod fuzzing;
 pub mod report;
 pub mod stats;
 pub mod suite;

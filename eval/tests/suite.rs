@@ -256,9 +256,9 @@ fn a_killed_suite_run_leaves_only_whole_files() {
     let mut kills = 0;
     for round in 0..4 {
         let after = took.mul_f64(rng.random_range(0.2..1.0));
-        let ended = perceive::robustness::run_killed(&mut command(&killed), after).expect("runs");
+        let ended = perceive_test_support::run_killed(&mut command(&killed), after).expect("runs");
         kills += usize::from(ended.is_none());
-        let (_, failures) = perceive::robustness::check_outputs(&killed);
+        let (_, failures) = perceive_test_support::check_outputs(&killed);
         assert!(
             failures.is_empty(),
             "round {round}, killed after {after:?}: {}",

@@ -146,7 +146,7 @@ put("saccade_csv", "two_trials.csv", "trial,time_s,position_deg\n"
 for p in files("tests/fixtures/corrupt", "saccades_*"):
     put("saccade_csv", p.name, p.read_bytes())
 
-# TOML configurations; the first byte picks the reader (src/robustness.rs `config`).
+# TOML configurations; the first byte picks the reader (fuzz/harness/src/lib.rs `config`).
 for p in files("scenarios", "*.toml"):
     put("config", "scenario_" + p.name, b"\0" + p.read_bytes())
 for p in files("robots", "*.toml"):

@@ -125,7 +125,7 @@ fn plain_xml(doc: &roxmltree::Document) -> String {
 
 /// Appends `text` with the characters XML gives a meaning (`&`, `<`, `>`, `"`) escaped, for text
 /// and double-quoted attribute values (also the URDF fuzz mutator's writer).
-pub(crate) fn escape_xml(text: &str, out: &mut String) {
+pub fn escape_xml(text: &str, out: &mut String) {
     for c in text.chars() {
         match c {
             '&' => out.push_str("&amp;"),

@@ -15,6 +15,7 @@
 //! Every model moves for the same segment `T = 2.2 ms/° · A + 21 ms` and holds for the same
 //! fixation.
 
+use super::OculomotorError;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -246,13 +247,13 @@ pub fn cross_validate(
     base: &InfomaxParams,
     settings: &FitSettings,
     tick: &(dyn Fn() + Sync),
-) -> Result<CrossValidation, String> {
+) -> Result<CrossValidation, OculomotorError> {
     base.validate()?;
     if trials.len() < 3 {
-        return Err(format!(
+        return Err(OculomotorError::from(format!(
             "cross-validation needs at least 3 trials, got {}",
             trials.len()
-        ));
+        )));
     }
     let jobs: Vec<(usize, SaccadeModel)> = (0..trials.len())
         .flat_map(|k| SaccadeModel::ALL.map(|m| (k, m)))
@@ -289,11 +290,11 @@ pub fn cross_validate(
         })
         .collect();
     if let Some((i, h)) = results.iter().enumerate().find(|(_, h)| !h.rse.is_finite()) {
-        return Err(format!(
+        return Err(OculomotorError::from(format!(
             "the {:?} model's solve failed on the held-out trial {:?}",
             h.model,
             trials[i / SaccadeModel::ALL.len()].name
-        ));
+        )));
     }
     let mut folds = Vec::with_capacity(trials.len());
     for (k, chunk) in results.chunks(SaccadeModel::ALL.len()).enumerate() {

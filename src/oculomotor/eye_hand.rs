@@ -9,6 +9,7 @@
 //! after the movement segment is `(p − Ẑ)² + σ_Z`: the hand is rewarded, and the eye only helps
 //! by making the target's position known. In the **eyes only** condition it is (3.8) on the eye.
 
+use super::OculomotorError;
 use nalgebra::{DMatrix, DVector};
 
 use super::infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask};
@@ -66,7 +67,7 @@ impl EyeHand {
         hand: Hand,
         task: SaccadeTask,
         condition: Condition,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, OculomotorError> {
         for (name, v) in [
             ("hand.mass", hand.mass),
             ("hand.tau1", hand.tau1),
@@ -74,15 +75,17 @@ impl EyeHand {
             ("hand.q", hand.q),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
+                return Err(OculomotorError::from(format!(
+                    "{name} must be positive, got {v}"
+                )));
             }
         }
         if params.drive_limit.is_some() {
-            return Err(
+            return Err(OculomotorError::Invalid(
                 "eye-hand: the drive_limit of the eye is not modelled in the reach; \
-                        leave it out of the parameters"
+                 leave it out of the parameters"
                     .into(),
-            );
+            ));
         }
         let dt = task.dt;
         let eye = InfomaxSaccade::new(params, task)?;
@@ -339,7 +342,8 @@ mod tests {
             Condition::EyesOnly,
         )
         .err()
-        .unwrap();
+        .unwrap()
+        .to_string();
         assert!(e.contains("hand.mass"), "{e}");
     }
 }

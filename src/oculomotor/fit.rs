@@ -8,6 +8,7 @@
 //! allow the saccade duration T to change with each amplitude"); [`SaccadeSegments`] carries
 //! fitted segments to `perceive oculomotor saccades --segments`.
 
+use super::OculomotorError;
 use rayon::prelude::*;
 
 use super::infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask};
@@ -105,7 +106,7 @@ impl FitParameter {
     }
 
     /// Parses a name of [`FitParameter::name`].
-    pub fn parse(name: &str) -> Result<Self, String> {
+    pub fn parse(name: &str) -> Result<Self, OculomotorError> {
         [
             FitParameter::Beta,
             FitParameter::Gamma,
@@ -118,9 +119,9 @@ impl FitParameter {
         .into_iter()
         .find(|p| p.name() == name)
         .ok_or_else(|| {
-            format!(
+            OculomotorError::Invalid(format!(
                 "unknown parameter {name:?}: beta, gamma, q, snr, motor_noise, c_noise or drive_limit"
-            )
+            ))
         })
     }
 
@@ -230,37 +231,40 @@ impl SaccadeSegments {
     pub const RANGE_MS: std::ops::RangeInclusive<f64> = 1.0..=1000.0;
 
     /// Reads and checks a segments file; errors name the file.
-    pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let text =
-            crate::io::read_text(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
-        let segments: Self = toml::from_str(&text)
-            .map_err(|e| format!("{}: saccade segments: {e}", path.display()))?;
+    pub fn load(path: &std::path::Path) -> Result<Self, OculomotorError> {
+        let text = crate::io::read_text(path)
+            .map_err(|e| OculomotorError::File(format!("reading {}: {e}", path.display())))?;
+        let segments: Self = toml::from_str(&text).map_err(|e| {
+            OculomotorError::File(format!("{}: saccade segments: {e}", path.display()))
+        })?;
         segments
             .validate()
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(|e| OculomotorError::File(format!("{}: {e}", path.display())))?;
         Ok(segments)
     }
 
     /// Checks one segment per amplitude, positive finite amplitudes and segments in
     /// [`Self::RANGE_MS`]; the error names the offending amplitude.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), OculomotorError> {
         if self.amplitudes.is_empty() || self.segments_ms.len() != self.amplitudes.len() {
-            return Err(format!(
+            return Err(OculomotorError::from(format!(
                 "{} segments for {} amplitudes: give one per amplitude",
                 self.segments_ms.len(),
                 self.amplitudes.len()
-            ));
+            )));
         }
         for (&a, &t) in self.amplitudes.iter().zip(&self.segments_ms) {
             if !(a.is_finite() && a > 0.0) {
-                return Err(format!("amplitude {a}° is not a positive number"));
+                return Err(OculomotorError::from(format!(
+                    "amplitude {a}° is not a positive number"
+                )));
             }
             if !Self::RANGE_MS.contains(&t) {
-                return Err(format!(
+                return Err(OculomotorError::from(format!(
                     "the {a}° saccade's segment {t} ms is not between {} and {} ms",
                     Self::RANGE_MS.start(),
                     Self::RANGE_MS.end()
-                ));
+                )));
             }
         }
         Ok(())
@@ -268,7 +272,7 @@ impl SaccadeSegments {
 
     /// The segments (s) of `amplitudes` (sign ignored), each found in this file (within
     /// 10⁻⁶°); an amplitude the file lacks is an error naming it and the file's amplitudes.
-    pub fn for_amplitudes(&self, amplitudes: &[f64]) -> Result<Vec<f64>, String> {
+    pub fn for_amplitudes(&self, amplitudes: &[f64]) -> Result<Vec<f64>, OculomotorError> {
         amplitudes
             .iter()
             .map(|&a| {
@@ -277,11 +281,11 @@ impl SaccadeSegments {
                     .position(|&b| (b - a.abs()).abs() <= 1e-6)
                     .map(|i| self.segments_ms[i] * 1e-3)
                     .ok_or_else(|| {
-                        format!(
+                        OculomotorError::Invalid(format!(
                             "no segment for the {}° saccade (segments are given for {:?}°)",
                             a.abs(),
                             self.amplitudes
-                        )
+                        ))
                     })
             })
             .collect()
@@ -349,14 +353,17 @@ pub fn summed_error(
     params: &InfomaxParams,
     trials: &[Trial],
     settings: &FitSettings,
-) -> Result<f64, String> {
+) -> Result<f64, OculomotorError> {
     let published: Vec<f64> = trials
         .iter()
         .map(|t| published_duration(t.amplitude()))
         .collect();
     let (total, per) = error_with_durations(params, trials, &published, settings);
     match per.iter().position(|e| !e.is_finite()) {
-        Some(i) => Err(format!("the solve fails on trial {:?}", trials[i].name)),
+        Some(i) => Err(OculomotorError::from(format!(
+            "the solve fails on trial {:?}",
+            trials[i].name
+        ))),
         None => Ok(total),
     }
 }
@@ -369,27 +376,31 @@ pub fn fit(
     trials: &[Trial],
     settings: &FitSettings,
     tick: &(dyn Fn() + Sync),
-) -> Result<FitResult, String> {
+) -> Result<FitResult, OculomotorError> {
     initial.validate()?;
     if trials.is_empty() {
-        return Err("no trials to fit".into());
+        return Err(OculomotorError::from("no trials to fit".to_string()));
     }
     if settings.parameters.is_empty() && !settings.fit_durations && settings.rho.len() < 2 {
-        return Err("nothing to fit: name parameters, several rho values or the durations".into());
+        return Err(OculomotorError::from(
+            "nothing to fit: name parameters, several rho values or the durations".to_string(),
+        ));
     }
     if let Some(p) = settings.parameters.iter().find(|p| p.get(initial) <= 0.0) {
-        return Err(format!(
+        return Err(OculomotorError::from(format!(
             "{} must be positive to be fitted (searched in log space; set it in the parameters file), got {}",
             p.name(),
             p.get(initial)
-        ));
+        )));
     }
     if let Some(r) = settings
         .rho
         .iter()
         .find(|r| **r == 0 || !r.is_multiple_of(2))
     {
-        return Err(format!("rho must be a positive even number, got {r}"));
+        return Err(OculomotorError::from(format!(
+            "rho must be a positive even number, got {r}"
+        )));
     }
     let published: Vec<f64> = trials
         .iter()
@@ -438,15 +449,15 @@ pub fn fit(
         }
     }
     let Some((rho, search)) = best else {
-        return Err("no search ran".into());
+        return Err(OculomotorError::from("no search ran".to_string()));
     };
     let (fitted, durations) = split(&search.point, rho);
     let (fitted_error, per) = error_with_durations(&fitted, trials, &durations, settings);
     if let Some(i) = per.iter().position(|e| !e.is_finite()) {
-        return Err(format!(
+        return Err(OculomotorError::from(format!(
             "the fitted parameters' solve fails on trial {:?}",
             trials[i].name
-        ));
+        )));
     }
     Ok(FitResult {
         initial: initial.clone(),
@@ -553,7 +564,7 @@ mod tests {
             segments.for_amplitudes(&[10.0, -5.0]).unwrap(),
             vec![0.040, 0.029]
         );
-        let missing = segments.for_amplitudes(&[7.5]).unwrap_err();
+        let missing = segments.for_amplitudes(&[7.5]).unwrap_err().to_string();
         assert!(
             missing.contains("7.5°") && missing.contains("[5.0, 10.0]"),
             "{missing}"
@@ -570,7 +581,8 @@ mod tests {
                 segments_ms,
             }
             .validate()
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
             assert!(e.contains(named), "{e}");
         }
     }

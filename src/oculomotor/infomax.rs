@@ -24,6 +24,7 @@
 //! The planner sees the innovation `K dI` as noise on Ẑ and the drive noise as noise on θ̇ (the
 //! iLQG noise terms); the noise-free rollout of the policy is the predicted movement.
 
+use super::OculomotorError;
 use nalgebra::{DMatrix, DVector};
 
 use super::plant::EyePlant;
@@ -89,24 +90,25 @@ impl InfomaxParams {
 
     /// Reads parameters (TOML, the fields of this struct) from `path` and checks them; errors
     /// name the file.
-    pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let text =
-            crate::io::read_text(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
-        let params: Self = toml::from_str(&text)
-            .map_err(|e| format!("{}: infomax parameters: {e}", path.display()))?;
+    pub fn load(path: &std::path::Path) -> Result<Self, OculomotorError> {
+        let text = crate::io::read_text(path)
+            .map_err(|e| OculomotorError::File(format!("reading {}: {e}", path.display())))?;
+        let params: Self = toml::from_str(&text).map_err(|e| {
+            OculomotorError::File(format!("{}: infomax parameters: {e}", path.display()))
+        })?;
         params
             .validate()
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(|e| OculomotorError::File(format!("{}: {e}", path.display())))?;
         Ok(params)
     }
 
     /// Checks the values; the error names the parameter.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), OculomotorError> {
         if self.rho == 0 || !self.rho.is_multiple_of(2) {
-            return Err(format!(
+            return Err(OculomotorError::from(format!(
                 "rho must be a positive even number, got {}",
                 self.rho
-            ));
+            )));
         }
         for (name, v) in [
             ("beta", self.beta),
@@ -120,17 +122,21 @@ impl InfomaxParams {
             ("plant.tau2", self.plant.tau2),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name} must be finite and non-negative, got {v}"));
+                return Err(OculomotorError::from(format!(
+                    "{name} must be finite and non-negative, got {v}"
+                )));
             }
         }
         if self.q <= 0.0 || self.plant.tau1 <= 0.0 || self.plant.tau2 <= 0.0 {
-            return Err("q, plant.tau1 and plant.tau2 must be positive".into());
+            return Err(OculomotorError::from(
+                "q, plant.tau1 and plant.tau2 must be positive".to_string(),
+            ));
         }
         if let Some(limit) = self.drive_limit {
             if !(limit.is_finite() && limit > 0.0) {
-                return Err(format!(
+                return Err(OculomotorError::from(format!(
                     "drive_limit must be finite and positive, got {limit}"
-                ));
+                )));
             }
         }
         Ok(())
@@ -235,16 +241,18 @@ pub struct InfomaxSaccade {
 
 impl InfomaxSaccade {
     /// The problem of `task` under `params`.
-    pub fn new(params: InfomaxParams, task: SaccadeTask) -> Result<Self, String> {
+    pub fn new(params: InfomaxParams, task: SaccadeTask) -> Result<Self, OculomotorError> {
         params.validate()?;
         if !(task.dt > 0.0 && task.duration > 0.0 && task.fixation > 0.0) {
-            return Err("dt, duration and fixation must be positive".into());
+            return Err(OculomotorError::from(
+                "dt, duration and fixation must be positive".to_string(),
+            ));
         }
         if !(task.initial_variance.is_finite() && task.initial_variance > 0.0) {
-            return Err(format!(
+            return Err(OculomotorError::from(format!(
                 "initial_variance must be positive, got {}",
                 task.initial_variance
-            ));
+            )));
         }
         let (a, b) = params.plant.discrete(task.dt);
         let saccade_steps = (task.duration / task.dt).round() as usize;
@@ -520,7 +528,13 @@ mod tests {
                 drive_limit: Some(bad),
                 ..InfomaxParams::default()
             };
-            assert!(p.validate().unwrap_err().contains("drive_limit"), "{bad}");
+            assert!(
+                p.validate()
+                    .unwrap_err()
+                    .to_string()
+                    .contains("drive_limit"),
+                "{bad}"
+            );
         }
     }
 
@@ -656,14 +670,16 @@ mod tests {
             ..InfomaxParams::default()
         }
         .validate()
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("rho") && e.contains("even"), "{e}");
         let e = InfomaxParams {
             motor_noise: -1.0,
             ..InfomaxParams::default()
         }
         .validate()
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("motor_noise"), "{e}");
     }
 }

@@ -19,3 +19,25 @@ pub use eye_hand::{reach_task, Condition, EyeHand, Hand};
 pub use infomax::{InfomaxParams, InfomaxSaccade, SaccadeTask, TaskObjective};
 pub use plant::{EyePlant, SaccadeLq};
 pub use targets::{MainSequence, ProfileShape};
+
+/// Errors of the eye models: parameters, tasks and fits that cannot be used, and the files
+/// they come from. Each says what is wrong and, for a file, which one.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OculomotorError {
+    /// A parameter, task or setting outside its domain (the message names it and its value).
+    #[error("{0}")]
+    Invalid(String),
+    /// A parameter or segment file that cannot be read or parsed.
+    #[error("{0}")]
+    File(String),
+    /// Saccade recordings that cannot be read.
+    #[error(transparent)]
+    Recordings(#[from] recordings::RecordingError),
+}
+
+impl From<String> for OculomotorError {
+    fn from(message: String) -> Self {
+        Self::Invalid(message)
+    }
+}

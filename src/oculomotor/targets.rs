@@ -12,6 +12,7 @@
 //! `V cos^p(π (t − t_p) / 2(D − t_p))`; the exponent `p` is solved so that the profile's area is
 //! the amplitude, `V D I(p) = A` with `I(p) = ∫₀¹ sin^p(π u / 2) du`.
 
+use super::OculomotorError;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -19,15 +20,15 @@ use serde::{Deserialize, Serialize};
 use super::recordings::{read_trials, Trial};
 
 /// Checks saccade amplitudes: degrees in (0, 90], at least one.
-pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), String> {
+pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), OculomotorError> {
     if amplitudes.is_empty()
         || amplitudes
             .iter()
             .any(|a| !(a.is_finite() && *a > 0.0 && *a <= 90.0))
     {
-        return Err(format!(
+        return Err(OculomotorError::from(format!(
             "amplitudes: degrees in (0, 90], got {amplitudes:?}"
-        ));
+        )));
     }
     Ok(())
 }
@@ -37,7 +38,7 @@ pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), String> {
 pub fn fit_targets(
     recordings: Option<&Path>,
     amplitudes: &[f64],
-) -> Result<(Vec<Trial>, String), String> {
+) -> Result<(Vec<Trial>, String), OculomotorError> {
     match recordings {
         Some(p) => Ok((
             read_trials(p).map_err(|e| e.to_string())?,
@@ -123,14 +124,14 @@ impl MainSequence {
 
     /// The exponent `p` whose profile has the area of `amplitude`, or an error when the
     /// relations ask for more area than a flat top gives.
-    pub fn exponent(&self, amplitude: f64) -> Result<f64, String> {
+    pub fn exponent(&self, amplitude: f64) -> Result<f64, OculomotorError> {
         let want = amplitude.abs() / (self.peak_velocity(amplitude) * self.duration(amplitude));
         if !(want.is_finite() && want > 0.0 && want < 1.0) {
-            return Err(format!(
+            return Err(OculomotorError::from(format!(
                 "a {amplitude}° saccade of peak {:.0} °/s and {:.0} ms needs an area ratio {want:.3}, outside (0, 1)",
                 self.peak_velocity(amplitude),
                 self.duration(amplitude) * 1e3
-            ));
+            )));
         }
         let (mut lo, mut hi) = (1e-3, 60.0);
         for _ in 0..80 {
@@ -152,11 +153,11 @@ impl MainSequence {
         dt: f64,
         lead: f64,
         fixation: f64,
-    ) -> Result<Trial, String> {
+    ) -> Result<Trial, OculomotorError> {
         if !(dt.is_finite() && dt > 0.0 && lead >= 0.0 && fixation >= 0.0) {
-            return Err(format!(
+            return Err(OculomotorError::from(format!(
                 "sampling dt = {dt} s, lead {lead} s and fixation {fixation} s must be positive"
-            ));
+            )));
         }
         let p = self.exponent(amplitude)?;
         let (v, d) = (self.peak_velocity(amplitude), self.duration(amplitude));
@@ -188,7 +189,7 @@ impl MainSequence {
     }
 
     /// Target profiles for each of `amplitudes` (1 ms sampling, 10 ms lead, 50 ms fixation).
-    pub fn trials(&self, amplitudes: &[f64]) -> Result<Vec<Trial>, String> {
+    pub fn trials(&self, amplitudes: &[f64]) -> Result<Vec<Trial>, OculomotorError> {
         amplitudes
             .iter()
             .map(|&a| self.trial(a, 0.001, 0.01, 0.05))
@@ -310,7 +311,11 @@ mod tests {
             v_max: 50.0,
             ..MainSequence::default()
         };
-        assert!(slow.exponent(40.0).unwrap_err().contains("area ratio"));
+        assert!(slow
+            .exponent(40.0)
+            .unwrap_err()
+            .to_string()
+            .contains("area ratio"));
         assert!(MainSequence::default().trial(10.0, 0.0, 0.0, 0.0).is_err());
     }
 }

@@ -49,9 +49,11 @@ pub struct FixationDataset {
     pub fixations_csv: Option<PathBuf>,
 }
 
+/// A fixation dataset's `dataset.toml`: its settings (the origin of the fixations' pixel
+/// coordinates).
 #[derive(Debug, Default, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(crate) struct DatasetToml {
+pub struct DatasetToml {
     #[serde(default)]
     fixations: FixationsToml,
 }
@@ -64,7 +66,7 @@ struct FixationsToml {
 
 impl DatasetToml {
     /// Reads a dataset's `dataset.toml`.
-    pub(crate) fn read(path: &Path) -> Result<Self, SaliencyError> {
+    pub fn read(path: &Path) -> Result<Self, SaliencyError> {
         let text = crate::io::read_text(path).map_err(io_err(path))?;
         let config: Self = toml::from_str(&text).map_err(|e| format_err(path, e.to_string()))?;
         if let Some(origin) = config.fixations.origin {

@@ -49,16 +49,18 @@ pub enum ColorSpace {
 }
 
 impl std::str::FromStr for ColorSpace {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::io::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "rgb" => Ok(Self::Rgb),
             "lab" => Ok(Self::Lab),
             "opponent" => Ok(Self::Opponent),
             "gray" => Ok(Self::Gray),
-            other => Err(format!(
-                "unknown colour space {other:?} (rgb, lab, opponent, gray)"
-            )),
+            other => Err(crate::io::UnknownName {
+                what: "colour space",
+                given: other.to_string(),
+                choices: "rgb, lab, opponent, gray",
+            }),
         }
     }
 }
@@ -116,7 +118,7 @@ impl RgbImage {
             crate::io::check_png_declared_size(w, h, bits_per_pixel, bytes.len() as u64).map_err(
                 |reason| SaliencyError::Format {
                     path: path.to_path_buf(),
-                    reason,
+                    reason: reason.0,
                 },
             )?;
         }

@@ -41,14 +41,16 @@ pub struct IttiSettings {
 }
 
 impl std::str::FromStr for ItttNormalization {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::io::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "range" => Ok(Self::Range),
             "amplitude" => Ok(Self::Amplitude),
-            other => Err(format!(
-                "unknown normalisation {other:?} (range, amplitude)"
-            )),
+            other => Err(crate::io::UnknownName {
+                what: "normalisation",
+                given: other.to_string(),
+                choices: "range, amplitude",
+            }),
         }
     }
 }

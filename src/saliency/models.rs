@@ -55,12 +55,16 @@ impl fmt::Display for ModelKind {
 }
 
 impl std::str::FromStr for ModelKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::io::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         ModelKind::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown model {s:?} (emi, itti, sun, spectral, center)"))
+            .ok_or_else(|| crate::io::UnknownName {
+                what: "model",
+                given: s.to_string(),
+                choices: "emi, itti, sun, spectral, center",
+            })
     }
 }
 

@@ -44,13 +44,15 @@ pub fn rod(label: &str) -> Option<Rod> {
 }
 
 /// A command-line object choice: a rod label, or `none` for no object.
-pub fn parse_object(choice: &str) -> Result<Option<Rod>, String> {
+pub fn parse_object(choice: &str) -> Result<Option<Rod>, crate::io::InvalidValue> {
     if choice == "none" {
         return Ok(None);
     }
     rod(choice).map(Some).ok_or_else(|| {
         let labels: Vec<String> = seed_rods().into_iter().map(|r| r.label).collect();
-        format!("--object {choice:?}: not one of {labels:?} or \"none\"")
+        crate::io::InvalidValue(format!(
+            "--object {choice:?}: not one of {labels:?} or \"none\""
+        ))
     })
 }
 

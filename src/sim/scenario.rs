@@ -95,32 +95,34 @@ impl Scenario {
         })?;
         s.validate().map_err(|reason| SimError::Parse {
             path: path.display().to_string(),
-            message: reason,
+            message: reason.0,
         })?;
         Ok(s)
     }
 
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), crate::io::InvalidValue> {
         if !(self.duration_secs.is_finite()
             && self.duration_secs > 0.0
             && self.duration_secs <= 86_400.0)
         {
-            return Err(format!(
+            return Err(crate::io::InvalidValue::from(format!(
                 "duration_secs {} must be in (0, 86400]",
                 self.duration_secs
-            ));
+            )));
         }
         if let Motion::Keyframes { keyframe } = &self.motion {
             if keyframe.is_empty() {
-                return Err("a keyframes motion needs at least one [[motion.keyframe]]".into());
+                return Err(crate::io::InvalidValue::from(
+                    "a keyframes motion needs at least one [[motion.keyframe]]".to_string(),
+                ));
             }
             for w in keyframe.windows(2) {
                 if w[1].time_secs.partial_cmp(&w[0].time_secs) != Some(std::cmp::Ordering::Greater)
                 {
-                    return Err(format!(
+                    return Err(crate::io::InvalidValue::from(format!(
                         "keyframe times must increase: {} then {}",
                         w[0].time_secs, w[1].time_secs
-                    ));
+                    )));
                 }
             }
             for k in keyframe {
@@ -130,10 +132,10 @@ impl Scenario {
                     .chain(k.volts.iter())
                     .find(|(_, v)| !v.is_finite())
                 {
-                    return Err(format!(
+                    return Err(crate::io::InvalidValue::from(format!(
                         "keyframe at {} s: {j} = {v} is not finite",
                         k.time_secs
-                    ));
+                    )));
                 }
             }
         }
@@ -144,10 +146,14 @@ impl Scenario {
         } = &self.motion
         {
             if !(*range_fraction > 0.0 && *range_fraction <= 1.0) {
-                return Err(format!("range_fraction {range_fraction} must be in (0, 1]"));
+                return Err(crate::io::InvalidValue::from(format!(
+                    "range_fraction {range_fraction} must be in (0, 1]"
+                )));
             }
             if let Some((j, v)) = fixed_rad.iter().find(|(_, v)| !v.is_finite()) {
-                return Err(format!("fixed_rad: {j} = {v} is not finite"));
+                return Err(crate::io::InvalidValue::from(format!(
+                    "fixed_rad: {j} = {v} is not finite"
+                )));
             }
         }
         Ok(())

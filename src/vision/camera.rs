@@ -65,18 +65,18 @@ impl Intrinsics {
             .validate()
             .map_err(|reason| VisionError::Format {
                 path: path.to_path_buf(),
-                reason,
+                reason: reason.0,
             })?;
         Ok(intrinsics)
     }
 
     /// Checks that every value is finite and positive where it must be.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), crate::io::InvalidValue> {
         if self.width == 0 || self.height == 0 {
-            return Err(format!(
+            return Err(crate::io::InvalidValue::from(format!(
                 "image size {}×{} must be non-zero",
                 self.width, self.height
-            ));
+            )));
         }
         for (name, value) in [
             ("fx", self.fx),
@@ -84,12 +84,16 @@ impl Intrinsics {
             ("depth_units_per_metre", self.depth_units_per_metre),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(format!("{name} = {value} must be finite and positive"));
+                return Err(crate::io::InvalidValue::from(format!(
+                    "{name} = {value} must be finite and positive"
+                )));
             }
         }
         for (name, value) in [("cx", self.cx), ("cy", self.cy)] {
             if !value.is_finite() {
-                return Err(format!("{name} = {value} must be finite"));
+                return Err(crate::io::InvalidValue::from(format!(
+                    "{name} = {value} must be finite"
+                )));
             }
         }
         Ok(())

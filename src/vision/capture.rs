@@ -84,7 +84,7 @@ impl HoldCapture {
         settings
             .intrinsics
             .validate()
-            .map_err(VisionError::Settings)?;
+            .map_err(|e| VisionError::Settings(e.0))?;
         Ok(Self {
             scene: ArmScene::from_urdf(urdf, grasp_frame)?,
             settings,

@@ -244,7 +244,7 @@ fn decode_png(
         crate::io::png_bits_per_pixel(info),
         file_len,
     )
-    .map_err(|reason| format_error(path, &reason))?;
+    .map_err(|reason| format_error(path, &reason.0))?;
     let size = reader
         .output_buffer_size()
         .filter(|&size| size as u64 <= MAX_PNG_BYTES)

@@ -318,12 +318,12 @@ fn a_killed_recording_leaves_no_half_written_file() {
     for round in 0..5 {
         let out = dir.path().join(format!("killed/{round}.mcap"));
         let after = took.mul_f64(rng.random_range(0.05..0.95));
-        let ended = perceive::robustness::run_killed(&mut record(&out), after).unwrap();
+        let ended = perceive_test_support::run_killed(&mut record(&out), after).unwrap();
         kills += usize::from(ended.is_none());
         if let Some(status) = ended {
             assert!(status.success() && out.is_file(), "round {round}: {status}");
         }
-        let (_, failures) = perceive::robustness::check_outputs(&dir.path().join("killed"));
+        let (_, failures) = perceive_test_support::check_outputs(&dir.path().join("killed"));
         assert!(
             failures.is_empty(),
             "round {round}: {}",

@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use perceive::checkpoint::CheckpointFile;
 use perceive::dataset::Recording;
 use perceive::oculomotor::recordings::read_trials;
-use perceive::robustness::check_corrupt;
 use perceive::sim::{ArmConfig, Scenario};
 use perceive::vision::camera::Intrinsics;
 use perceive::vision::image::ColorImage;
 use perceive::vision::pcd::PointCloud;
+use perceive_test_support::check_corrupt;
 
 /// The core's prefixes (suite_ and trainconfig_ are perceive-eval's and perceive-train's).
 const PREFIXES: [&str; 13] = [

@@ -12,7 +12,6 @@ pub mod device;
 pub mod emi;
 pub mod expert;
 pub mod fit;
-pub mod fuzzing;
 pub mod gating;
 pub mod kernels;
 pub mod network;

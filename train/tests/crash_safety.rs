@@ -7,7 +7,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use perceive::checkpoint::{CheckpointFile, WEIGHTS_FILE};
-use perceive::robustness::{check_outputs, run_killed};
+use perceive_test_support::{check_outputs, run_killed};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
