@@ -101,6 +101,7 @@ demo: deps
 	$(TARGET_DIR)/release/perceive oculomotor fit --params robots/eye_main_sequence.toml --fit-durations --max-evaluations 400 -o reports/oculomotor/fit_segments
 	$(TARGET_DIR)/release/perceive oculomotor saccades --params reports/oculomotor/fit_segments/fitted.toml --segments reports/oculomotor/fit_segments/segments.toml -o reports/oculomotor/saccades_fitted
 	$(TARGET_DIR)/release/perceive-train oculomotor-fit --steps 30 --out reports/oculomotor/gradient_fit
+	$(TARGET_DIR)/release/perceive results -o docs/results
 
 # Python venv with Pinocchio (the peer and the golden-fixture generator).
 $(PY_PIN):

@@ -10,8 +10,9 @@ use criterion::{Criterion, Throughput};
 use perceive::dataset::messages::{JointState, TfMessage};
 use perceive::dataset::transforms::RobotFrames;
 use perceive::dataset::{topics, DatasetWriter, Recording, Windows};
-use perceive::sim::scenario::run_scenario_observed;
-use perceive::sim::{ArmConfig, PneumaticArm, Scenario, SimError};
+use perceive::experiment::scenario::run_scenario_observed;
+use perceive::experiment::Scenario;
+use perceive::sim::{ArmConfig, PneumaticArm, SimError};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -65,7 +66,7 @@ fn bench(c: &mut Criterion) {
         let mut arm = PneumaticArm::new(config.clone(), 1).expect("arm");
         let out = dir.path().join("overhead.mcap");
         let mut writer = DatasetWriter::create(&out, BTreeMap::new()).expect("writer");
-        let names: Vec<String> = perceive::sim::Robot::joint_names(&arm).to_vec();
+        let names: Vec<String> = perceive::robot::Robot::joint_names(&arm).to_vec();
         let urdf = std::fs::read_to_string(root().join(&config.urdf)).expect("urdf");
         let mut frames = RobotFrames::new(&urdf, &names).expect("frames");
         let mut periods = 0usize;
@@ -85,7 +86,8 @@ fn bench(c: &mut Criterion) {
                     let failed = |e: perceive::dataset::DatasetError| SimError::Command {
                         reason: e.to_string(),
                     };
-                    writer.record_step(&names, s).map_err(failed)?;
+                    perceive::experiment::record::record_step(&mut writer, &names, s)
+                        .map_err(failed)?;
                     if periods.is_multiple_of(2) {
                         let stamp_ns = (s.time_secs * 1e9).round() as u64;
                         frames

@@ -14,7 +14,8 @@ use criterion::Criterion;
 use perceive::control::CascadedPid;
 use perceive::dynamics::{aba, load_urdf_file};
 use perceive::pneumatics::valve_voltages;
-use perceive::sim::{ArmConfig, PneumaticArm, Robot};
+use perceive::robot::{Command, Robot};
+use perceive::sim::{ArmConfig, PneumaticArm};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -30,19 +31,20 @@ fn bench_sim(c: &mut Criterion) {
     let config = ArmConfig::load(&root().join("robots/pneumatic_arm.toml")).expect("arm config");
     let mut arm = PneumaticArm::new(config, 0).expect("arm");
     let mut pid = CascadedPid::new(arm.pid_gains().to_vec(), arm.control_period_secs());
-    let hold: Vec<f64> = arm.read_sensors().q_volts;
+    let hold: Vec<f64> = arm.read_sensors().positions;
     let mut group = c.benchmark_group("sim");
     group.bench_function("control_period_pid_10_physics_steps", |b| {
         b.iter(|| {
             let frame = arm.read_sensors();
-            let u = pid.step(
-                &hold,
-                &frame.q_volts,
-                &frame.pressure_difference_volts(),
-                None,
-            );
-            let (e, f): (Vec<f64>, Vec<f64>) = u.iter().map(|&u| valve_voltages(u)).unzip();
-            arm.write_valves(&e, &f).expect("valid commands");
+            let difference = frame.pressure_difference_volts().expect("pressures");
+            let u = pid.step(&hold, &frame.positions, &difference, None);
+            let (ext_volts, flex_volts): (Vec<f64>, Vec<f64>) =
+                u.iter().map(|&u| valve_voltages(u)).unzip();
+            arm.write(&Command::Valves {
+                ext_volts,
+                flex_volts,
+            })
+            .expect("valid commands");
             arm.advance().expect("stable");
             black_box(arm.q[0])
         })

@@ -12,8 +12,10 @@ use std::path::PathBuf;
 use std::hint::black_box;
 
 use criterion::Criterion;
-use perceive::sim::{rod, ArmConfig, PneumaticArm, Scenario};
-use perceive::vision::capture::{capture_holding, CaptureSettings};
+use perceive::experiment::capture::capture_holding;
+use perceive::experiment::Scenario;
+use perceive::sim::{rod, ArmConfig, PneumaticArm};
+use perceive::vision::capture::CaptureSettings;
 use perceive::vision::{
     measure_cloud, measure_frame, MeasureSettings, ObjectMode, PointCloud, RgbdFrame,
 };

@@ -142,18 +142,7 @@ impl ModelKind {
     }
 }
 
-/// The per-joint input of an expert.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum InputForm {
-    /// Raw potentiometer readings over `t − b … t + f` (the seed's form): the network learns
-    /// its own differentiating filter.
-    #[default]
-    Potentiometer,
-    /// Joint position, velocity and acceleration at t (the form of public inverse-dynamics
-    /// datasets), per joint.
-    PositionVelocityAcceleration,
-}
+pub use crate::robot::InputForm;
 
 /// The gate's output layer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]

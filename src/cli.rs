@@ -44,4 +44,7 @@ pub enum Command {
     /// Inertial affordances (seed ch. 4): the 7-DoF arm learns material densities from holding
     /// objects and uses them to hold new ones and to choose grasps (Simulations I-IV).
     Affordance(crate::commands::affordance::AffordanceArgs),
+    /// Gather the reports of `make demo`'s runs into the chapters' results documents
+    /// (docs/results/).
+    Results(crate::commands::results::ResultsArgs),
 }

@@ -6,17 +6,18 @@ pub mod checkpoint;
 pub mod control;
 pub mod dataset;
 pub mod dynamics;
+pub mod experiment;
 pub mod ilqg;
 pub mod io;
 pub mod metrics;
+pub mod objects;
 pub mod oculomotor;
-pub mod plot;
 pub mod pneumatics;
+pub mod report;
+pub mod robot;
 pub mod saliency;
 pub mod shard;
 pub mod sim;
-#[cfg(feature = "rerun")]
-pub mod viewer;
 #[cfg(feature = "vision")]
 pub mod vision;
 

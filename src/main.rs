@@ -32,6 +32,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::Saliency(args) => commands::saliency::run(args),
         cli::Command::Oculomotor(args) => commands::oculomotor::run(args),
         cli::Command::Affordance(args) => commands::affordance::run(args),
+        cli::Command::Results(args) => commands::results::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -8,6 +8,7 @@ mod perceive {
     mod dataset;
     mod density;
     mod dynamics_properties;
+    mod layers;
     mod mcap_conformance;
     mod oculomotor;
     mod physics_model;

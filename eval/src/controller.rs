@@ -6,7 +6,7 @@
 //! mixture at the grasp is its anticipatory force.
 
 use perceive::checkpoint::{InputForm, Manifest};
-use perceive::control::{InverseModel, ModelRequest};
+use perceive::robot::{InverseModel, InverseModelError, ModelRequest, ObjectFeatures};
 
 use crate::{CandleExpert, CandleGating, EvalError};
 
@@ -41,11 +41,14 @@ impl InverseModel for DnnComputedTorque {
         self.window
     }
 
-    fn pressure_differences(&mut self, request: &ModelRequest) -> Result<Option<Vec<f64>>, String> {
+    fn pressure_differences(
+        &mut self,
+        request: &ModelRequest,
+    ) -> Result<Option<Vec<f64>>, InverseModelError> {
         self.expert
             .predict(request.desired_window_volts, &[])
             .map(Some)
-            .map_err(|e| e.to_string())
+            .map_err(|e| InverseModelError::Model(Box::new(e)))
     }
 }
 
@@ -66,7 +69,7 @@ pub enum BeforeGrasp {
 /// measured features once the hand holds it; before, as [`BeforeGrasp`] says.
 pub struct VisualComputedTorque {
     gating: CandleGating,
-    features: Vec<f64>,
+    features: ObjectFeatures,
     empty_hand: Option<CandleExpert>,
     before_grasp: BeforeGrasp,
     window: (usize, usize),
@@ -78,7 +81,7 @@ impl VisualComputedTorque {
     /// [`BeforeGrasp::EmptyHand`] needs.
     pub fn new(
         gating: CandleGating,
-        features: Vec<f64>,
+        features: ObjectFeatures,
         empty_hand: Option<CandleExpert>,
         before_grasp: BeforeGrasp,
     ) -> Result<Self, EvalError> {
@@ -100,7 +103,7 @@ impl VisualComputedTorque {
         }
         // Check the features once, so that a bad measurement is an error now, not a fallback
         // every period.
-        gating.weights(&features)?;
+        gating.weights(&features.values())?;
         Ok(Self {
             gating,
             features,
@@ -112,7 +115,7 @@ impl VisualComputedTorque {
 
     /// The gate's weights over its experts for this controller's features.
     pub fn weights(&self) -> Result<Vec<f64>, EvalError> {
-        self.gating.weights(&self.features)
+        self.gating.weights(&self.features.values())
     }
 }
 
@@ -121,15 +124,19 @@ impl InverseModel for VisualComputedTorque {
         self.window
     }
 
-    fn pressure_differences(&mut self, request: &ModelRequest) -> Result<Option<Vec<f64>>, String> {
+    fn pressure_differences(
+        &mut self,
+        request: &ModelRequest,
+    ) -> Result<Option<Vec<f64>>, InverseModelError> {
         let window = request.desired_window_volts;
         let out = match (request.holding, self.before_grasp, &self.empty_hand) {
-            (true, _, _) | (false, BeforeGrasp::Mixture, _) => {
-                self.gating.predict(window, &self.features).map(Some)
-            }
+            (true, _, _) | (false, BeforeGrasp::Mixture, _) => self
+                .gating
+                .predict(window, &self.features.values())
+                .map(Some),
             (false, BeforeGrasp::EmptyHand, Some(e)) => e.predict(window, &[]).map(Some),
             (false, _, _) => Ok(None),
         };
-        out.map_err(|e| e.to_string())
+        out.map_err(|e| InverseModelError::Model(Box::new(e)))
     }
 }

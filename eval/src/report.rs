@@ -333,7 +333,7 @@ fn line_chart(
         >,
     ) -> anyhow::Result<()>,
 ) -> anyhow::Result<String> {
-    perceive::plot::render_svg((900, 450), |root| {
+    perceive::report::render_svg((900, 450), |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(caption, ("sans-serif", 18))
             .margin(12)
@@ -346,7 +346,7 @@ fn line_chart(
             .y_desc(y_desc)
             .draw()?;
         draw(&mut chart)?;
-        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         Ok(())
     })
 }
@@ -363,7 +363,7 @@ fn plot_tracking(e: &ExperimentResult) -> anyhow::Result<String> {
                 .map(|t| (c.controller, &t.tracking_trace))
         })
         .collect();
-    let readings = perceive::plot::padded_range(
+    let readings = perceive::report::padded_range(
         &format!("{}: the elbow's tracking traces", e.name),
         traces.iter().flat_map(|(_, t)| t.iter().flatten().copied()),
         0.05,
@@ -386,7 +386,7 @@ fn plot_tracking(e: &ExperimentResult) -> anyhow::Result<String> {
                         BLACK.stroke_width(3),
                     ))?
                     .label("desired")
-                    .legend(perceive::plot::line_swatch(BLACK));
+                    .legend(perceive::report::line_swatch(BLACK));
             }
             for (kind, trace) in &traces {
                 let colour = controller_colour(*kind);
@@ -396,7 +396,7 @@ fn plot_tracking(e: &ExperimentResult) -> anyhow::Result<String> {
                         colour.stroke_width(2),
                     ))?
                     .label(kind.label())
-                    .legend(perceive::plot::line_swatch(colour));
+                    .legend(perceive::report::line_swatch(colour));
             }
             Ok(())
         },
@@ -422,7 +422,7 @@ fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
         })
         .collect();
     let target = e.target_volts.unwrap_or_default();
-    let readings = perceive::plot::padded_range(
+    let readings = perceive::report::padded_range(
         &format!(
             "{}: the elbow's readings around the grasp (mean ± sd)",
             e.name
@@ -446,7 +446,7 @@ fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
                     BLACK.stroke_width(3),
                 ))?
                 .label("target")
-                .legend(perceive::plot::line_swatch(BLACK));
+                .legend(perceive::report::line_swatch(BLACK));
             for (kind, s) in &series {
                 let colour = controller_colour(*kind);
                 let at = |i: usize| -1.0 + i as f64 * 0.01;
@@ -456,7 +456,7 @@ fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
                         colour.stroke_width(2),
                     ))?
                     .label(kind.label())
-                    .legend(perceive::plot::line_swatch(colour));
+                    .legend(perceive::report::line_swatch(colour));
                 for sign in [-1.0, 1.0] {
                     chart.draw_series(DashedLineSeries::new(
                         s.iter()
@@ -518,8 +518,8 @@ fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
         .map(project)
         .collect();
     let what = format!("the arm strip of {}", strip.trial);
-    let (x0, x1) = perceive::plot::extent(&what, all.iter().map(|p| p.0))?;
-    let (y0, y1) = perceive::plot::extent(&what, all.iter().map(|p| p.1))?;
+    let (x0, x1) = perceive::report::extent(&what, all.iter().map(|p| p.0))?;
+    let (y0, y1) = perceive::report::extent(&what, all.iter().map(|p| p.1))?;
     // a square box around the points, so both axes share one scale
     let side = (x1 - x0).max(y1 - y0).max(0.1) * 1.1;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
@@ -534,7 +534,7 @@ fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
         "{what}: its points span more than a chart's axes can"
     );
     let panels = strip.times.len().max(1);
-    perceive::plot::render_svg((260 * panels as u32, 300), |root| {
+    perceive::report::render_svg((260 * panels as u32, 300), |root| {
         for (k, area) in root.split_evenly((1, panels)).iter().enumerate() {
             let (Some(chain), Some(time)) = (strip.chains.get(k), strip.times.get(k)) else {
                 continue;

@@ -10,11 +10,12 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use perceive::control::{InverseModel, PidOnly};
+use perceive::experiment::capture::measure_holding;
+use perceive::experiment::scenario::{run_scenario_with, Scenario, Trace};
+use perceive::robot::{InverseModel, ObjectFeatures, PidOnly, Robot};
 pub use perceive::shard::Shard;
-use perceive::sim::scenario::{run_scenario_with, Trace};
-use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod, Scenario, SimError};
-use perceive::vision::capture::{measure_holding, CaptureSettings};
+use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod, SimError};
+use perceive::vision::capture::CaptureSettings;
 use perceive::vision::RodSummary;
 
 use crate::controller::{BeforeGrasp, DnnComputedTorque, VisualComputedTorque};
@@ -421,7 +422,7 @@ pub fn measure_features(
     rod: &Rod,
     frames: usize,
     seed: u64,
-) -> SuiteResult<(Vec<f64>, RodSummary)> {
+) -> SuiteResult<(ObjectFeatures, RodSummary)> {
     let urdf = perceive::io::read_text(&config.urdf)
         .map_err(|e| anyhow::anyhow!("reading {}: {e}", config.urdf.display()))?;
     let mut arm = PneumaticArm::new(config.clone(), seed)?;
@@ -431,7 +432,13 @@ pub fn measure_features(
     };
     let summary = measure_holding(&mut arm, &urdf, scenario, rod, &settings, seed)?;
     match (summary.length_m, summary.radius_m) {
-        (Some(l), Some(r)) => Ok((vec![l.mean, r.mean], summary)),
+        (Some(l), Some(r)) => Ok((
+            ObjectFeatures {
+                length_m: l.mean,
+                radius_m: r.mean,
+            },
+            summary,
+        )),
         _ => anyhow::bail!("the camera found no rod {} in {frames} frames", rod.label),
     }
 }
@@ -439,12 +446,15 @@ pub fn measure_features(
 /// The column of joint `name` in a trace (the arm's joint order).
 /// The camera's measurement of the rod a recording holds (its `/object` message with
 /// `measured` set): length and radius (m).
-pub fn recorded_features(path: &Path) -> SuiteResult<Vec<f64>> {
+pub fn recorded_features(path: &Path) -> SuiteResult<ObjectFeatures> {
     perceive::dataset::reader::read_objects(path)
         .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?
         .into_iter()
         .find(|(_, o)| o.measured)
-        .map(|(_, o)| vec![o.length_m, o.radius_m])
+        .map(|(_, o)| ObjectFeatures {
+            length_m: o.length_m,
+            radius_m: o.radius_m,
+        })
         .ok_or_else(|| {
             anyhow::anyhow!(
                 "{} has no camera measurement of its rod (an /object message with measured set)",
@@ -455,7 +465,6 @@ pub fn recorded_features(path: &Path) -> SuiteResult<Vec<f64>> {
 
 /// The arm's joint names, in the order of a trace's columns.
 fn joint_names(config: &ArmConfig) -> SuiteResult<Vec<String>> {
-    use perceive::sim::Robot;
     Ok(PneumaticArm::new(config.clone(), 0)?.joint_names().to_vec())
 }
 
@@ -754,7 +763,7 @@ fn prepare_grasp<'a>(
     let window = g.window_secs;
     let measure = move |trace: &Trace| trace.delta_after_grasp(joint, window).map(|d| (d, None));
     let pid = || -> SuiteResult<Box<dyn InverseModel>> { Ok(Box::new(PidOnly)) };
-    let vdnn_features = features.clone();
+    let vdnn_features = features;
     let vdnn = move || -> SuiteResult<Box<dyn InverseModel>> {
         let gating = CandleGating::load(&suite.gating)?;
         let empty = match &suite.empty_hand_expert {
@@ -763,7 +772,7 @@ fn prepare_grasp<'a>(
         };
         Ok(Box::new(VisualComputedTorque::new(
             gating,
-            vdnn_features.clone(),
+            vdnn_features,
             empty,
             suite.before_grasp,
         )?))
@@ -777,8 +786,8 @@ fn prepare_grasp<'a>(
             .zip(&gating.experts)
             .map(|(r, e)| ModelFit::of(expert_dir(&suite.gating, &r.dir), &e.manifest))
             .collect::<Vec<_>>();
-        let weights = VisualComputedTorque::new(gating, features.clone(), None, BeforeGrasp::Pid)?
-            .weights()?;
+        let weights =
+            VisualComputedTorque::new(gating, features, None, BeforeGrasp::Pid)?.weights()?;
         (weights, fits)
     };
     Ok(Prepared {
@@ -786,7 +795,7 @@ fn prepare_grasp<'a>(
             name: g.name.clone(),
             table: g.table.clone(),
             object: g.object.clone(),
-            features,
+            features: features.values().to_vec(),
             measure: format!(
                 "δ (5.15): {} reading farthest from the target over {window} s after the grasp (V)",
                 g.joint

@@ -10,7 +10,8 @@ use perceive::checkpoint::{
     to_bytes, Architecture, ExpertArchitecture, ExpertRef, GateOutput, GatingArchitecture,
     InputForm, Manifest, ModelKind, Normalisation, FORMAT,
 };
-use perceive::sim::{ArmConfig, PneumaticArm, Robot};
+use perceive::robot::Robot;
+use perceive::sim::{ArmConfig, PneumaticArm};
 
 fn repo(rel: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)

@@ -663,7 +663,7 @@ impl Curve {
 }
 
 fn chart(path: &Path, title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Result<()> {
-    perceive::plot::write_svg(path, (800, 440), |root| {
+    perceive::report::write_svg(path, (800, 440), |root| {
         let all = || curves.iter().flat_map(|c| c.points.iter().copied());
         let (x0, x1) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (x, _)| {
             (a.min(x), b.max(x))
@@ -712,10 +712,10 @@ fn chart(path: &Path, title: &str, x_desc: &str, y_desc: &str, curves: &[Curve])
             if !c.label.is_empty() {
                 series
                     .label(c.label.clone())
-                    .legend(perceive::plot::line_swatch(colour.stroke_width(2)));
+                    .legend(perceive::report::line_swatch(colour.stroke_width(2)));
             }
         }
-        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        perceive::report::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }

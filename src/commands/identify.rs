@@ -187,7 +187,7 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
 type Row = (nalgebra::DVector<f64>, nalgebra::DVector<f64>);
 
 fn plot(rows: &[Row]) -> Result<String> {
-    perceive::plot::render_svg((900, 420), |root| {
+    perceive::report::render_svg((900, 420), |root| {
         let panels = root.split_evenly((1, 2));
         for (k, panel) in panels.iter().enumerate() {
             let lo = rows
@@ -216,7 +216,7 @@ fn plot(rows: &[Row]) -> Result<String> {
                     RED.stroke_width(2),
                 ))?
                 .label("truth")
-                .legend(perceive::plot::line_swatch(RED));
+                .legend(perceive::report::line_swatch(RED));
             chart.draw_series(rows.iter().enumerate().map(|(t, (m, s))| {
                 PathElement::new(
                     [(t as f64, m[k] - 2.0 * s[k]), (t as f64, m[k] + 2.0 * s[k])],
@@ -231,7 +231,7 @@ fn plot(rows: &[Row]) -> Result<String> {
                 )?
                 .label("posterior mean ± 2σ")
                 .legend(|(x, y)| Circle::new((x + 8, y), 4, BLUE.filled()));
-            perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+            perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
         Ok(())
     })

@@ -20,8 +20,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use serde::Serialize;
 
-use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod, Scenario};
-use perceive::vision::capture::{capture_holding, CaptureSettings};
+use perceive::experiment::capture::capture_holding;
+use perceive::experiment::Scenario;
+use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod};
+use perceive::vision::capture::CaptureSettings;
 use perceive::vision::measure::back_project;
 use perceive::vision::recorded::for_each_recorded_frame;
 use perceive::vision::{
@@ -517,7 +519,7 @@ fn plot_frames(frames: &[FrameRecord], truth: Option<&Rod>) -> Result<String> {
         })
         .collect();
     let n = frames.len().max(2) as f64;
-    perceive::plot::render_svg((900, 500), |root| {
+    perceive::report::render_svg((900, 500), |root| {
         let (top, bottom) = root.split_vertically(250);
         for (area, title, pick, truth_value) in [
             (

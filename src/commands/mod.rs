@@ -6,10 +6,13 @@ pub mod inspect;
 pub mod measure_rod;
 pub mod oculomotor;
 pub mod record;
+pub mod results;
 pub mod saliency;
 pub mod saliency_movie;
 pub mod sim;
 pub mod tune;
+#[cfg(feature = "rerun")]
+pub mod viewer;
 
 /// A progress bar on stderr drawn with `template` (indicatif's), `len` steps long.
 pub fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {

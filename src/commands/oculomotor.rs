@@ -899,7 +899,7 @@ fn write_outputs(
 }
 
 fn plot(path: &Path, traces: &[Trace<'_>], y_desc: &str) -> Result<()> {
-    perceive::plot::write_svg(path, (800, 420), |root| {
+    perceive::report::write_svg(path, (800, 420), |root| {
         let t_max = traces
             .iter()
             .filter_map(|r| r.time_ms.last().copied())
@@ -926,9 +926,9 @@ fn plot(path: &Path, traces: &[Trace<'_>], y_desc: &str) -> Result<()> {
                     colour.stroke_width(2),
                 ))?
                 .label(r.label.clone())
-                .legend(perceive::plot::line_swatch(colour.stroke_width(2)));
+                .legend(perceive::report::line_swatch(colour.stroke_width(2)));
         }
-        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        perceive::report::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }

@@ -16,8 +16,10 @@ use perceive::dataset::writer::CAMERA_FRAME;
 /// Rate of `/tf` in recordings (Hz).
 const TF_RATE_HZ: f64 = 50.0;
 use perceive::dataset::{topics, DatasetWriter};
-use perceive::sim::scenario::run_scenario_observed;
-use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
+use perceive::experiment::scenario::run_scenario_observed;
+use perceive::experiment::Scenario;
+use perceive::robot::Robot;
+use perceive::sim::{parse_object, ArmConfig, PneumaticArm};
 use perceive::vision::capture::{CaptureSettings, HoldCapture};
 use perceive::vision::{measure_frame, MeasureSettings, ObjectMode, RodSummary};
 
@@ -131,7 +133,7 @@ pub fn run(args: RecordArgs) -> Result<()> {
         args.seed,
         |f| bar.set_position((f * 1000.0) as u64),
         |step| -> Result<()> {
-            writer.record_step(&names, step)?;
+            perceive::experiment::record::record_step(&mut writer, &names, step)?;
             if periods.is_multiple_of(tf_stride) {
                 let stamp_ns = (step.time_secs * 1e9).round() as u64;
                 frames.moving_into(stamp_ns, step.angles_rad, &mut tf)?;
@@ -159,7 +161,8 @@ pub fn run(args: RecordArgs) -> Result<()> {
                     )?;
                     camera_placed = true;
                 }
-                writer.camera_frame(time_ns, &captured.frame, &intrinsics)?;
+                let (color, depth, info) = captured.frame.messages(time_ns, &intrinsics);
+                writer.camera_frame(&color, &depth, &info)?;
                 measurements.push(measure_frame(
                     &captured.frame,
                     &intrinsics,

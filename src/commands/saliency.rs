@@ -359,7 +359,7 @@ fn plot_scores(path: &Path, result: &Evaluation) -> Result<()> {
         .into_iter()
         .filter(|k| result.models.iter().any(|m| m.summary.contains_key(*k)))
         .collect();
-    perceive::plot::write_svg(path, (900, 420), |root| {
+    perceive::report::write_svg(path, (900, 420), |root| {
         let n_models = result.models.len().max(1) as f64;
         let mut chart = ChartBuilder::on(root)
             .caption("mean score ± sd over images", ("sans-serif", 20))
@@ -414,7 +414,7 @@ fn plot_scores(path: &Path, result: &Evaluation) -> Result<()> {
                 ))?;
             }
         }
-        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         Ok(())
     })
 }

@@ -594,7 +594,7 @@ fn sweep_table(sweep: &[SweepPoint]) -> String {
 }
 
 fn plot_speed(path: &Path, r: &MovieResults, taus: &[f64]) -> Result<()> {
-    perceive::plot::write_svg(path, (900, 420), |root| {
+    perceive::report::write_svg(path, (900, 420), |root| {
         let panels = root.split_evenly((1, taus.len().max(1)));
         let amax = r.speed.iter().map(|p| p.alpha).fold(1.0, f64::max);
         for (panel, &tau) in panels.iter().zip(taus) {
@@ -618,17 +618,17 @@ fn plot_speed(path: &Path, r: &MovieResults, taus: &[f64]) -> Result<()> {
                 chart
                     .draw_series(LineSeries::new(series.clone(), colour.stroke_width(2)))?
                     .label(*m)
-                    .legend(perceive::plot::line_swatch(colour.stroke_width(2)));
+                    .legend(perceive::report::line_swatch(colour.stroke_width(2)));
                 chart.draw_series(series.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
             }
-            perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
+            perceive::report::draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
         }
         Ok(())
     })
 }
 
 fn plot_policies(path: &Path, r: &MovieResults) -> Result<()> {
-    perceive::plot::write_svg(path, (900, 420), |root| {
+    perceive::report::write_svg(path, (900, 420), |root| {
         let panels = root.split_evenly((1, 2));
         for (panel, cond) in panels.iter().zip(["sharp", "blur"]) {
             let pts: Vec<&PolicyPoint> =
@@ -681,7 +681,7 @@ fn plot_policies(path: &Path, r: &MovieResults) -> Result<()> {
                         Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled())
                     });
             }
-            perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+            perceive::report::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         }
         Ok(())
     })

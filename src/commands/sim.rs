@@ -10,8 +10,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 
+use perceive::experiment::{run_scenario, Scenario, Trace};
 use perceive::io::write_atomic;
-use perceive::sim::{parse_object, run_scenario, ArmConfig, PneumaticArm, Scenario, Trace};
+use perceive::sim::{parse_object, ArmConfig, PneumaticArm};
 
 /// Arguments of `perceive sim`.
 #[derive(Debug, Args)]
@@ -74,14 +75,14 @@ pub fn run(args: SimArgs) -> Result<()> {
     #[cfg(feature = "rerun")]
     {
         let sink = match (&args.rerun_save, args.rerun) {
-            (Some(path), _) => Some(perceive::viewer::Sink::Save(path)),
-            (None, true) => Some(perceive::viewer::Sink::Spawn),
+            (Some(path), _) => Some(super::viewer::Sink::Save(path)),
+            (None, true) => Some(super::viewer::Sink::Spawn),
             (None, false) => None,
         };
         if let Some(sink) = sink {
             let urdf = perceive::io::read_text(&viewer_config.urdf)
                 .with_context(|| format!("reading {}", viewer_config.urdf.display()))?;
-            perceive::viewer::stream(
+            super::viewer::stream(
                 sink,
                 &urdf,
                 &viewer_config.grasp_frame,
@@ -237,14 +238,14 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
     let t = &trace.time_secs;
     let desired = Trace::column(&trace.q_desired_volts, j);
     let measured = Trace::column(&trace.q_volts, j);
-    let readings = perceive::plot::padded_range(
+    let readings = perceive::report::padded_range(
         &format!("{}: potentiometer readings", trace.joints[j]),
         desired.iter().chain(&measured).copied(),
         0.05,
         0.1,
     )?;
     let t_end = t.last().copied().unwrap_or(1.0).max(1e-3);
-    perceive::plot::render_svg((900, 400), |root| {
+    perceive::report::render_svg((900, 400), |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("{}: potentiometer (V)", trace.joints[j]),
@@ -265,11 +266,11 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
                 RED.stroke_width(2),
             ))?
             .label("desired")
-            .legend(perceive::plot::line_swatch(RED));
+            .legend(perceive::report::line_swatch(RED));
         chart
             .draw_series(LineSeries::new(t.iter().copied().zip(measured), BLUE))?
             .label("measured")
-            .legend(perceive::plot::line_swatch(BLUE));
+            .legend(perceive::report::line_swatch(BLUE));
         if let Some(g) = trace.grasp_time_secs {
             chart
                 .draw_series(LineSeries::new(
@@ -277,9 +278,9 @@ fn plot_joint(trace: &Trace, j: usize) -> Result<String> {
                     BLACK.mix(0.5),
                 ))?
                 .label("grasp")
-                .legend(perceive::plot::line_swatch(BLACK.mix(0.5)));
+                .legend(perceive::report::line_swatch(BLACK.mix(0.5)));
         }
-        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+        perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         Ok(())
     })
 }

@@ -14,10 +14,11 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use perceive::control::gain_search::{self, merge_parts, score_points, PART_FORMAT};
-use perceive::control::{search_gains, GainGrid, JointGains, TunePart, TuneSettings, TuneStage};
+use perceive::experiment::gain_search::{self, merge_parts, score_points, PART_FORMAT};
+use perceive::experiment::Scenario;
+use perceive::experiment::{search_gains, GainGrid, JointGains, TunePart, TuneSettings, TuneStage};
 use perceive::shard::Shard;
-use perceive::sim::{rod, ArmConfig, Rod, Scenario};
+use perceive::sim::{rod, ArmConfig, Rod};
 
 /// Arguments of `perceive tune`.
 #[derive(Debug, Args)]

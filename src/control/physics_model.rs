@@ -19,7 +19,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::dataset::Windows;
 use crate::dynamics::{joint_torque_regressor, load_urdf_file, Data, Model, PARAMETERS_PER_LINK};
 use crate::pneumatics::linkage::LinkageConfig;
-use crate::sim::ArmConfig;
+use crate::pneumatics::ArmDescription;
 
 /// Velocity scale of the smoothed Coulomb term (rad/s).
 pub const COULOMB_VELOCITY: f64 = 0.05;
@@ -63,16 +63,17 @@ pub struct PhysicsInverseModel {
 
 impl PhysicsInverseModel {
     /// Fits the model on the windows `rows` of `windows` (potentiometer form), sampled every
-    /// `dt` seconds, for the arm of `config` whose joint names must equal `joint_names`.
+    /// `dt` seconds, for the arm `arm` (`sim::ArmConfig::description`) whose joint names
+    /// must equal `joint_names`.
     pub fn fit(
-        config: &ArmConfig,
+        arm: &ArmDescription,
         joint_names: &[String],
         windows: &Windows,
         rows: &[usize],
         dt: f64,
     ) -> Result<Self, PhysicsModelError> {
         let model =
-            load_urdf_file(&config.urdf).map_err(|e| PhysicsModelError::Robot(e.to_string()))?;
+            load_urdf_file(&arm.urdf).map_err(|e| PhysicsModelError::Robot(e.to_string()))?;
         let names: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
         if names != joint_names {
             return Err(PhysicsModelError::Mismatch {
@@ -95,20 +96,16 @@ impl PhysicsInverseModel {
         let joints = names
             .iter()
             .map(|name| {
-                let jc = config
-                    .joint
-                    .iter()
-                    .find(|c| &c.name == name)
-                    .ok_or_else(|| PhysicsModelError::Mismatch {
+                let jc = arm.joints.iter().find(|c| &c.name == name).ok_or_else(|| {
+                    PhysicsModelError::Mismatch {
                         what: format!("the arm configuration has no [[joint]] {name:?}"),
-                    })?;
-                let cyl = &jc.actuator.cylinder;
-                let area = 0.5 * (cyl.piston_area() + cyl.annulus_area());
+                    }
+                })?;
                 Ok(JointMap {
                     pot_gain: jc.pot_gain,
                     pot_offset: jc.pot_offset,
-                    area_per_volt: area / config.sensors.pressure_volts_per_pa,
-                    linkage: jc.actuator.linkage,
+                    area_per_volt: jc.area_per_volt,
+                    linkage: jc.linkage,
                 })
             })
             .collect::<Result<Vec<_>, PhysicsModelError>>()?;

@@ -10,15 +10,37 @@ use std::path::{Path, PathBuf};
 use super::messages::{
     camera_info_schema, encode_joint_state, encode_pneumatic_state, image_schema,
     joint_state_schema, object_info_schema, pneumatic_state_schema, string_schema,
-    tf_message_schema, JointState, ObjectInfo, PneumaticState, TfMessage,
+    tf_message_schema, CameraInfo, Image, JointState, ObjectInfo, PneumaticState, TfMessage,
 };
 use super::{topics, DatasetError};
 
 /// The camera's optical frame (x right, y down, z forward), the images' `frame_id`.
 pub const CAMERA_FRAME: &str = "camera_color_optical_frame";
-use crate::sim::scenario::Step;
-#[cfg(feature = "vision")]
-use crate::vision::{Intrinsics, RgbdFrame};
+
+/// One control period of a pneumatic robot as a recording holds it, borrowed from the
+/// controller's own values: `/joint_states` (potentiometer readings and measured pressure
+/// differences), `/desired` and `/pneumatics` (chamber readings and valve commands).
+#[derive(Debug, Clone, Copy)]
+pub struct PneumaticPeriod<'a> {
+    /// Time of the sensor reading (s).
+    pub time_secs: f64,
+    /// Joint names.
+    pub names: &'a [String],
+    /// Potentiometer readings (V).
+    pub positions_volts: &'a [f64],
+    /// Measured pressure differences (V).
+    pub pressure_difference_volts: &'a [f64],
+    /// Desired potentiometer readings (V).
+    pub desired_volts: &'a [f64],
+    /// Extension-chamber readings (V).
+    pub p_ext_volts: &'a [f64],
+    /// Flexion-chamber readings (V).
+    pub p_flex_volts: &'a [f64],
+    /// Extension valve commands (V).
+    pub u_ext_volts: &'a [f64],
+    /// Flexion valve commands (V).
+    pub u_flex_volts: &'a [f64],
+}
 
 /// An open recording.
 pub struct DatasetWriter {
@@ -183,45 +205,23 @@ impl DatasetWriter {
         self.write(topic, msg.stamp_ns, &msg.encode())
     }
 
-    /// Records one control period of a simulated run: `/joint_states` (readings and measured
-    /// pressure differences), `/desired`, `/pneumatics`, and `/object` when a rod is presented.
-    pub fn record_step(&mut self, names: &[String], step: &Step) -> Result<(), DatasetError> {
-        let stamp_ns = (step.time_secs * 1e9).round() as u64;
-        let frame = step.frame;
-        let difference = frame.pressure_difference_volts();
-        self.check_finite(topics::JOINT_STATES, &[&frame.q_volts, &difference])?;
-        self.check_finite(topics::DESIRED, &[step.q_desired_volts])?;
-        let joint_states = encode_joint_state(stamp_ns, names, &frame.q_volts, &[], &difference);
+    /// Records one control period: `/joint_states`, `/desired` and `/pneumatics`, stamped
+    /// with the period's time; non-finite values are refused before anything is written.
+    pub fn record_period(&mut self, period: &PneumaticPeriod) -> Result<(), DatasetError> {
+        let stamp_ns = (period.time_secs * 1e9).round() as u64;
+        let names = period.names;
+        let (positions, difference) = (period.positions_volts, period.pressure_difference_volts);
+        self.check_finite(topics::JOINT_STATES, &[positions, difference])?;
+        self.check_finite(topics::DESIRED, &[period.desired_volts])?;
+        let joint_states = encode_joint_state(stamp_ns, names, positions, &[], difference);
         self.write(topics::JOINT_STATES, stamp_ns, &joint_states)?;
-        let desired = encode_joint_state(stamp_ns, names, step.q_desired_volts, &[], &[]);
+        let desired = encode_joint_state(stamp_ns, names, period.desired_volts, &[], &[]);
         self.write(topics::DESIRED, stamp_ns, &desired)?;
-        let (p_ext, p_flex) = (&frame.p_ext_volts, &frame.p_flex_volts);
-        self.check_finite(
-            topics::PNEUMATICS,
-            &[p_ext, p_flex, step.ext_volts, step.flex_volts],
-        )?;
-        let pneumatics = encode_pneumatic_state(
-            stamp_ns,
-            names,
-            p_ext,
-            p_flex,
-            step.ext_volts,
-            step.flex_volts,
-        );
-        self.write(topics::PNEUMATICS, stamp_ns, &pneumatics)?;
-        if let Some(rod) = step.presented {
-            self.object(
-                stamp_ns,
-                &ObjectInfo {
-                    label: rod.label.clone(),
-                    length_m: rod.length_m,
-                    radius_m: rod.radius_m,
-                    mass_kg: rod.mass_kg,
-                    measured: false,
-                },
-            )?;
-        }
-        Ok(())
+        let (p_ext, p_flex) = (period.p_ext_volts, period.p_flex_volts);
+        let (u_ext, u_flex) = (period.u_ext_volts, period.u_flex_volts);
+        self.check_finite(topics::PNEUMATICS, &[p_ext, p_flex, u_ext, u_flex])?;
+        let pneumatics = encode_pneumatic_state(stamp_ns, names, p_ext, p_flex, u_ext, u_flex);
+        self.write(topics::PNEUMATICS, stamp_ns, &pneumatics)
     }
 
     /// `/pneumatics`.
@@ -243,52 +243,18 @@ impl DatasetWriter {
         self.write(topics::OBJECT, time_ns, &msg.encode())
     }
 
-    #[cfg(feature = "vision")]
-    /// One RGBD frame at `time_ns`: `/camera/color/image_raw` (`rgb8`),
-    /// `/camera/depth/image_raw` (`16UC1` millimetres, REP 118) and `/camera/camera_info`.
+    /// One RGBD frame: `/camera/color/image_raw`, `/camera/depth/image_raw` and
+    /// `/camera/camera_info`, each at its own stamp (`vision::RgbdFrame::messages` makes
+    /// them).
     pub fn camera_frame(
         &mut self,
-        time_ns: u64,
-        frame: &RgbdFrame,
-        intrinsics: &Intrinsics,
+        color: &Image,
+        depth: &Image,
+        info: &CameraInfo,
     ) -> Result<(), DatasetError> {
-        use super::messages::{CameraInfo, Image};
-        let (w, h) = (frame.color.width as u32, frame.color.height as u32);
-        let frame_id = CAMERA_FRAME.to_string();
-        let color = Image {
-            stamp_ns: time_ns,
-            frame_id: frame_id.clone(),
-            height: h,
-            width: w,
-            encoding: "rgb8".into(),
-            step: 3 * w,
-            data: frame.color.rgb.clone(),
-        };
-        self.write(topics::CAMERA_COLOR, time_ns, &color.encode())?;
-        let depth = Image {
-            stamp_ns: time_ns,
-            frame_id: frame_id.clone(),
-            height: h,
-            width: w,
-            encoding: "16UC1".into(),
-            step: 2 * w,
-            data: frame
-                .depth
-                .to_u16(1000.0)
-                .iter()
-                .flat_map(|v| v.to_le_bytes())
-                .collect(),
-        };
-        self.write(topics::CAMERA_DEPTH, time_ns, &depth.encode())?;
-        let k = intrinsics;
-        let info = CameraInfo {
-            stamp_ns: time_ns,
-            frame_id,
-            height: h,
-            width: w,
-            k: [k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
-        };
-        self.write(topics::CAMERA_INFO, time_ns, &info.encode())
+        self.write(topics::CAMERA_COLOR, color.stamp_ns, &color.encode())?;
+        self.write(topics::CAMERA_DEPTH, depth.stamp_ns, &depth.encode())?;
+        self.write(topics::CAMERA_INFO, info.stamp_ns, &info.encode())
     }
 
     /// Writes transforms on `/tf` or `/tf_static`; non-finite values are refused.

@@ -20,6 +20,7 @@
 pub mod actuator;
 pub mod chamber;
 pub mod cylinder;
+pub mod description;
 pub mod friction;
 pub mod gas;
 pub mod linkage;
@@ -29,6 +30,7 @@ pub mod valve;
 
 pub use actuator::{Actuator, ActuatorConfig, ActuatorState};
 pub use cylinder::CylinderConfig;
+pub use description::{ArmDescription, JointDescription};
 pub use friction::FrictionConfig;
 pub use gas::Gas;
 pub use linkage::LinkageConfig;

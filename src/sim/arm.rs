@@ -16,13 +16,14 @@ use rand_distr::{Distribution, Normal};
 
 use super::config::ArmConfig;
 use super::effects::HoseSpring;
-use super::objects::Rod;
-use super::robot::{Robot, SensorFrame};
 use super::sensors::LinearSensor;
 use super::SimError;
-use crate::control::PidGains;
 use crate::dynamics::{load_urdf_file, mass_matrix_and_bias, Data, Model, Transform};
+use crate::objects::Rod;
 use crate::pneumatics::{Actuator, ActuatorState, Gas};
+use crate::robot::{
+    backward_difference, Actuation, ChamberPressures, Command, PidGains, Robot, SensorFrame,
+};
 
 /// The simulated arm.
 #[derive(Debug, Clone)]
@@ -56,6 +57,8 @@ pub struct PneumaticArm {
     held: Option<Rod>,
     tau: Vec<f64>,
     arms: Vec<f64>,
+    /// The last potentiometer readings and their time, for the velocities of the next.
+    last_reading: Option<(f64, Vec<f64>)>,
 }
 
 impl PneumaticArm {
@@ -199,6 +202,7 @@ impl PneumaticArm {
             held: None,
             tau: vec![0.0; n],
             arms: vec![0.0; n],
+            last_reading: None,
         })
     }
 
@@ -399,35 +403,61 @@ impl Robot for PneumaticArm {
         &self.names
     }
 
+    fn actuation(&self) -> Actuation {
+        Actuation::Valves
+    }
+
     fn control_period_secs(&self) -> f64 {
         1.0 / self.config.control_hz
     }
 
+    /// Potentiometer and pressure readings (V); the velocities are the backward difference of
+    /// successive potentiometer readings (V/s), as a driver of the real arm, which has no
+    /// velocity sensor, would report them.
     fn read_sensors(&mut self) -> SensorFrame {
         let atm = self.config.supply.atmosphere_pa;
         let n = self.names.len();
-        let mut frame = SensorFrame {
-            time_secs: self.time,
-            q_volts: Vec::with_capacity(n),
-            p_ext_volts: Vec::with_capacity(n),
-            p_flex_volts: Vec::with_capacity(n),
+        let mut positions = Vec::with_capacity(n);
+        let mut pressures = ChamberPressures {
+            ext_volts: Vec::with_capacity(n),
+            flex_volts: Vec::with_capacity(n),
         };
         for j in 0..n {
-            frame
-                .q_volts
-                .push(self.pots[j].read(self.q[j], &mut self.rng));
+            positions.push(self.pots[j].read(self.q[j], &mut self.rng));
             let s = self.pneumatic[j];
-            frame
-                .p_ext_volts
+            pressures
+                .ext_volts
                 .push(self.pressure.read(s.p_ext - atm, &mut self.rng));
-            frame
-                .p_flex_volts
+            pressures
+                .flex_volts
                 .push(self.pressure.read(s.p_flex - atm, &mut self.rng));
         }
-        frame
+        let velocities = backward_difference(
+            self.last_reading.as_ref().map(|(t, q)| (*t, q.as_slice())),
+            self.time,
+            &positions,
+        );
+        self.last_reading = Some((self.time, positions.clone()));
+        SensorFrame {
+            time_secs: self.time,
+            positions,
+            velocities,
+            pressures: Some(pressures),
+            efforts: None,
+            accelerations: None,
+        }
     }
 
-    fn write_valves(&mut self, ext_volts: &[f64], flex_volts: &[f64]) -> Result<(), SimError> {
+    fn write(&mut self, command: &Command) -> Result<(), SimError> {
+        let Command::Valves {
+            ext_volts,
+            flex_volts,
+        } = command
+        else {
+            return Err(SimError::Command {
+                reason: "the pneumatic arm takes valve voltages, not torques".into(),
+            });
+        };
         let n = self.names.len();
         if ext_volts.len() != n || flex_volts.len() != n {
             return Err(SimError::Command {

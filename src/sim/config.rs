@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use super::effects::{Hose, SoftLimits};
 use super::SimError;
-use crate::control::pid::PidGains;
-use crate::pneumatics::{ActuatorConfig, SupplyConfig};
+use crate::pneumatics::{ActuatorConfig, ArmDescription, JointDescription, SupplyConfig};
+use crate::robot::PidGains;
 
 /// Sensor noise and resolution.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -141,6 +141,30 @@ fn default_max_speed() -> f64 {
 }
 
 impl ArmConfig {
+    /// What a model of the arm needs of this file, apart from the simulator's settings: the
+    /// URDF and each joint's nominal calibration, cylinder area per pressure volt and linkage
+    /// (the physics inverse model's constants).
+    pub fn description(&self) -> ArmDescription {
+        ArmDescription {
+            urdf: self.urdf.clone(),
+            joints: self
+                .joint
+                .iter()
+                .map(|jc| {
+                    let cyl = &jc.actuator.cylinder;
+                    let area = 0.5 * (cyl.piston_area() + cyl.annulus_area());
+                    JointDescription {
+                        name: jc.name.clone(),
+                        pot_gain: jc.pot_gain,
+                        pot_offset: jc.pot_offset,
+                        area_per_volt: area / self.sensors.pressure_volts_per_pa,
+                        linkage: jc.actuator.linkage,
+                    }
+                })
+                .collect(),
+        }
+    }
+
     /// Reads a config file; the URDF path is resolved against the file's directory.
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let text = crate::io::read_text(path).map_err(|e| SimError::Io {

@@ -1,34 +1,28 @@
-//! The simulated pneumatic humanoid arm of Chapter 5: "the robot" that datasets are recorded
-//! from and controllers are evaluated on.
+//! The simulated robots: robots that meet [`crate::robot::Robot`], so that datasets are
+//! recorded from them and controllers evaluated on them as on a real arm.
 //!
 //! | part | file |
 //! |---|---|
-//! | the `Robot` trait (volts in, volts out, one control period at a time) | [`robot`] |
-//! | the arm: rigid bodies + pneumatic actuators + sensors + grasping | [`arm`] |
-//! | configuration (TOML) | [`config`] |
+//! | the pneumatic arm of Chapter 5: rigid bodies + pneumatic actuators + sensors + grasping (valves in, volts out) | [`arm`] |
+//! | its configuration (TOML), for the 7-joint arm and the 38-joint preset alike | [`config`] |
 //! | sensors: potentiometers, pressure sensors | [`sensors`] |
 //! | unmodelled effects: hoses, soft limits | [`effects`] |
-//! | the rods of Tables 5.3/5.5 | [`objects`] |
-//! | scenarios (TOML) and the runner | [`scenario`] |
+//! | the same rigid bodies in rapier, and a torque-driven robot on them (torques in, angles out) | [`rapier_arm`] |
 //!
-//! The joint dynamics are integrated with this crate's articulated-body code
-//! ([`crate::dynamics`]); rapier (for the scene: objects, contacts, camera rays) joins when the
-//! camera does.
+//! The pneumatic arm's joint dynamics are integrated with this crate's articulated-body code
+//! ([`crate::dynamics`]). The scenarios it is driven through, and the recording of them, are
+//! experiments (`crate::experiment`).
 
 pub mod arm;
 pub mod config;
 pub mod effects;
-pub mod objects;
 pub mod rapier_arm;
-pub mod robot;
-pub mod scenario;
 pub mod sensors;
 
+pub use crate::objects::{parse_object, rod, seed_rods, Rod};
 pub use arm::PneumaticArm;
 pub use config::ArmConfig;
-pub use objects::{parse_object, rod, seed_rods, Rod};
-pub use robot::{Robot, SensorFrame};
-pub use scenario::{run_scenario, Scenario, Trace};
+pub use rapier_arm::TorqueArm;
 
 use crate::dynamics::DynamicsError;
 use crate::pneumatics::PneumaticsError;

@@ -10,6 +10,7 @@ use rapier3d::prelude::{
 
 use super::SimError;
 use crate::dynamics::{forward_kinematics, Model, RigidInertia};
+use crate::robot::{Actuation, Command, Robot, SensorFrame};
 
 fn vec3(v: &nalgebra::Vector3<f64>) -> Vector {
     Vector::new(v.x as f32, v.y as f32, v.z as f32)
@@ -178,5 +179,174 @@ impl RapierArm {
             }
         }
         self.world.step();
+    }
+}
+
+/// Most physics steps in one control period, so that a rate of a typo's size is an error
+/// instead of a run that never ends.
+pub const MAX_STEPS_PER_PERIOD: usize = 100_000;
+
+/// A torque-driven arm: the rapier multibody of a URDF under joint torques, read by its joint
+/// encoders (angles in rad, rates in rad/s) and reporting the torques it applies as its
+/// efforts. It meets [`Robot`] with [`Command::Torques`], as an electric arm under torque
+/// control does, beside the valve-driven [`super::PneumaticArm`].
+pub struct TorqueArm {
+    rapier: RapierArm,
+    names: Vec<String>,
+    steps_per_period: usize,
+    period_secs: f64,
+    tau: Vec<f64>,
+    time: f64,
+}
+
+impl TorqueArm {
+    /// The arm of `model` at zero joint angles, integrated at `physics_hz` and controlled at
+    /// `control_hz` (a whole number of physics steps per period).
+    pub fn new(model: &Model, physics_hz: f64, control_hz: f64) -> Result<Self, SimError> {
+        let bad = |reason: String| SimError::Config {
+            what: "torque arm rates".into(),
+            reason,
+        };
+        if !(physics_hz.is_finite() && control_hz.is_finite() && control_hz > 0.0) {
+            return Err(bad(format!(
+                "physics_hz {physics_hz} and control_hz {control_hz} must be finite and positive"
+            )));
+        }
+        let ratio = physics_hz / control_hz;
+        if !(1.0..=MAX_STEPS_PER_PERIOD as f64).contains(&ratio.round())
+            || (ratio - ratio.round()).abs() > 1e-9 * ratio
+        {
+            return Err(bad(format!(
+                "physics_hz {physics_hz} must be a whole multiple of control_hz {control_hz}, \
+                 1 to {MAX_STEPS_PER_PERIOD} steps per period"
+            )));
+        }
+        let rapier = RapierArm::new(model, 1.0 / physics_hz)?;
+        Ok(Self {
+            rapier,
+            names: model.joints.iter().map(|j| j.name.clone()).collect(),
+            steps_per_period: ratio.round() as usize,
+            period_secs: 1.0 / control_hz,
+            tau: vec![0.0; model.dof()],
+            time: 0.0,
+        })
+    }
+
+    /// Time since the start (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+}
+
+impl Robot for TorqueArm {
+    type Error = SimError;
+
+    fn joint_names(&self) -> &[String] {
+        &self.names
+    }
+
+    fn actuation(&self) -> Actuation {
+        Actuation::Torques
+    }
+
+    fn control_period_secs(&self) -> f64 {
+        self.period_secs
+    }
+
+    fn read_sensors(&mut self) -> SensorFrame {
+        let (positions, velocities) = self.rapier.joint_state();
+        SensorFrame {
+            time_secs: self.time,
+            positions,
+            velocities,
+            pressures: None,
+            efforts: Some(self.tau.clone()),
+            accelerations: None,
+        }
+    }
+
+    fn write(&mut self, command: &Command) -> Result<(), SimError> {
+        command
+            .check(Actuation::Torques, self.names.len())
+            .map_err(|e| SimError::Command {
+                reason: e.to_string(),
+            })?;
+        if let Command::Torques { newton_metres } = command {
+            self.tau.clone_from(newton_metres);
+        }
+        Ok(())
+    }
+
+    fn advance(&mut self) -> Result<(), SimError> {
+        for _ in 0..self.steps_per_period {
+            self.rapier.step(&self.tau);
+        }
+        self.time += self.period_secs;
+        let (q, qd) = self.rapier.joint_state();
+        if let Some((what, value)) = q
+            .iter()
+            .map(|v| ("joint angle", *v))
+            .chain(qd.iter().map(|v| ("joint rate", *v)))
+            .find(|(_, v)| !v.is_finite())
+        {
+            return Err(SimError::BlowUp {
+                time_secs: self.time,
+                what: what.into(),
+                value,
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::load_urdf_str;
+
+    const PENDULUM: &str = r#"<robot name="pendulum">
+      <link name="base"/>
+      <link name="arm"><inertial><origin xyz="0 0 -0.5"/><mass value="1"/>
+        <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="swing" type="revolute"><parent link="base"/><child link="arm"/>
+        <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+    </robot>"#;
+
+    #[test]
+    fn a_torque_arm_takes_torques_and_reports_them_as_efforts() {
+        let model = load_urdf_str(PENDULUM).unwrap();
+        let mut arm = TorqueArm::new(&model, 1000.0, 100.0).unwrap();
+        assert_eq!(arm.actuation(), Actuation::Torques);
+        assert_eq!(arm.joint_names(), ["swing"]);
+        let valves = Command::Valves {
+            ext_volts: vec![5.0],
+            flex_volts: vec![5.0],
+        };
+        assert!(arm.write(&valves).is_err());
+        let too_many = Command::Torques {
+            newton_metres: vec![1.0, 2.0],
+        };
+        assert!(arm.write(&too_many).is_err());
+        arm.write(&Command::Torques {
+            newton_metres: vec![2.0],
+        })
+        .unwrap();
+        for _ in 0..10 {
+            arm.advance().unwrap();
+        }
+        let frame = arm.read_sensors();
+        assert_eq!(frame.efforts, Some(vec![2.0]));
+        assert!(frame.pressures.is_none());
+        assert!((frame.time_secs - 0.1).abs() < 1e-12);
+        // A torque about +y turns the hanging pendulum one way: it moved and moves.
+        assert!(frame.positions[0].abs() > 1e-3 && frame.velocities[0].abs() > 1e-3);
+    }
+
+    #[test]
+    fn rates_that_would_never_finish_are_refused() {
+        let model = load_urdf_str(PENDULUM).unwrap();
+        assert!(TorqueArm::new(&model, 1e9, 100.0).is_err());
+        assert!(TorqueArm::new(&model, 150.0, 100.0).is_err());
+        assert!(TorqueArm::new(&model, f64::NAN, 100.0).is_err());
     }
 }

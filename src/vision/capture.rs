@@ -1,18 +1,16 @@
-//! Capturing RGBD frames of the simulated arm while it holds the rod (seed 5.2.4: the rod's
-//! size "averaged over 60 frames"): fed the arm's true joint angles each control period, it
-//! places a fixed camera aimed at the hand once the grasp has settled, then renders a frame
-//! every 1/fps seconds until it has as many as asked.
+//! Capturing RGBD frames of the arm while it holds the rod (seed 5.2.4: the rod's size
+//! "averaged over 60 frames"): fed the arm's joint angles each control period, it places a
+//! fixed camera aimed at the hand once the grasp has settled, then renders a frame every 1/fps
+//! seconds until it has as many as asked. `experiment::capture` runs it beside a scenario.
 
 use serde::{Deserialize, Serialize};
 
 use super::camera::{DepthNoise, Intrinsics};
 use super::image::RgbdFrame;
-use super::measure::{measure_frame, MeasureSettings, ObjectMode, RodSummary};
 use super::render::{RgbdCamera, SceneObject};
 use super::scene::{ArmScene, CameraRig};
 use super::VisionError;
-use crate::sim::scenario::run_scenario_observed;
-use crate::sim::{PneumaticArm, Rod, Scenario};
+use crate::objects::Rod;
 
 /// What to capture.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -170,72 +168,4 @@ impl HoldCapture {
         self.next_secs += 1.0 / self.settings.fps;
         Ok(Some(CapturedFrame { time_secs, frame }))
     }
-}
-
-/// Runs `scenario` on `arm` (built from URDF text `urdf`) with `rod` presented, and calls
-/// `on_frame` with each frame captured while the arm holds it. It is an error for the
-/// scenario to end before every frame is taken.
-pub fn capture_holding(
-    arm: &mut PneumaticArm,
-    urdf: &str,
-    scenario: &Scenario,
-    rod: &Rod,
-    settings: &CaptureSettings,
-    seed: u64,
-    mut on_frame: impl FnMut(CapturedFrame) -> Result<(), VisionError>,
-) -> Result<(), VisionError> {
-    let grasp_frame = arm.config().grasp_frame.clone();
-    let mut capture = HoldCapture::new(urdf, &grasp_frame, settings.clone(), seed)?;
-    run_scenario_observed(
-        arm,
-        scenario,
-        Some(rod.clone()),
-        seed,
-        |_| {},
-        |step| -> Result<(), VisionError> {
-            match capture.observe(step.time_secs, step.angles_rad, step.held)? {
-                Some(frame) => on_frame(frame),
-                None => Ok(()),
-            }
-        },
-    )?;
-    if !capture.done() {
-        return Err(VisionError::Settings(format!(
-            "scenario {:?} ended after {} of {} frames: the arm must hold the rod for {:.1} s \
-             (settle {:.1} s, then {} frames at {} fps)",
-            scenario.name,
-            capture.taken(),
-            settings.frames,
-            settings.settle_secs + settings.frames as f64 / settings.fps,
-            settings.settle_secs,
-            settings.frames,
-            settings.fps
-        )));
-    }
-    Ok(())
-}
-
-/// The rod measured by the simulated camera while the arm holds it in `scenario` (seed
-/// Table 5.3): every captured frame through [`measure_frame`] in red mode, summarised.
-pub fn measure_holding(
-    arm: &mut PneumaticArm,
-    urdf: &str,
-    scenario: &Scenario,
-    rod: &Rod,
-    settings: &CaptureSettings,
-    seed: u64,
-) -> Result<RodSummary, VisionError> {
-    let k = settings.intrinsics;
-    let measure = MeasureSettings::default();
-    let mut measurements = Vec::new();
-    capture_holding(arm, urdf, scenario, rod, settings, seed, |captured| {
-        measurements.push(measure_frame(
-            &captured.frame,
-            &k,
-            ObjectMode::Red,
-            &measure,
-        )?);
-        Ok(())
-    })?;
-    Ok(RodSummary::of(&measurements))
 }

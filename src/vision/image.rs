@@ -8,7 +8,9 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::Path;
 
-use super::VisionError;
+use super::{Intrinsics, VisionError};
+use crate::dataset::messages::{CameraInfo, Image};
+use crate::dataset::writer::CAMERA_FRAME;
 
 /// An 8-bit RGB image, rows top to bottom.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,6 +44,46 @@ pub struct RgbdFrame {
 }
 
 impl RgbdFrame {
+    /// The frame as a recording's messages at `time_ns`: the colour image (`rgb8`), the depth
+    /// image (`16UC1` millimetres, REP 118) and the camera's intrinsics, in the camera's
+    /// optical frame.
+    pub fn messages(&self, time_ns: u64, intrinsics: &Intrinsics) -> (Image, Image, CameraInfo) {
+        let (w, h) = (self.color.width as u32, self.color.height as u32);
+        let frame_id = CAMERA_FRAME.to_string();
+        let color = Image {
+            stamp_ns: time_ns,
+            frame_id: frame_id.clone(),
+            height: h,
+            width: w,
+            encoding: "rgb8".into(),
+            step: 3 * w,
+            data: self.color.rgb.clone(),
+        };
+        let depth = Image {
+            stamp_ns: time_ns,
+            frame_id: frame_id.clone(),
+            height: h,
+            width: w,
+            encoding: "16UC1".into(),
+            step: 2 * w,
+            data: self
+                .depth
+                .to_u16(1000.0)
+                .iter()
+                .flat_map(|v| v.to_le_bytes())
+                .collect(),
+        };
+        let k = intrinsics;
+        let info = CameraInfo {
+            stamp_ns: time_ns,
+            frame_id,
+            height: h,
+            width: w,
+            k: [k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
+        };
+        (color, depth, info)
+    }
+
     /// Pairs the two images, refusing different sizes.
     pub fn new(color: ColorImage, depth: DepthImage) -> Result<Self, VisionError> {
         if (color.width, color.height) != (depth.width, depth.height) {

@@ -71,9 +71,6 @@ pub enum VisionError {
     /// A recording could not be read.
     #[error(transparent)]
     Dataset(#[from] crate::dataset::DatasetError),
-    /// The simulation failed.
-    #[error(transparent)]
-    Sim(#[from] crate::sim::SimError),
     /// Writing an output failed.
     #[error(transparent)]
     Output(#[from] crate::io::OutputError),

@@ -9,7 +9,7 @@ use super::render::{look_at, Scene, SceneObject, Shape};
 use super::VisionError;
 use crate::dynamics::urdf::build_model;
 use crate::dynamics::{forward_kinematics, frame_placement, Data, Model, Transform};
-use crate::sim::Rod;
+use crate::objects::Rod;
 
 /// The rod's red plastic (sRGB albedo).
 pub const ROD_RED: [u8; 3] = [196, 28, 30];

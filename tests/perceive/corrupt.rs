@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 
 use perceive::checkpoint::CheckpointFile;
 use perceive::dataset::Recording;
+use perceive::experiment::Scenario;
 use perceive::oculomotor::recordings::read_trials;
-use perceive::sim::{ArmConfig, Scenario};
+use perceive::sim::ArmConfig;
 use perceive::vision::camera::Intrinsics;
 use perceive::vision::image::ColorImage;
 use perceive::vision::pcd::PointCloud;

@@ -44,7 +44,8 @@ fn fit_recovers_its_own_model() {
     let mut w = windows(&config, 600, 3);
     let rows: Vec<usize> = (0..w.len()).collect();
     // A model with known coefficients generates the targets.
-    let mut truth = PhysicsInverseModel::fit(&config, &names, &w, &rows, 0.01).unwrap();
+    let mut truth =
+        PhysicsInverseModel::fit(&config.description(), &names, &w, &rows, 0.01).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
     truth
         .coefficients
@@ -52,7 +53,8 @@ fn fit_recovers_its_own_model() {
         .for_each(|c| *c = rng.random_range(-0.5..0.5));
     w.targets = truth.predict_rows(&w, &rows).unwrap();
     assert!(w.targets.iter().any(|t| t.abs() > 1e-3));
-    let mut fitted = PhysicsInverseModel::fit(&config, &names, &w, &rows, 0.01).unwrap();
+    let mut fitted =
+        PhysicsInverseModel::fit(&config.description(), &names, &w, &rows, 0.01).unwrap();
     // Held-out windows of other motions are predicted as the truth does.
     let test = windows(&config, 100, 4);
     let test_rows: Vec<usize> = (0..test.len()).collect();
@@ -72,9 +74,9 @@ fn mismatched_data_is_refused() {
     let mut names: Vec<String> = config.joint.iter().map(|j| j.name.clone()).collect();
     let w = windows(&config, 10, 1);
     let rows: Vec<usize> = (0..w.len()).collect();
-    assert!(PhysicsInverseModel::fit(&config, &names, &w, &rows, 0.0).is_err());
+    assert!(PhysicsInverseModel::fit(&config.description(), &names, &w, &rows, 0.0).is_err());
     names.swap(0, 1);
-    let e = PhysicsInverseModel::fit(&config, &names, &w, &rows, 0.01)
+    let e = PhysicsInverseModel::fit(&config.description(), &names, &w, &rows, 0.01)
         .err()
         .unwrap()
         .to_string();

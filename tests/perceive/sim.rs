@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use perceive::sim::{rod, run_scenario, ArmConfig, PneumaticArm, Robot, Scenario, SimError};
+use perceive::experiment::{run_scenario, Scenario};
+use perceive::robot::{Command, Robot};
+use perceive::sim::{rod, ArmConfig, PneumaticArm, SimError};
 
 use super::common::repo_path;
 
@@ -118,7 +120,7 @@ fn same_seed_same_trajectory_other_seed_differs() {
     let a = run(7);
     let b = run(7);
     assert_eq!(a, b);
-    let bits = |t: &perceive::sim::Trace| -> Vec<u64> {
+    let bits = |t: &perceive::experiment::Trace| -> Vec<u64> {
         t.angles_rad.iter().flatten().map(|v| v.to_bits()).collect()
     };
     assert_eq!(bits(&a), bits(&b));
@@ -182,13 +184,19 @@ fn bad_valve_commands_are_refused() {
     let mut arm = PneumaticArm::new(arm_config(), 0).unwrap();
     let n = arm.joint_names().len();
     assert!(matches!(
-        arm.write_valves(&vec![5.0; n - 1], &vec![5.0; n]),
+        arm.write(&Command::Valves {
+            ext_volts: vec![5.0; n - 1],
+            flex_volts: vec![5.0; n],
+        }),
         Err(SimError::Command { .. })
     ));
     let mut bad = vec![5.0; n];
     bad[2] = f64::NAN;
     let e = arm
-        .write_valves(&bad, &vec![5.0; n])
+        .write(&Command::Valves {
+            ext_volts: bad,
+            flex_volts: vec![5.0; n],
+        })
         .unwrap_err()
         .to_string();
     assert!(e.contains("shoulder_abduction") && e.contains("NaN"), "{e}");
@@ -349,7 +357,7 @@ fn unmodelled_effects_are_switchable_and_matter() {
         run_scenario(&mut arm, &scenario("elbow_step"), None, 9, |_| {}).unwrap()
     };
     let all = run(&|_| {});
-    let angles = |t: &perceive::sim::Trace| t.angles_rad.clone();
+    let angles = |t: &perceive::experiment::Trace| t.angles_rad.clone();
     for (name, switch) in [
         (
             "seal friction",
@@ -438,11 +446,13 @@ impl perceive::control::InverseModel for Faulty {
     fn pressure_differences(
         &mut self,
         request: &perceive::control::ModelRequest,
-    ) -> Result<Option<Vec<f64>>, String> {
+    ) -> Result<Option<Vec<f64>>, perceive::robot::InverseModelError> {
         self.calls += 1;
         assert_eq!(request.desired_window_volts.len(), 9 * 5);
         match self.calls % 3 {
-            0 => Err("model failed".into()),
+            0 => Err(perceive::robot::InverseModelError::Input(
+                "model failed".into(),
+            )),
             1 => Ok(Some(vec![f64::NAN; 9])),
             _ => Ok(Some(vec![0.0; 3])),
         }
@@ -462,7 +472,7 @@ impl perceive::control::InverseModel for ElbowLift {
     fn pressure_differences(
         &mut self,
         request: &perceive::control::ModelRequest,
-    ) -> Result<Option<Vec<f64>>, String> {
+    ) -> Result<Option<Vec<f64>>, perceive::robot::InverseModelError> {
         let mut ff = vec![0.0; 9];
         if request.holding {
             ff[self.elbow] = 1.5;
@@ -474,7 +484,7 @@ impl perceive::control::InverseModel for ElbowLift {
 #[test]
 fn feed_forward_failures_fall_back_to_pid_and_are_counted() {
     use perceive::control::PidOnly;
-    use perceive::sim::scenario::run_scenario_with;
+    use perceive::experiment::scenario::run_scenario_with;
     let s = scenario("mounoud_bower");
     let run = |ff: &mut dyn perceive::control::InverseModel| {
         let mut arm = PneumaticArm::new(arm_config(), 3).unwrap();
@@ -498,7 +508,8 @@ fn feed_forward_failures_fall_back_to_pid_and_are_counted() {
     let arm = PneumaticArm::new(arm_config(), 3).unwrap();
     let elbow = joint(&arm, "elbow_flexion");
     let lifted = run(&mut ElbowLift { elbow });
-    let delta = |t: &perceive::sim::scenario::Trace| t.delta_after_grasp(elbow, 0.5).unwrap();
+    let delta =
+        |t: &perceive::experiment::scenario::Trace| t.delta_after_grasp(elbow, 0.5).unwrap();
     assert!(
         (delta(&lifted) - 1.4).abs() < (delta(&pid) - 1.4).abs(),
         "δ lifted {} vs PID {}",
@@ -509,4 +520,83 @@ fn feed_forward_failures_fall_back_to_pid_and_are_counted() {
     assert!((0.8..1.6).contains(&delta(&pid)));
     let (rho, s) = pid.tracking_error(300, 0.01, 20).unwrap();
     assert!(rho > 0.0 && rho.is_finite() && s <= 20);
+}
+
+/// An inverse model that keeps every window it is shown and feeds nothing forward.
+struct WindowRecorder {
+    window: (usize, usize),
+    seen: Vec<(f64, Vec<f64>)>,
+}
+
+impl perceive::robot::InverseModel for WindowRecorder {
+    fn window(&self) -> (usize, usize) {
+        self.window
+    }
+
+    fn pressure_differences(
+        &mut self,
+        request: &perceive::robot::ModelRequest,
+    ) -> Result<Option<Vec<f64>>, perceive::robot::InverseModelError> {
+        self.seen
+            .push((request.time_secs, request.desired_window_volts.to_vec()));
+        Ok(None)
+    }
+}
+
+#[test]
+fn a_model_sees_in_control_the_window_it_was_trained_on() {
+    use perceive::control::ControlLoop;
+    use perceive::dataset::{Recording, Windows};
+    let mut arm = PneumaticArm::new(arm_config(), 3).unwrap();
+    let joints = arm.joint_names().len();
+    let period = arm.control_period_secs();
+    // A trace of desired readings on the control grid, distinct in every joint and sample.
+    let samples: Vec<Vec<f64>> = (0..60)
+        .map(|i| {
+            (0..joints)
+                .map(|j| 2.5 + 0.01 * (i as f64 * 0.37 + j as f64).sin() + j as f64 * 1e-3)
+                .collect()
+        })
+        .collect();
+    let desired = |t: f64| samples[((t / period).round() as usize).min(samples.len() - 1)].clone();
+    let (before, after) = (2, 2);
+    let mut model = WindowRecorder {
+        window: (before, after),
+        seen: Vec::new(),
+    };
+    let mut control = ControlLoop::new(arm.pid_gains().to_vec(), period, &mut model);
+    for _ in 0..samples.len() - after {
+        let t = arm.time();
+        control.step(&mut arm, t, &desired, false).unwrap();
+        arm.advance().unwrap();
+    }
+    drop(control);
+    // The same trace as a recording, windowed as training windows it.
+    let recording = Recording {
+        joint_names: arm.joint_names().to_vec(),
+        time_ns: (0..samples.len() as u64).map(|i| i * 10_000_000).collect(),
+        position: samples.clone(),
+        effort: vec![vec![0.0; joints]; samples.len()],
+        velocity: vec![Vec::new(); samples.len()],
+        ..Recording::default()
+    };
+    let training = Windows::from_recording(&recording, before, after).unwrap();
+    let width = training.input_len();
+    let mut compared = 0;
+    for (k, &centre) in training.centers.iter().enumerate() {
+        let Some((_, seen)) = model.seen.get(centre) else {
+            continue;
+        };
+        let trained = &training.inputs[k * width..(k + 1) * width];
+        let same = seen
+            .iter()
+            .zip(trained)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(
+            same && seen.len() == trained.len(),
+            "window at sample {centre}"
+        );
+        compared += 1;
+    }
+    assert!(compared >= 50, "{compared} windows compared");
 }

@@ -5,8 +5,10 @@
 
 use std::process::Command;
 
-use perceive::sim::{rod, ArmConfig, PneumaticArm, Scenario};
-use perceive::vision::capture::{measure_holding, CaptureSettings};
+use perceive::experiment::capture::measure_holding;
+use perceive::experiment::Scenario;
+use perceive::sim::{rod, ArmConfig, PneumaticArm};
+use perceive::vision::capture::CaptureSettings;
 use perceive::vision::{
     measure_cloud, measure_frame, ColorImage, DepthImage, Intrinsics, MeasureSettings, Measurement,
     ObjectMode, PointCloud, RgbdFrame, RodSummary,

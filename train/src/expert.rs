@@ -228,7 +228,7 @@ impl ExpertData for TrainingData {
                 let arm = ArmConfig::load(&p.robot)
                     .with_context(|| format!("physics baseline robot {}", p.robot.display()))?;
                 let mut model = PhysicsInverseModel::fit(
-                    &arm,
+                    &arm.description(),
                     &self.joint_names,
                     &self.windows,
                     &self.train,

@@ -55,7 +55,7 @@ impl RunLog {
 
 /// `loss.svg`: training and validation loss per epoch, log scale.
 pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<()> {
-    perceive::plot::write_svg(path, (720, 420), |root| {
+    perceive::report::write_svg(path, (720, 420), |root| {
         let values: Vec<f64> = history
             .iter()
             .flat_map(|r| [r.train_loss, r.validation_loss])
@@ -85,7 +85,7 @@ pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<(
                 &BLUE,
             ))?
             .label("training")
-            .legend(perceive::plot::line_swatch(BLUE));
+            .legend(perceive::report::line_swatch(BLUE));
         chart
             .draw_series(LineSeries::new(
                 history
@@ -94,8 +94,8 @@ pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<(
                 &RED,
             ))?
             .label("validation")
-            .legend(perceive::plot::line_swatch(RED));
-        perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+            .legend(perceive::report::line_swatch(RED));
+        perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         Ok(())
     })
 }
@@ -119,7 +119,7 @@ pub fn plot_named_series(
     y_desc: &str,
     series: &[(&str, &[f64])],
 ) -> anyhow::Result<()> {
-    perceive::plot::write_svg(path, (720, 420), |root| {
+    perceive::report::write_svg(path, (720, 420), |root| {
         let finite = series
             .iter()
             .flat_map(|(_, v)| v.iter().copied())
@@ -153,11 +153,11 @@ pub fn plot_named_series(
             if !name.is_empty() {
                 drawn
                     .label(*name)
-                    .legend(perceive::plot::line_swatch(colour));
+                    .legend(perceive::report::line_swatch(colour));
             }
         }
         if series.iter().any(|(name, _)| !name.is_empty()) {
-            perceive::plot::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+            perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         }
         Ok(())
     })

@@ -166,10 +166,10 @@ fn sensitivity_part(data: &[u8]) {
 
 /// A part of a sharded gain search, read and merged on its own.
 fn tune_part(data: &[u8]) {
-    use perceive::control::gain_search::{merge_parts, PART_FORMAT};
+    use perceive::experiment::gain_search::{merge_parts, PART_FORMAT};
     with_file(data, ".json", |p| {
         if let Ok((shard, part)) =
-            perceive::shard::read_part::<perceive::control::TunePart>(p, PART_FORMAT)
+            perceive::shard::read_part::<perceive::experiment::TunePart>(p, PART_FORMAT)
         {
             let _ = merge_parts(&[("fuzz".into(), shard, part)]);
         }
@@ -229,7 +229,7 @@ fn config(data: &[u8]) {
     };
     with_file(text, ".toml", |p| match kind % 8 {
         0 => {
-            let _ = perceive::sim::Scenario::load(p);
+            let _ = perceive::experiment::Scenario::load(p);
         }
         1 => {
             let _ = perceive::sim::ArmConfig::load(p);

@@ -4,8 +4,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use perceive::dataset::DatasetWriter;
-use perceive::sim::scenario::run_scenario_observed;
-use perceive::sim::{parse_object, ArmConfig, PneumaticArm, Robot, Scenario};
+use perceive::experiment::scenario::run_scenario_observed;
+use perceive::experiment::Scenario;
+use perceive::robot::Robot;
+use perceive::sim::{parse_object, ArmConfig, PneumaticArm};
 
 /// A path in the repository.
 pub fn repo(rel: &str) -> PathBuf {
@@ -48,7 +50,13 @@ pub fn record(path: &Path, object: &str, seconds: f64, seed: u64) {
         parse_object(object).expect("rod"),
         seed,
         |_| {},
-        |step| Ok(writer.record_step(&names, step)?),
+        |step| {
+            Ok(perceive::experiment::record::record_step(
+                &mut writer,
+                &names,
+                step,
+            )?)
+        },
     )
     .expect("record");
     writer.finish().expect("finish");

@@ -5,10 +5,11 @@
 
 use anyhow::{Context, Result};
 
-use crate::sim::{Rod, Trace};
-use crate::vision::capture::{CaptureSettings, HoldCapture};
-use crate::vision::render::Point;
-use crate::vision::scene::ArmScene;
+use perceive::experiment::Trace;
+use perceive::sim::Rod;
+use perceive::vision::capture::{CaptureSettings, HoldCapture};
+use perceive::vision::render::Point;
+use perceive::vision::scene::ArmScene;
 
 /// Where the stream goes.
 pub enum Sink<'a> {

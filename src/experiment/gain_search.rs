@@ -10,9 +10,10 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::PidGains;
-use crate::sim::scenario::run_scenario_observed;
-use crate::sim::{ArmConfig, PneumaticArm, Robot, Rod, Scenario, SimError};
+use super::scenario::{run_scenario_observed, Scenario};
+use crate::objects::Rod;
+use crate::robot::{PidGains, Robot};
+use crate::sim::{ArmConfig, PneumaticArm, SimError};
 
 /// What to search.
 #[derive(Debug, Clone)]

@@ -1,5 +1,7 @@
 //! Scenarios as data (TOML): what the arm is asked to do, and the runner that drives the
-//! simulated arm through one with the baseline cascaded PID, recording a 100 Hz trace.
+//! simulated arm through one with the control loop (`control::ControlLoop`: the cascaded PID,
+//! with or without an inverse model's feed-forward), presenting the rod when the scenario says
+//! and recording a 100 Hz trace.
 //!
 //! - `keyframes`: joint targets (angles in rad, or potentiometer readings in V) at given times,
 //!   joined by minimum-jerk motions; e.g. the Mounoud & Bower trial (`scenarios/mounoud_bower.toml`):
@@ -14,13 +16,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::arm::PneumaticArm;
-use super::objects::Rod;
-use super::robot::{Robot, SensorFrame};
-use super::SimError;
-use crate::control::inverse_model::{InverseModel, ModelRequest, PidOnly};
-use crate::control::{CascadedPid, KeyframeTrajectory, SmoothRandomTrajectory};
-use crate::pneumatics::valve_voltages;
+use crate::control::{ControlError, ControlLoop, KeyframeTrajectory, SmoothRandomTrajectory};
+use crate::objects::Rod;
+use crate::robot::{InverseModel, PidOnly, Robot, SensorFrame};
+use crate::sim::{PneumaticArm, SimError};
 
 /// One keyframe: targets for some joints at a time; the others keep their previous target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -314,25 +313,22 @@ pub fn run_scenario_with<E: From<SimError>>(
     mut progress: impl FnMut(f64),
     mut on_step: impl FnMut(&Step) -> Result<(), E>,
 ) -> Result<Trace, E> {
-    let desired = desired_trajectory(scenario, arm, seed)?;
+    let desired_angles = desired_trajectory(scenario, arm, seed)?;
     let period = arm.control_period_secs();
-    let mut pid = CascadedPid::new(arm.pid_gains().to_vec(), period);
     let pots = arm.nominal_potentiometers().to_vec();
-    let steps = (scenario.duration_secs / period).round() as usize;
-    let mut trace = Trace {
-        joints: arm.joint_names().to_vec(),
-        ..Trace::default()
-    };
-    let volts = |angles: Vec<f64>| -> Vec<f64> {
-        angles
+    let desired = move |t: f64| -> Vec<f64> {
+        desired_angles(t)
             .iter()
             .zip(&pots)
             .map(|(angle, pot)| pot.gain * angle + pot.offset)
             .collect()
     };
-    let (before, after) = feed_forward.window();
-    let joints = pots.len();
-    let mut window = vec![0.0; joints * (before + after + 1)];
+    let steps = (scenario.duration_secs / period).round() as usize;
+    let mut trace = Trace {
+        joints: arm.joint_names().to_vec(),
+        ..Trace::default()
+    };
+    let mut control = ControlLoop::new(arm.pid_gains().to_vec(), period, feed_forward);
     let mut object = object;
     for step in 0..steps {
         let t = arm.time();
@@ -345,51 +341,33 @@ pub fn run_scenario_with<E: From<SimError>>(
                 }
             }
         }
-        let frame = arm.read_sensors();
-        let q_desired = volts(desired(t));
-        let width = before + after + 1;
-        for k in 0..width {
-            // The centre sample is now's desired reading; PID alone needs no other.
-            let sample = if k == before {
-                q_desired.clone()
-            } else {
-                volts(desired((t + (k as f64 - before as f64) * period).max(0.0)))
-            };
-            for (j, v) in sample.into_iter().enumerate() {
-                window[j * width + k] = v;
-            }
-        }
-        let ff = match feed_forward.pressure_differences(&ModelRequest {
-            time_secs: t,
-            desired_window_volts: &window,
-            holding: arm.held().is_some(),
-        }) {
-            Ok(Some(f)) if f.len() == joints && f.iter().all(|v| v.is_finite()) => Some(f),
-            Ok(None) => None,
-            Ok(Some(_)) | Err(_) => {
-                trace.feed_forward_fallbacks += 1;
-                None
-            }
-        };
-        let d = frame.pressure_difference_volts();
-        let u = pid.step(&q_desired, &frame.q_volts, &d, ff.as_deref());
-        let (ext, flex): (Vec<f64>, Vec<f64>) = u.iter().map(|&u| valve_voltages(u)).unzip();
-        arm.write_valves(&ext, &flex)?;
+        let holding = arm.held().is_some();
+        let done = control
+            .step(arm, t, &desired, holding)
+            .map_err(|e| match e {
+                ControlError::Robot(e) => e,
+                ControlError::NoPressures => SimError::Command {
+                    reason: e.to_string(),
+                },
+            })?;
+        let (ext, flex) = done.command.valve_volts().unwrap_or_default();
         on_step(&Step {
             time_secs: t,
-            frame: &frame,
-            q_desired_volts: &q_desired,
-            ext_volts: &ext,
-            flex_volts: &flex,
+            frame: &done.frame,
+            q_desired_volts: &done.q_desired_volts,
+            ext_volts: ext,
+            flex_volts: flex,
             presented: presented.as_ref(),
             angles_rad: &arm.q,
             held: arm.held(),
         })?;
         trace.time_secs.push(t);
-        trace.q_desired_volts.push(q_desired);
-        trace.q_volts.push(frame.q_volts);
-        trace.pressure_difference_volts.push(d);
-        trace.u_volts.push(u);
+        trace.q_desired_volts.push(done.q_desired_volts);
+        trace.q_volts.push(done.frame.positions);
+        trace
+            .pressure_difference_volts
+            .push(done.pressure_difference_volts);
+        trace.u_volts.push(done.u_volts);
         trace.angles_rad.push(arm.q.clone());
         let holding = arm.held().is_some();
         if holding && trace.grasp_time_secs.is_none() {
@@ -399,6 +377,7 @@ pub fn run_scenario_with<E: From<SimError>>(
         arm.advance()?;
         progress((step + 1) as f64 / steps as f64);
     }
+    trace.feed_forward_fallbacks = control.fallbacks();
     Ok(trace)
 }
 

@@ -3,60 +3,71 @@
 //! Every figure the commands, training and evaluation write goes through here: a canvas of a
 //! given size, the caller's charts, and the file written under its final name only once it is
 //! complete ([`crate::io::write_atomic`]). The legend box and its line swatches look the same
-//! in every report.
+//! in every report. A drawing returns its caller's error type, which takes [`ReportError`].
 
 use std::path::Path;
 
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
+use super::ReportError;
+
 /// The drawing area a figure is drawn on (the whole canvas; split it for panels).
 pub type Canvas<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
 /// Draws a figure of `size` pixels (width, height) on a white canvas and returns its SVG text.
-pub fn render_svg(
+pub fn render_svg<E: From<ReportError>>(
     size: (u32, u32),
-    draw: impl FnOnce(&Canvas<'_>) -> anyhow::Result<()>,
-) -> anyhow::Result<String> {
+    draw: impl FnOnce(&Canvas<'_>) -> Result<(), E>,
+) -> Result<String, E> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE)?;
+        root.fill(&WHITE).map_err(ReportError::from)?;
         draw(&root)?;
-        root.present()?;
+        root.present().map_err(ReportError::from)?;
     }
     Ok(svg)
 }
 
 /// [`render_svg`], then the figure written to `path` atomically: a failed drawing leaves no file.
-pub fn write_svg(
+pub fn write_svg<E: From<ReportError>>(
     path: &Path,
     size: (u32, u32),
-    draw: impl FnOnce(&Canvas<'_>) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
+    draw: impl FnOnce(&Canvas<'_>) -> Result<(), E>,
+) -> Result<(), E> {
     let svg = render_svg(size, draw)?;
-    crate::io::write_atomic(path, svg.as_bytes())?;
+    crate::io::write_atomic(path, svg.as_bytes()).map_err(ReportError::from)?;
     Ok(())
 }
 
 /// The least and greatest of `values`, for a chart's axis. An error naming `what` when there
 /// are none, when one is not finite, or when they span more than an f64 holds (−10³⁰⁸ to
 /// 10³⁰⁸): plotters, given an axis that is not finite, never finishes drawing it.
-pub fn extent(what: &str, values: impl IntoIterator<Item = f64>) -> anyhow::Result<(f64, f64)> {
+pub fn extent(
+    what: &str,
+    values: impl IntoIterator<Item = f64>,
+) -> Result<(f64, f64), ReportError> {
+    let axis = |reason: String| ReportError::Axis {
+        what: what.to_string(),
+        reason,
+    };
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values {
-        anyhow::ensure!(
-            v.is_finite(),
-            "{what}: a value is {v}, which cannot be drawn"
-        );
+        if !v.is_finite() {
+            return Err(axis(format!("a value is {v}, which cannot be drawn")));
+        }
         lo = lo.min(v);
         hi = hi.max(v);
     }
-    anyhow::ensure!(lo <= hi, "{what}: nothing to draw");
-    anyhow::ensure!(
-        (hi - lo).is_finite(),
-        "{what}: the values span {lo:e} to {hi:e}, wider than a chart's axis can be"
-    );
+    if lo > hi {
+        return Err(axis("nothing to draw".into()));
+    }
+    if !(hi - lo).is_finite() {
+        return Err(axis(format!(
+            "the values span {lo:e} to {hi:e}, wider than a chart's axis can be"
+        )));
+    }
     Ok((lo, hi))
 }
 
@@ -68,14 +79,16 @@ pub fn padded_range(
     values: impl IntoIterator<Item = f64>,
     pad_fraction: f64,
     min_span: f64,
-) -> anyhow::Result<std::ops::Range<f64>> {
+) -> Result<std::ops::Range<f64>, ReportError> {
     let (lo, hi) = extent(what, values)?;
     let pad = pad_fraction * (hi - lo).max(min_span);
     let range = (lo - pad)..(hi + pad);
-    anyhow::ensure!(
-        (range.end - range.start).is_finite(),
-        "{what}: the values span {lo:e} to {hi:e}, wider than a chart's axis can be"
-    );
+    if !(range.end - range.start).is_finite() {
+        return Err(ReportError::Axis {
+            what: what.to_string(),
+            reason: format!("the values span {lo:e} to {hi:e}, wider than a chart's axis can be"),
+        });
+    }
     Ok(range)
 }
 
@@ -84,7 +97,7 @@ pub fn padded_range(
 pub fn draw_legend<'chart, 'svg: 'chart, CT: CoordTranslate>(
     chart: &mut ChartContext<'chart, SVGBackend<'svg>, CT>,
     position: SeriesLabelPosition,
-) -> anyhow::Result<()> {
+) -> Result<(), ReportError> {
     chart
         .configure_series_labels()
         .position(position)
@@ -104,7 +117,7 @@ pub fn line_swatch(style: impl Into<ShapeStyle>) -> impl Fn((i32, i32)) -> PathE
 mod tests {
     use super::*;
 
-    fn two_lines(root: &Canvas<'_>) -> anyhow::Result<()> {
+    fn two_lines(root: &Canvas<'_>) -> Result<(), ReportError> {
         let mut chart = ChartBuilder::on(root)
             .margin(10)
             .x_label_area_size(30)
@@ -136,7 +149,12 @@ mod tests {
     fn a_failed_drawing_writes_no_file() {
         let dir = tempfile::tempdir().expect("temp dir");
         let path = dir.path().join("figure.svg");
-        let failed = write_svg(&path, (100, 100), |_| anyhow::bail!("no data to draw"));
+        let failed = write_svg(&path, (100, 100), |_| {
+            Err(ReportError::Axis {
+                what: "test".into(),
+                reason: "no data to draw".into(),
+            })
+        });
         assert!(failed.is_err());
         assert!(!path.exists());
         assert_eq!(std::fs::read_dir(dir.path()).expect("lists").count(), 0);
