@@ -7,9 +7,32 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, ensure, Context, Result};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+
+/// Errors of sharded runs: a shard or part that does not fit, a part that cannot be read or
+/// written. Each names the part or the argument.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShardError {
+    /// A `--shard` argument, a part or a set of parts that does not fit the run.
+    #[error("{0}")]
+    Invalid(String),
+    /// A part or a folder of parts that cannot be read.
+    #[error("reading {path}: {reason}")]
+    Read {
+        /// The file or folder.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// A part that cannot be written.
+    #[error(transparent)]
+    Output(#[from] crate::io::OutputError),
+}
+
+/// Results of sharded runs.
+pub type Result<T> = std::result::Result<T, ShardError>;
 
 /// Which share of a run's work items a process takes (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -28,9 +51,9 @@ impl Shard {
     /// Parses `K/N` (0 ≤ K < N).
     pub fn parse(text: &str) -> Result<Self> {
         let bad = || {
-            anyhow::anyhow!(
+            ShardError::Invalid(format!(
                 "--shard {text:?}: expected K/N with 0 <= K < N, e.g. 0/4 (shards count from 0)"
-            )
+            ))
         };
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
         let index: usize = k.trim().parse().map_err(|_| bad())?;
@@ -80,7 +103,8 @@ pub fn write_part<T: Serialize>(
         format: format.to_string(),
         shard,
         part,
-    })?;
+    })
+    .map_err(|e| ShardError::Invalid(format!("part {}: {e}", path.display())))?;
     crate::io::write_atomic(&path, &bytes)?;
     Ok(path)
 }
@@ -88,26 +112,32 @@ pub fn write_part<T: Serialize>(
 /// Reads a part written by [`write_part`] with the same `format`; anything else is an error
 /// naming the file.
 pub fn read_part<T: DeserializeOwned>(path: &Path, format: &str) -> Result<(Shard, T)> {
-    let bytes = crate::io::read_bounded(path, crate::io::MAX_INPUT_BYTES)
-        .with_context(|| format!("reading part {}", path.display()))?;
+    let bytes = crate::io::read_bounded(path, crate::io::MAX_INPUT_BYTES).map_err(|e| {
+        ShardError::Read {
+            path: format!("part {}", path.display()),
+            reason: e.to_string(),
+        }
+    })?;
     let file: PartFile<T> = serde_json::from_slice(&bytes).map_err(|e| {
-        anyhow::anyhow!(
+        ShardError::Invalid(format!(
             "part {}: not a {format:?} part written with --shard: {e}",
             path.display()
-        )
+        ))
     })?;
-    ensure!(
-        file.format == format,
-        "part {}: a {:?} part, expected {format:?}",
-        path.display(),
-        file.format
-    );
-    ensure!(
-        file.shard.count > 0 && file.shard.index < file.shard.count,
-        "part {}: shard {} is not K/N with K < N",
-        path.display(),
-        file.shard
-    );
+    if file.format != format {
+        return Err(ShardError::Invalid(format!(
+            "part {}: a {:?} part, expected {format:?}",
+            path.display(),
+            file.format
+        )));
+    }
+    if !(file.shard.count > 0 && file.shard.index < file.shard.count) {
+        return Err(ShardError::Invalid(format!(
+            "part {}: shard {} is not K/N with K < N",
+            path.display(),
+            file.shard
+        )));
+    }
     Ok((file.shard, file.part))
 }
 
@@ -117,7 +147,10 @@ pub fn part_files(path: &Path) -> Result<Vec<PathBuf>> {
         return Ok(vec![path.to_path_buf()]);
     }
     let mut files: Vec<PathBuf> = std::fs::read_dir(path)
-        .with_context(|| format!("reading {}", path.display()))?
+        .map_err(|e| ShardError::Read {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?
         .filter_map(|entry| entry.ok().map(|e| e.path()))
         .filter(|p| {
             p.file_name()
@@ -126,11 +159,12 @@ pub fn part_files(path: &Path) -> Result<Vec<PathBuf>> {
         })
         .collect();
     files.sort();
-    ensure!(
-        !files.is_empty(),
-        "{} holds no part-*.json files",
-        path.display()
-    );
+    if files.is_empty() {
+        return Err(ShardError::Invalid(format!(
+            "{} holds no part-*.json files",
+            path.display()
+        )));
+    }
     Ok(files)
 }
 
@@ -156,18 +190,18 @@ pub fn read_parts<T: DeserializeOwned>(
 pub fn check_complete<'a>(shards: impl IntoIterator<Item = (&'a str, Shard)>) -> Result<()> {
     let shards: Vec<(&str, Shard)> = shards.into_iter().collect();
     let Some(&(first_name, first_shard)) = shards.first() else {
-        bail!("no parts to merge");
+        return Err(ShardError::Invalid("no parts to merge".into()));
     };
     for &(name, shard) in &shards {
-        ensure!(
-            shard.index < shard.count,
-            "{name} is shard {shard}, not K/N with K < N"
-        );
-        ensure!(
-            shard.count == first_shard.count,
-            "{name} is shard {shard} but {first_name} is shard {first_shard}: parts of one run \
-             share their shard count"
-        );
+        if shard.index >= shard.count {
+            return Err(ShardError::Invalid(format!(
+                "{name} is shard {shard}, not K/N with K < N"
+            )));
+        }
+        if shard.count != first_shard.count {
+            return Err(ShardError::Invalid(format!("{name} is shard {shard} but {first_name} is shard {first_shard}: parts of one run \
+             share their shard count")));
+        }
     }
     // In index order; a stable sort keeps the parts of one index in the order given.
     let mut by_index = shards;
@@ -175,7 +209,9 @@ pub fn check_complete<'a>(shards: impl IntoIterator<Item = (&'a str, Shard)>) ->
     for pair in by_index.windows(2) {
         let ((other, _), (name, shard)) = (pair[0], pair[1]);
         if pair[0].1.index == shard.index {
-            bail!("{name} and {other} are both shard {shard}");
+            return Err(ShardError::Invalid(format!(
+                "{name} and {other} are both shard {shard}"
+            )));
         }
     }
     // Distinct indices below the count: the first index not where 0, 1, 2, ... would be.
@@ -185,10 +221,10 @@ pub fn check_complete<'a>(shards: impl IntoIterator<Item = (&'a str, Shard)>) ->
         .find(|&(k, &(_, shard))| shard.index != k)
         .map_or(by_index.len(), |(k, _)| k);
     if missing < first_shard.count {
-        bail!(
+        return Err(ShardError::Invalid(format!(
             "shard {missing}/{} is missing from the parts",
             first_shard.count
-        );
+        )));
     }
     Ok(())
 }

@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::stats::{Sample, TTest};
-use crate::suite::{ArmStrip, ControllerKind, ExperimentResult, TRACKING_TRACE_SECS};
+use crate::suite::{ArmStrip, ControllerKind, ExperimentResult, SuiteError, TRACKING_TRACE_SECS};
 
 /// Everything a suite run found.
 #[derive(Debug, Clone, Serialize)]
@@ -99,8 +99,9 @@ pub fn findings(e: &ExperimentResult) -> Vec<Finding> {
 }
 
 /// Writes `report.md`, `results.json` and the plots into `dir`.
-pub fn write(dir: &Path, report: &SuiteReport) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)?;
+pub fn write(dir: &Path, report: &SuiteReport) -> Result<(), SuiteError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| SuiteError::Io(format!("creating {}: {e}", dir.display())))?;
     let mut md = format!("# {}\n\n", report.suite);
     md.push_str(
         "Simulated pneumatic arm; every trial seeded (trial k of each controller uses the same \
@@ -331,8 +332,8 @@ fn line_chart(
                 plotters::coord::types::RangedCoordf64,
             >,
         >,
-    ) -> anyhow::Result<()>,
-) -> anyhow::Result<String> {
+    ) -> Result<(), SuiteError>,
+) -> Result<String, SuiteError> {
     perceive::report::render_svg((900, 450), |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(caption, ("sans-serif", 18))
@@ -352,7 +353,7 @@ fn line_chart(
 }
 
 /// The tracking traces of each controller's first trial: desired (black) and measured readings.
-fn plot_tracking(e: &ExperimentResult) -> anyhow::Result<String> {
+fn plot_tracking(e: &ExperimentResult) -> Result<String, SuiteError> {
     let traces: Vec<(ControllerKind, &Vec<[f64; 2]>)> = e
         .controllers
         .iter()
@@ -412,7 +413,7 @@ fn controller_colour(kind: ControllerKind) -> RGBColor {
     }
 }
 
-fn plot_around_grasp(e: &ExperimentResult) -> anyhow::Result<String> {
+fn plot_around_grasp(e: &ExperimentResult) -> Result<String, SuiteError> {
     let series: Vec<(ControllerKind, Vec<(f64, f64)>)> = e
         .controllers
         .iter()
@@ -500,7 +501,7 @@ fn strip_axes(strip: &ArmStrip) -> (usize, usize) {
 /// The image strip of a trial: one panel per keyframe, the arm in a cabinet projection on the
 /// plane it moves in (the third axis drawn receding at 30°, half scale, so that a rod held
 /// across the plane shows), equal scales on both axes.
-fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
+fn plot_arm_strip(strip: &ArmStrip) -> Result<String, SuiteError> {
     let (h, v) = strip_axes(strip);
     let d = 3 - h - v;
     let (c, s) = (
@@ -527,12 +528,14 @@ fn plot_arm_strip(strip: &ArmStrip) -> anyhow::Result<String> {
         cx - side / 2.0..cx + side / 2.0,
         cy - side / 2.0..cy + side / 2.0,
     );
-    anyhow::ensure!(
-        [xr.start, xr.end, yr.start, yr.end]
-            .iter()
-            .all(|v| v.is_finite()),
-        "{what}: its points span more than a chart's axes can"
-    );
+    if !([xr.start, xr.end, yr.start, yr.end]
+        .iter()
+        .all(|v| v.is_finite()))
+    {
+        return Err(SuiteError::Invalid(format!(
+            "{what}: its points span more than a chart's axes can"
+        )));
+    }
     let panels = strip.times.len().max(1);
     perceive::report::render_svg((260 * panels as u32, 300), |root| {
         for (k, area) in root.split_evenly((1, panels)).iter().enumerate() {

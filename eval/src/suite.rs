@@ -275,7 +275,7 @@ pub fn arm_strip(
         return Ok(None);
     }
     let urdf = perceive::io::read_text(&config.urdf)
-        .map_err(|e| anyhow::anyhow!("reading {}: {e}", config.urdf.display()))?;
+        .map_err(|e| SuiteError::Invalid(format!("reading {}: {e}", config.urdf.display())))?;
     let model = perceive::dynamics::urdf::load_urdf_str(&urdf)?;
     let mut scene = perceive::vision::scene::ArmScene::from_urdf(&urdf, &config.grasp_frame)?;
     // the model's order of q from the trace's columns
@@ -289,7 +289,7 @@ pub fn arm_strip(
         .iter()
         .find(|j| j.name == traced_joint)
         .map(|j| j.link.clone())
-        .ok_or_else(|| anyhow::anyhow!("the URDF has no joint {traced_joint:?}"))?;
+        .ok_or_else(|| SuiteError::Invalid(format!("the URDF has no joint {traced_joint:?}")))?;
     let q_at = |k: usize| -> Vec<f64> { order.iter().map(|&c| w.angles_rad[k][c]).collect() };
     let point = |v: perceive::vision::render::Point| [v.x, v.y, v.z];
     let mut strip = ArmStrip {
@@ -371,44 +371,99 @@ pub struct ExperimentResult {
 }
 
 /// Errors of a suite run.
-pub type SuiteResult<T> = anyhow::Result<T>;
+pub type SuiteResult<T> = Result<T, SuiteError>;
+
+/// Errors of a suite: its file, its runs, its parts and its report. Each names what it is
+/// about (the suite file, the part, the experiment).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SuiteError {
+    /// A suite, part or setting that cannot be used (the message names it).
+    #[error("{0}")]
+    Invalid(String),
+    /// A learned controller.
+    #[error(transparent)]
+    Eval(#[from] crate::EvalError),
+    /// The simulated arm.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A run on the simulated arm, or its camera.
+    #[error(transparent)]
+    Experiment(#[from] perceive::experiment::ExperimentError),
+    /// A sharded run's parts.
+    #[error(transparent)]
+    Shard(#[from] perceive::shard::ShardError),
+    /// Drawing or writing the report.
+    #[error(transparent)]
+    Report(#[from] perceive::report::ReportError),
+    /// Writing an output.
+    #[error(transparent)]
+    Output(#[from] perceive::io::OutputError),
+    /// A checkpoint.
+    #[error(transparent)]
+    Checkpoint(#[from] perceive::checkpoint::CheckpointError),
+    /// The arm's model.
+    #[error(transparent)]
+    Dynamics(#[from] perceive::dynamics::DynamicsError),
+    /// The camera's scene.
+    #[error(transparent)]
+    Vision(#[from] perceive::vision::VisionError),
+    /// Writing `results.json`.
+    #[error("results.json: {0}")]
+    Json(#[from] serde_json::Error),
+    /// A folder that cannot be made.
+    #[error("{0}")]
+    Io(String),
+}
+
+impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>>
+    for SuiteError
+{
+    fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> Self {
+        Self::Report(e.into())
+    }
+}
 
 impl Suite {
     /// Reads a suite file; relative paths in it are relative to the working directory.
     pub fn load(path: &Path) -> SuiteResult<Self> {
         let text = perceive::io::read_text(path)
-            .map_err(|e| anyhow::anyhow!("reading suite {}: {e}", path.display()))?;
-        let suite: Suite =
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("suite {}: {e}", path.display()))?;
+            .map_err(|e| SuiteError::Invalid(format!("reading suite {}: {e}", path.display())))?;
+        let suite: Suite = toml::from_str(&text)
+            .map_err(|e| SuiteError::Invalid(format!("suite {}: {e}", path.display())))?;
         for g in &suite.grasps {
-            anyhow::ensure!(
-                g.trials >= 2,
-                "suite {}: {} needs at least 2 trials per controller for its statistics",
-                path.display(),
-                g.name
-            );
-            anyhow::ensure!(
-                rod(&g.object).is_some(),
-                "suite {}: {}: unknown rod {:?}",
-                path.display(),
-                g.name,
-                g.object
-            );
+            if g.trials < 2 {
+                return Err(SuiteError::Invalid(format!(
+                    "suite {}: {} needs at least 2 trials per controller for its statistics",
+                    path.display(),
+                    g.name
+                )));
+            }
+            if rod(&g.object).is_none() {
+                return Err(SuiteError::Invalid(format!(
+                    "suite {}: {}: unknown rod {:?}",
+                    path.display(),
+                    g.name,
+                    g.object
+                )));
+            }
         }
         if let Some(t) = &suite.tracking {
-            anyhow::ensure!(
-                t.trials >= 2,
-                "suite {}: {} needs at least 2 trials",
-                path.display(),
-                t.name
-            );
-            anyhow::ensure!(
-                rod(&t.object).is_some(),
-                "suite {}: {}: unknown rod {:?}",
-                path.display(),
-                t.name,
-                t.object
-            );
+            if t.trials < 2 {
+                return Err(SuiteError::Invalid(format!(
+                    "suite {}: {} needs at least 2 trials",
+                    path.display(),
+                    t.name
+                )));
+            }
+            if rod(&t.object).is_none() {
+                return Err(SuiteError::Invalid(format!(
+                    "suite {}: {}: unknown rod {:?}",
+                    path.display(),
+                    t.name,
+                    t.object
+                )));
+            }
         }
         Ok(suite)
     }
@@ -424,7 +479,7 @@ pub fn measure_features(
     seed: u64,
 ) -> SuiteResult<(ObjectFeatures, RodSummary)> {
     let urdf = perceive::io::read_text(&config.urdf)
-        .map_err(|e| anyhow::anyhow!("reading {}: {e}", config.urdf.display()))?;
+        .map_err(|e| SuiteError::Invalid(format!("reading {}: {e}", config.urdf.display())))?;
     let mut arm = PneumaticArm::new(config.clone(), seed)?;
     let settings = CaptureSettings {
         frames,
@@ -439,7 +494,10 @@ pub fn measure_features(
             },
             summary,
         )),
-        _ => anyhow::bail!("the camera found no rod {} in {frames} frames", rod.label),
+        _ => Err(SuiteError::Invalid(format!(
+            "the camera found no rod {} in {frames} frames",
+            rod.label
+        ))),
     }
 }
 
@@ -448,7 +506,7 @@ pub fn measure_features(
 /// `measured` set): length and radius (m).
 pub fn recorded_features(path: &Path) -> SuiteResult<ObjectFeatures> {
     perceive::dataset::reader::read_objects(path)
-        .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?
+        .map_err(|e| SuiteError::Invalid(format!("reading {}: {e}", path.display())))?
         .into_iter()
         .find(|(_, o)| o.measured)
         .map(|(_, o)| ObjectFeatures {
@@ -456,10 +514,10 @@ pub fn recorded_features(path: &Path) -> SuiteResult<ObjectFeatures> {
             radius_m: o.radius_m,
         })
         .ok_or_else(|| {
-            anyhow::anyhow!(
+            SuiteError::Invalid(format!(
                 "{} has no camera measurement of its rod (an /object message with measured set)",
                 path.display()
-            )
+            ))
         })
 }
 
@@ -473,7 +531,7 @@ fn joint_index(names: &[String], name: &str) -> SuiteResult<usize> {
     names
         .iter()
         .position(|j| j == name)
-        .ok_or_else(|| anyhow::anyhow!("the arm has no joint {name:?}"))
+        .ok_or_else(|| SuiteError::Invalid(format!("the arm has no joint {name:?}")))
 }
 
 fn around_grasp(trace: &Trace, j: usize) -> Vec<f64> {
@@ -683,10 +741,10 @@ fn run_trial(
         |_| Ok::<(), SimError>(()),
     )?;
     let (value, delay) = (prepared.measure)(&trace).ok_or_else(|| {
-        anyhow::anyhow!(
+        SuiteError::Invalid(format!(
             "{} trial with seed {trial_seed}: no measure (was the rod grasped?)",
             kind.label()
-        )
+        ))
     })?;
     Ok(Trial {
         controller: kind,
@@ -747,7 +805,8 @@ fn prepare_grasp<'a>(
     progress: &(dyn Fn(&str) + Sync),
 ) -> SuiteResult<Prepared<'a>> {
     let scenario = Scenario::load(&g.scenario)?;
-    let object = rod(&g.object).ok_or_else(|| anyhow::anyhow!("unknown rod {:?}", g.object))?;
+    let object =
+        rod(&g.object).ok_or_else(|| SuiteError::Invalid(format!("unknown rod {:?}", g.object)))?;
     let features = match &g.features_from {
         Some(path) => recorded_features(path)?,
         None => {
@@ -828,7 +887,8 @@ fn prepare_tracking<'a>(
     t: &'a TrackingExperiment,
 ) -> SuiteResult<Prepared<'a>> {
     let scenario = Scenario::load(&t.scenario)?;
-    let object = rod(&t.object).ok_or_else(|| anyhow::anyhow!("unknown rod {:?}", t.object))?;
+    let object =
+        rod(&t.object).ok_or_else(|| SuiteError::Invalid(format!("unknown rod {:?}", t.object)))?;
     let skip = (t.skip_secs / 0.01).round() as usize;
     let (alpha, max_delay) = (t.alpha, t.max_delay);
     // The arm's joints: the hand, closed on the rod, cannot reach its target and would only
@@ -939,7 +999,7 @@ fn run_alone(
     let (_, mut results) = assemble(&[(name.clone(), Shard::WHOLE, part)])?;
     results
         .pop()
-        .ok_or_else(|| anyhow::anyhow!("{name}: no result"))
+        .ok_or_else(|| SuiteError::Invalid(format!("{name}: no result")))
 }
 
 /// The experiments' results from the parts of every shard of one suite run (one part for a
@@ -952,7 +1012,7 @@ pub fn assemble(
 ) -> SuiteResult<(String, Vec<ExperimentResult>)> {
     perceive::shard::check_complete(parts.iter().map(|(name, shard, _)| (name.as_str(), *shard)))?;
     let Some((first_name, _, first)) = parts.first() else {
-        anyhow::bail!("no parts to merge");
+        return Err(SuiteError::Invalid("no parts to merge".to_string()));
     };
     for (name, _, part) in parts {
         let same = part.suite == first.suite
@@ -966,22 +1026,22 @@ pub fn assemble(
                         && a.trials.len() == a.meta.controllers.len()
                         && a.trials.iter().flatten().all(|t| t.measure.is_finite())
                 });
-        anyhow::ensure!(
-            same,
-            "{name}: its experiments differ from {first_name}'s (another suite file, --trials or \
-             checkpoints?)"
-        );
+        if !same {
+            return Err(SuiteError::Invalid(format!("{name}: its experiments differ from {first_name}'s (another suite file, --trials or \
+             checkpoints?)")));
+        }
     }
     let mut results = Vec::new();
     for (e, exp) in first.experiments.iter().enumerate() {
         let meta = &exp.meta;
-        anyhow::ensure!(
-            matches!(meta.features.len(), 0 | 2),
-            "{first_name}: {}: {} visual features where the camera measures two (the rod's \
+        if !matches!(meta.features.len(), 0 | 2) {
+            return Err(SuiteError::Invalid(format!(
+                "{first_name}: {}: {} visual features where the camera measures two (the rod's \
              length and radius) or none are given",
-            meta.name,
-            meta.features.len()
-        );
+                meta.name,
+                meta.features.len()
+            )));
+        }
         let mut controllers = Vec::new();
         for (c, (kind, seed_figure)) in meta.controllers.iter().enumerate() {
             let mut trials: Vec<Trial> = parts
@@ -994,15 +1054,16 @@ pub fn assemble(
                 .map(|t| t.seed)
                 .eq(meta.seed..meta.seed + meta.trials as u64)
                 && trials.iter().all(|t| t.controller == *kind);
-            anyhow::ensure!(
-                seeds_whole,
-                "{}: {} has {} trials in the parts where the suite runs {} (a part run with \
+            if !seeds_whole {
+                return Err(SuiteError::Invalid(format!(
+                    "{}: {} has {} trials in the parts where the suite runs {} (a part run with \
                  other settings?)",
-                meta.name,
-                kind.label(),
-                trials.len(),
-                meta.trials
-            );
+                    meta.name,
+                    kind.label(),
+                    trials.len(),
+                    meta.trials
+                )));
+            }
             controllers.push(summarise(*kind, trials, *seed_figure, meta.target_volts));
         }
         let strip = parts

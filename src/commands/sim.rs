@@ -7,10 +7,9 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 
-use perceive::experiment::{run_scenario, Scenario, Trace};
+use perceive::experiment::{run_scenario, run_trials, Scenario, Trace, TrialSummary};
 use perceive::io::write_atomic;
 use perceive::sim::{parse_object, ArmConfig, PneumaticArm};
 
@@ -49,21 +48,15 @@ pub struct SimArgs {
 
 /// Runs the subcommand.
 pub fn run(args: SimArgs) -> Result<()> {
-    let object = parse_object(&args.object).map_err(anyhow::Error::msg)?;
+    let object = parse_object(&args.object)?;
     let scenario = Scenario::load(&args.scenario).context("loading the scenario")?;
     let config = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
-    #[cfg(feature = "rerun")]
-    let viewer_config = config.clone();
-    let mut arm = PneumaticArm::new(config, args.seed)
-        .with_context(|| format!("building the arm of {}", args.arm.display()))?;
     if args.trials == 0 {
         bail!("--trials must be at least 1");
     }
-    let bar = ProgressBar::new(1000);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let mut arm = PneumaticArm::new(config.clone(), args.seed)
+        .with_context(|| format!("building the arm of {}", args.arm.display()))?;
+    let bar = super::progress_bar(1000, "{msg} [{bar:40}] {percent}% ETA {eta}");
     bar.set_message(format!("sim {}", scenario.name));
     let started = std::time::Instant::now();
     let trace = run_scenario(&mut arm, &scenario, object.clone(), args.seed, |f| {
@@ -73,125 +66,27 @@ pub fn run(args: SimArgs) -> Result<()> {
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     #[cfg(feature = "rerun")]
-    {
-        let sink = match (&args.rerun_save, args.rerun) {
-            (Some(path), _) => Some(super::viewer::Sink::Save(path)),
-            (None, true) => Some(super::viewer::Sink::Spawn),
-            (None, false) => None,
-        };
-        if let Some(sink) = sink {
-            let urdf = perceive::io::read_text(&viewer_config.urdf)
-                .with_context(|| format!("reading {}", viewer_config.urdf.display()))?;
-            super::viewer::stream(
-                sink,
-                &urdf,
-                &viewer_config.grasp_frame,
-                &trace,
-                object.as_ref(),
-                args.seed,
-            )?;
-        }
-    }
-    let extra = run_more_trials(&args, &scenario, object.as_ref())?;
-    let elbow = trace.elbow();
-    let rms = trace.rms_error(0.0);
-    let drop = trace.drop_after_grasp(elbow, 0.5);
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "# Scenario `{}` on the simulated pneumatic arm\n",
-        scenario.name
-    );
-    let _ = writeln!(
-        md,
-        "{}. Object: {}. Seed {}. {:.1} s simulated under the cascaded PID (5.6)-(5.8).\n",
-        scenario.description,
-        object.as_ref().map_or("none".to_string(), |r| format!(
-            "rod {} ({:.1} cm, {:.0} g)",
-            r.label,
-            r.length_m * 100.0,
-            r.mass_kg * 1000.0
-        )),
-        args.seed,
-        scenario.duration_secs,
-    );
-    if let Some(t) = trace.grasp_time_secs {
-        let _ = writeln!(
-            md,
-            "Grasped at {t:.2} s; elbow drop in the 0.5 s after: {:.3} V.\n",
-            drop.unwrap_or(0.0)
-        );
-    }
-    let _ = writeln!(md, "| joint | RMS tracking error (V) |\n|---|---|");
-    for (j, name) in trace.joints.iter().enumerate() {
-        let _ = writeln!(md, "| {name} | {:.4} |", rms[j]);
-    }
-    if !extra.is_empty() {
-        let all: Vec<(u64, Option<f64>, f64)> =
-            std::iter::once((args.seed, drop, trace.mean_rms_error()))
-                .chain(extra.iter().copied())
-                .collect();
-        let _ = writeln!(
-            md,
-            "\n{} trials (run in parallel):\n\n| seed | elbow drop after grasp (V) | mean RMS error (V) |\n|---|---|---|",
-            all.len()
-        );
-        for (seed, d, e) in &all {
-            let d = d.map_or("—".to_string(), |d| format!("{d:.3}"));
-            let _ = writeln!(md, "| {seed} | {d} | {e:.4} |");
-        }
-        let drops: Vec<f64> = all.iter().filter_map(|t| t.1).collect();
-        if !drops.is_empty() {
-            let mean = drops.iter().sum::<f64>() / drops.len() as f64;
-            let sd = (drops.iter().map(|d| (d - mean).powi(2)).sum::<f64>()
-                / (drops.len().max(2) - 1) as f64)
-                .sqrt();
-            let _ = writeln!(md, "\nElbow drop: {mean:.3} ± {sd:.3} V (mean ± sd).");
-        }
-    }
-    let _ = writeln!(md, "\n![elbow potentiometer](elbow.svg)");
-    if trace
-        .q_volts
-        .iter()
-        .flatten()
-        .chain(trace.pressure_difference_volts.iter().flatten())
-        .any(|v| !v.is_finite())
-    {
+    stream_to_viewer(&args, &config, &trace, object.as_ref())?;
+    let seeds: Vec<u64> = (1..args.trials)
+        .map(|k| args.seed.wrapping_add(k))
+        .collect();
+    let extra = run_trials(&config, &scenario, object.as_ref(), &seeds)?;
+    if !trace.is_finite() {
         bail!("the trace holds non-finite values; nothing written");
     }
-    let svg = plot_joint(&trace, elbow)?;
+    let md = summary(&args, &scenario, object.as_ref(), &trace, &extra);
+    let svg = plot_joint(&trace, trace.elbow())?;
+    let rms = trace.rms_error(0.0);
     let json = serde_json::json!({
         "scenario": scenario.name,
         "object": object,
         "seed": args.seed,
         "grasp_time_secs": trace.grasp_time_secs,
-        "elbow_drop_volts": drop,
+        "elbow_drop_volts": trace.drop_after_grasp(trace.elbow(), 0.5),
         "rms_error_volts": trace.joints.iter().zip(&rms).map(|(n, e)| (n.clone(), *e)).collect::<std::collections::BTreeMap<_, _>>(),
     });
-    let mut csv = String::from("time_secs");
-    for n in &trace.joints {
-        let _ = write!(
-            csv,
-            ",{n}_desired_volts,{n}_volts,{n}_pressure_difference_volts,{n}_u_volts"
-        );
-    }
-    csv.push_str(",holding\n");
-    for i in 0..trace.time_secs.len() {
-        let _ = write!(csv, "{:.3}", trace.time_secs[i]);
-        for j in 0..trace.joints.len() {
-            let _ = write!(
-                csv,
-                ",{:.5},{:.5},{:.5},{:.5}",
-                trace.q_desired_volts[i][j],
-                trace.q_volts[i][j],
-                trace.pressure_difference_volts[i][j],
-                trace.u_volts[i][j]
-            );
-        }
-        let _ = writeln!(csv, ",{}", u8::from(trace.holding[i]));
-    }
     write_atomic(&args.out.join("elbow.svg"), svg.as_bytes())?;
-    write_atomic(&args.out.join("trace.csv"), csv.as_bytes())?;
+    write_atomic(&args.out.join("trace.csv"), trace.to_csv().as_bytes())?;
     write_atomic(
         &args.out.join("results.json"),
         serde_json::to_string_pretty(&json)?.as_bytes(),
@@ -208,30 +103,100 @@ pub fn run(args: SimArgs) -> Result<()> {
     Ok(())
 }
 
-/// Trials 2..N of `--trials`, in parallel: (seed, elbow drop, mean RMS error).
-fn run_more_trials(
+/// The run in the Rerun viewer or its `.rrd` file, when asked.
+#[cfg(feature = "rerun")]
+fn stream_to_viewer(
+    args: &SimArgs,
+    config: &ArmConfig,
+    trace: &Trace,
+    object: Option<&perceive::sim::Rod>,
+) -> Result<()> {
+    let sink = match (&args.rerun_save, args.rerun) {
+        (Some(path), _) => super::viewer::Sink::Save(path),
+        (None, true) => super::viewer::Sink::Spawn,
+        (None, false) => return Ok(()),
+    };
+    let urdf = perceive::io::read_text(&config.urdf)
+        .with_context(|| format!("reading {}", config.urdf.display()))?;
+    super::viewer::stream(sink, &urdf, &config.grasp_frame, trace, object, args.seed)
+}
+
+/// `summary.md`: the run, the grasp, the RMS errors per joint and, for several trials, each
+/// trial's measures.
+fn summary(
     args: &SimArgs,
     scenario: &Scenario,
     object: Option<&perceive::sim::Rod>,
-) -> Result<Vec<(u64, Option<f64>, f64)>> {
-    use rayon::prelude::*;
-    let config = ArmConfig::load(&args.arm)?;
-    let seeds: Vec<u64> = (1..args.trials)
-        .map(|k| args.seed.wrapping_add(k))
-        .collect();
-    seeds
-        .par_iter()
-        .map(|&seed| {
-            let mut arm = PneumaticArm::new(config.clone(), seed)?;
-            let trace = run_scenario(&mut arm, scenario, object.cloned(), seed, |_| {})
-                .with_context(|| format!("trial with seed {seed}"))?;
-            Ok((
-                seed,
-                trace.drop_after_grasp(trace.elbow(), 0.5),
-                trace.mean_rms_error(),
-            ))
-        })
-        .collect()
+    trace: &Trace,
+    extra: &[TrialSummary],
+) -> String {
+    let drop = trace.drop_after_grasp(trace.elbow(), 0.5);
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Scenario `{}` on the simulated pneumatic arm\n",
+        scenario.name
+    );
+    let _ = writeln!(
+        md,
+        "{}. Object: {}. Seed {}. {:.1} s simulated under the cascaded PID (5.6)-(5.8).\n",
+        scenario.description,
+        object.map_or("none".to_string(), |r| format!(
+            "rod {} ({:.1} cm, {:.0} g)",
+            r.label,
+            r.length_m * 100.0,
+            r.mass_kg * 1000.0
+        )),
+        args.seed,
+        scenario.duration_secs,
+    );
+    if let Some(t) = trace.grasp_time_secs {
+        let _ = writeln!(
+            md,
+            "Grasped at {t:.2} s; elbow drop in the 0.5 s after: {:.3} V.\n",
+            drop.unwrap_or(0.0)
+        );
+    }
+    let mut rms = perceive::report::Table::new(["joint", "RMS tracking error (V)"]);
+    for (name, e) in trace.joints.iter().zip(trace.rms_error(0.0)) {
+        rms.row([name.clone(), format!("{e:.4}")]);
+    }
+    md.push_str(&rms.to_markdown());
+    if !extra.is_empty() {
+        let all: Vec<TrialSummary> = std::iter::once(trace.summary(args.seed))
+            .chain(extra.iter().copied())
+            .collect();
+        md.push_str(&trials_section(&all));
+    }
+    let _ = writeln!(md, "\n![elbow potentiometer](elbow.svg)");
+    md
+}
+
+/// The trials' table and the elbow drop's mean ± sd.
+fn trials_section(all: &[TrialSummary]) -> String {
+    let mut md = format!("\n{} trials (run in parallel):\n\n", all.len());
+    let mut table =
+        perceive::report::Table::new(["seed", "elbow drop after grasp (V)", "mean RMS error (V)"]);
+    for t in all {
+        let d = t
+            .elbow_drop_volts
+            .map_or("—".to_string(), |d| format!("{d:.3}"));
+        table.row([
+            t.seed.to_string(),
+            d,
+            format!("{:.4}", t.mean_rms_error_volts),
+        ]);
+    }
+    md.push_str(&table.to_markdown());
+    let drops: Vec<f64> = all.iter().filter_map(|t| t.elbow_drop_volts).collect();
+    if !drops.is_empty() {
+        let mean = drops.iter().sum::<f64>() / drops.len() as f64;
+        let sd = (drops.iter().map(|d| (d - mean).powi(2)).sum::<f64>()
+            / (drops.len().max(2) - 1) as f64)
+            .sqrt();
+        let _ = writeln!(md, "\nElbow drop: {mean:.3} ± {sd:.3} V (mean ± sd).");
+    }
+    md
 }
 
 fn plot_joint(trace: &Trace, j: usize) -> Result<String> {

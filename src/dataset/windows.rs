@@ -10,10 +10,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::reader::Recording;
 use super::DatasetError;
-use crate::checkpoint::InputForm;
+use crate::robot::{InputForm, ModelWindow, ObjectFeatures};
 
 /// Names of the visual features of a window, in order ([`Windows::object_features`]).
-pub const OBJECT_FEATURES: [&str; 2] = ["rod_length_m", "rod_radius_m"];
+pub const OBJECT_FEATURES: [&str; 2] = ObjectFeatures::NAMES;
 
 /// Input-output pairs of a recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,6 +74,7 @@ impl Windows {
             });
         }
         let count = n - w + 1;
+        let shape = ModelWindow::new(j, before, after);
         let mut inputs = Vec::with_capacity(count * j * w);
         let mut targets = Vec::with_capacity(count * j);
         let mut centers = Vec::with_capacity(count);
@@ -84,11 +85,9 @@ impl Windows {
             after,
             period,
         ) {
-            for joint in 0..j {
-                for s in t - before..=t + after {
-                    inputs.push(rec.position[s][joint]);
-                }
-            }
+            let start = inputs.len();
+            inputs.resize(start + shape.len(), 0.0);
+            shape.fill(&rec.position[t - before..=t + after], &mut inputs[start..]);
             targets.extend_from_slice(&rec.effort[t]);
             centers.push(t);
         }
@@ -186,12 +185,12 @@ impl Windows {
                     .into(),
             });
         }
-        let mut out = Vec::with_capacity(self.len() * OBJECT_FEATURES.len());
+        let mut out = Vec::with_capacity(self.len() * ObjectFeatures::COUNT);
         // A camera measurement of the session's object stands for the whole session, as the
         // seed measures each rod before its trials (Table 5.3).
         if let Some((_, o)) = rec.objects.iter().find(|(_, o)| o.measured) {
             for _ in &self.centers {
-                out.extend_from_slice(&[o.length_m, o.radius_m]);
+                out.extend_from_slice(&object_features(o).values());
             }
             return Ok(out);
         }
@@ -202,7 +201,7 @@ impl Windows {
                 k += 1;
             }
             let o = &rec.objects[k].1;
-            out.extend_from_slice(&[o.length_m, o.radius_m]);
+            out.extend_from_slice(&object_features(o).values());
         }
         Ok(out)
     }
@@ -354,4 +353,12 @@ pub fn median_period(time_ns: &[u64]) -> Result<f64, DatasetError> {
     }
     steps.sort_unstable();
     Ok(steps[steps.len() / 2] as f64 * 1e-9)
+}
+
+/// The visual features of an `/object` message.
+fn object_features(o: &super::messages::ObjectInfo) -> ObjectFeatures {
+    ObjectFeatures {
+        length_m: o.length_m,
+        radius_m: o.radius_m,
+    }
 }

@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::scenario::{run_scenario_observed, Scenario};
+use super::ExperimentError;
 use crate::objects::Rod;
 use crate::robot::{PidGains, Robot};
 use crate::sim::{ArmConfig, PneumaticArm, SimError};
@@ -325,30 +326,38 @@ pub struct TunePart {
 /// The stage after the joint the parts score, from every shard's part (each with the name it
 /// was read from). Parts of different searches or stages, a missing or repeated shard and a
 /// grid point missing or scored twice are errors naming the part.
-pub fn merge_parts(parts: &[(String, crate::shard::Shard, TunePart)]) -> anyhow::Result<TuneStage> {
+pub fn merge_parts(
+    parts: &[(String, crate::shard::Shard, TunePart)],
+) -> Result<TuneStage, ExperimentError> {
     crate::shard::check_complete(parts.iter().map(|(name, shard, _)| (name.as_str(), *shard)))?;
     let (first_name, _, first) = parts
         .first()
-        .ok_or_else(|| anyhow::anyhow!("no parts to merge"))?;
+        .ok_or_else(|| ExperimentError::Parts("no parts to merge".into()))?;
     let grid = first.stage.settings.grid();
     let n = grid_points(&grid).len();
     let mut scored: Vec<Option<Score>> = vec![None; n];
     for (name, _, part) in parts {
-        anyhow::ensure!(
-            part.stage == first.stage && part.at_before == first.at_before,
-            "{name} belongs to another search or joint than {first_name} (its settings, stage \
+        if !(part.stage == first.stage && part.at_before == first.at_before) {
+            return Err(ExperimentError::Parts(format!(
+                "{name} belongs to another search or joint than {first_name} (its settings, stage \
              or starting gains differ)"
-        );
+            )));
+        }
         for &(p, score) in &part.scored {
-            let slot = scored
-                .get_mut(p)
-                .ok_or_else(|| anyhow::anyhow!("{name}: grid point {p} is out of range"))?;
-            anyhow::ensure!(slot.is_none(), "{name}: grid point {p} is scored twice");
-            anyhow::ensure!(
-                score.0.is_none_or(|r| r.is_finite() && r >= 0.0),
-                "{name}: grid point {p} has a score {:?}",
-                score.0
-            );
+            let slot = scored.get_mut(p).ok_or_else(|| {
+                ExperimentError::Parts(format!("{name}: grid point {p} is out of range"))
+            })?;
+            if slot.is_some() {
+                return Err(ExperimentError::Parts(format!(
+                    "{name}: grid point {p} is scored twice"
+                )));
+            }
+            if !(score.0.is_none_or(|r| r.is_finite() && r >= 0.0)) {
+                return Err(ExperimentError::Parts(format!(
+                    "{name}: grid point {p} has a score {:?}",
+                    score.0
+                )));
+            }
             *slot = Some(score);
         }
     }
@@ -356,10 +365,11 @@ pub fn merge_parts(parts: &[(String, crate::shard::Shard, TunePart)]) -> anyhow:
         .into_iter()
         .enumerate()
         .map(|(p, s)| {
-            s.map(|s| (p, s))
-                .ok_or_else(|| anyhow::anyhow!("grid point {p} is in none of the parts"))
+            s.map(|s| (p, s)).ok_or_else(|| {
+                ExperimentError::Parts(format!("grid point {p} is in none of the parts"))
+            })
         })
-        .collect::<anyhow::Result<_>>()?;
+        .collect::<Result<_, ExperimentError>>()?;
     let mut stage = first.stage.clone();
     let j = stage.results.len();
     let outcome = choose(&mut stage.config, j, &grid, first.at_before, &scored)?;

@@ -3,6 +3,7 @@
 //! ([`scenario`]), its recording into a dataset ([`record`]), the simulated camera beside it
 //! ([`capture`]) and the PID gain search over scenarios ([`gain_search`]).
 
+#[cfg(feature = "vision")]
 pub mod capture;
 pub mod gain_search;
 pub mod record;
@@ -10,12 +11,13 @@ pub mod scenario;
 
 pub use gain_search::{search_gains, GainGrid, JointGains, TunePart, TuneSettings, TuneStage};
 pub use scenario::{
-    desired_trajectory, run_scenario, run_scenario_observed, run_scenario_with, Scenario, Step,
-    Trace,
+    desired_trajectory, run_scenario, run_scenario_observed, run_scenario_with, run_trials,
+    Scenario, Step, Trace, TrialSummary,
 };
 
 use crate::dataset::DatasetError;
 use crate::sim::SimError;
+#[cfg(feature = "vision")]
 use crate::vision::VisionError;
 
 /// Errors of an experiment: of the robot it runs, the camera it captures with, the dataset it
@@ -27,6 +29,7 @@ pub enum ExperimentError {
     #[error(transparent)]
     Sim(#[from] SimError),
     /// The camera and its measurements.
+    #[cfg(feature = "vision")]
     #[error(transparent)]
     Vision(#[from] VisionError),
     /// The recording.
@@ -38,7 +41,18 @@ pub enum ExperimentError {
     /// The capture could not take what it was asked for.
     #[error("capture: {0}")]
     Capture(String),
+    /// One of several seeded trials.
+    #[error("trial with seed {seed}: {error}")]
+    Trial {
+        /// The trial's seed.
+        seed: u64,
+        /// What went wrong.
+        error: SimError,
+    },
     /// Parts of a sharded run that do not merge.
     #[error("{0}")]
     Parts(String),
+    /// A sharded run's parts.
+    #[error(transparent)]
+    Shard(#[from] crate::shard::ShardError),
 }

@@ -381,7 +381,86 @@ pub fn run_scenario_with<E: From<SimError>>(
     Ok(trace)
 }
 
+/// One trial's measures among several seeded trials of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrialSummary {
+    /// The trial's seed.
+    pub seed: u64,
+    /// Largest fall of the elbow below its target in the 0.5 s after the grasp (V).
+    pub elbow_drop_volts: Option<f64>,
+    /// Mean over joints of the RMS tracking error (V).
+    pub mean_rms_error_volts: f64,
+}
+
+/// Runs `scenario` with `object` on an arm of `config` for each of `seeds`, in parallel: each
+/// trial's measures, in the order of `seeds`. An error names the trial's seed.
+pub fn run_trials(
+    config: &crate::sim::ArmConfig,
+    scenario: &Scenario,
+    object: Option<&Rod>,
+    seeds: &[u64],
+) -> Result<Vec<TrialSummary>, super::ExperimentError> {
+    use rayon::prelude::*;
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let trial = |error: SimError| super::ExperimentError::Trial { seed, error };
+            let mut arm = PneumaticArm::new(config.clone(), seed).map_err(trial)?;
+            let trace =
+                run_scenario(&mut arm, scenario, object.cloned(), seed, |_| {}).map_err(trial)?;
+            Ok(trace.summary(seed))
+        })
+        .collect()
+}
+
 impl Trace {
+    /// The trial's measures: the elbow's drop after the grasp (0.5 s) and the mean RMS error.
+    pub fn summary(&self, seed: u64) -> TrialSummary {
+        TrialSummary {
+            seed,
+            elbow_drop_volts: self.drop_after_grasp(self.elbow(), 0.5),
+            mean_rms_error_volts: self.mean_rms_error(),
+        }
+    }
+
+    /// Whether every reading and pressure difference is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q_volts
+            .iter()
+            .flatten()
+            .chain(self.pressure_difference_volts.iter().flatten())
+            .all(|v| v.is_finite())
+    }
+
+    /// The trace as CSV: time, then per joint the desired and measured readings, the pressure
+    /// difference and the command (V), then whether the rod is held.
+    pub fn to_csv(&self) -> String {
+        use std::fmt::Write as _;
+        let mut csv = String::from("time_secs");
+        for n in &self.joints {
+            let _ = write!(
+                csv,
+                ",{n}_desired_volts,{n}_volts,{n}_pressure_difference_volts,{n}_u_volts"
+            );
+        }
+        csv.push_str(",holding\n");
+        for i in 0..self.time_secs.len() {
+            let _ = write!(csv, "{:.3}", self.time_secs[i]);
+            for j in 0..self.joints.len() {
+                let _ = write!(
+                    csv,
+                    ",{:.5},{:.5},{:.5},{:.5}",
+                    self.q_desired_volts[i][j],
+                    self.q_volts[i][j],
+                    self.pressure_difference_volts[i][j],
+                    self.u_volts[i][j]
+                );
+            }
+            let _ = writeln!(csv, ",{}", u8::from(self.holding[i]));
+        }
+        csv
+    }
+
     /// Column of joint `j` in a per-row table.
     pub fn column(rows: &[Vec<f64>], j: usize) -> Vec<f64> {
         rows.iter().map(|r| r[j]).collect()

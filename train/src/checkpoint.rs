@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::Context;
+use crate::error::Context;
 use burn::tensor::Device;
 use perceive::checkpoint::{
     to_bytes, Architecture, CheckpointFile, Manifest, StoredTensor, WEIGHTS_FILE,
@@ -17,13 +17,17 @@ pub fn save(
     dir: &Path,
     manifest: &Manifest,
     tensors: &BTreeMap<String, StoredTensor>,
-) -> anyhow::Result<()> {
-    manifest
-        .validate()
-        .map_err(|e| anyhow::anyhow!("refusing to write an inconsistent manifest: {e}"))?;
+) -> crate::error::Result<()> {
+    manifest.validate().map_err(|e| {
+        crate::error::TrainError::Invalid(format!(
+            "refusing to write an inconsistent manifest: {e}"
+        ))
+    })?;
     for (name, t) in tensors {
         if let Some(i) = t.values.iter().position(|v| !v.is_finite()) {
-            anyhow::bail!("refusing to write tensor {name:?}: non-finite value at flat index {i}");
+            return Err(crate::error::TrainError::Invalid(format!(
+                "refusing to write tensor {name:?}: non-finite value at flat index {i}"
+            )));
         }
     }
     let bytes = to_bytes(manifest, tensors)?;
@@ -39,7 +43,7 @@ pub fn save_best(
     manifest: &Manifest,
     record: &crate::fit::EpochRecord,
     tensors: &BTreeMap<String, StoredTensor>,
-) -> anyhow::Result<()> {
+) -> crate::error::Result<()> {
     let mut best = manifest.clone();
     best.epochs = record.epoch + 1;
     best.metrics = BTreeMap::from([("validation_loss".into(), record.validation_loss)]);
@@ -47,7 +51,10 @@ pub fn save_best(
 }
 
 /// An expert network from a checkpoint, on `device`.
-pub fn load_expert(path: &Path, device: &Device) -> anyhow::Result<(ExpertNet, CheckpointFile)> {
+pub fn load_expert(
+    path: &Path,
+    device: &Device,
+) -> crate::error::Result<(ExpertNet, CheckpointFile)> {
     let file = CheckpointFile::open(path)?;
     let arch = file
         .manifest
@@ -58,13 +65,16 @@ pub fn load_expert(path: &Path, device: &Device) -> anyhow::Result<(ExpertNet, C
 }
 
 /// A gating network from a checkpoint, on `device`.
-pub fn load_gating(path: &Path, device: &Device) -> anyhow::Result<(GatingNet, CheckpointFile)> {
+pub fn load_gating(
+    path: &Path,
+    device: &Device,
+) -> crate::error::Result<(GatingNet, CheckpointFile)> {
     let file = CheckpointFile::open(path)?;
     let Architecture::Gating(arch) = &file.manifest.architecture else {
-        anyhow::bail!(
+        return Err(crate::error::TrainError::Invalid(format!(
             "{} is an expert checkpoint, not a gating network",
             path.display()
-        );
+        )));
     };
     let net = GatingNet::from_values(arch, &file.tensors, device);
     Ok((net, file))

@@ -200,8 +200,8 @@ pub struct PhysicsConfig {
 
 impl RunConfig {
     /// Reads and checks a config file.
-    pub fn load(path: &Path) -> anyhow::Result<Self> {
-        use anyhow::Context;
+    pub fn load(path: &Path) -> crate::error::Result<Self> {
+        use crate::error::Context;
         let text = perceive::io::read_text(path)
             .with_context(|| format!("reading config {}", path.display()))?;
         let config: RunConfig =
@@ -213,19 +213,32 @@ impl RunConfig {
     }
 
     /// Checks values.
-    pub fn validate(&self) -> anyhow::Result<()> {
-        use anyhow::Context;
+    pub fn validate(&self) -> crate::error::Result<()> {
+        use crate::error::Context;
         let t = &self.training;
         let d = &self.data;
-        anyhow::ensure!(t.epochs > 0, "training.epochs must be positive");
-        anyhow::ensure!(t.batch > 0, "training.batch must be positive");
-        anyhow::ensure!(t.threads > 0, "training.threads must be positive");
-        anyhow::ensure!(
-            t.devices.len() <= t.batch,
-            "training.devices lists {} devices, more than a minibatch of {} rows can use",
-            t.devices.len(),
-            t.batch
-        );
+        if t.epochs == 0 {
+            return Err(crate::error::TrainError::Invalid(
+                "training.epochs must be positive".to_string(),
+            ));
+        }
+        if t.batch == 0 {
+            return Err(crate::error::TrainError::Invalid(
+                "training.batch must be positive".to_string(),
+            ));
+        }
+        if t.threads == 0 {
+            return Err(crate::error::TrainError::Invalid(
+                "training.threads must be positive".to_string(),
+            ));
+        }
+        if t.devices.len() > t.batch {
+            return Err(crate::error::TrainError::Invalid(format!(
+                "training.devices lists {} devices, more than a minibatch of {} rows can use",
+                t.devices.len(),
+                t.batch
+            )));
+        }
         for name in t.device_names() {
             crate::device::parse_device_name(&name).context(if t.devices.is_empty() {
                 "training.device"
@@ -233,37 +246,48 @@ impl RunConfig {
                 "training.devices"
             })?;
         }
-        anyhow::ensure!(
-            t.learning_rate.is_finite() && t.learning_rate > 0.0,
-            "training.learning_rate must be positive, got {}",
-            t.learning_rate
-        );
-        anyhow::ensure!(
-            t.final_learning_rate.is_finite() && t.final_learning_rate >= 0.0,
-            "training.final_learning_rate must be non-negative"
-        );
-        anyhow::ensure!(
-            t.clip_norm.is_finite() && t.clip_norm >= 0.0,
-            "training.clip_norm must be non-negative"
-        );
-        anyhow::ensure!(
-            d.validation_fraction > 0.0 && d.validation_fraction < 1.0,
-            "data.validation_fraction must be in (0, 1), got {}",
-            d.validation_fraction
-        );
-        anyhow::ensure!(d.shuffle_buffer > 0, "data.shuffle_buffer must be positive");
-        anyhow::ensure!(
-            d.block_seconds.is_finite() && d.block_seconds > 0.0,
-            "data.block_seconds must be positive"
-        );
-        anyhow::ensure!(
-            !self.network.branch.is_empty() && !self.network.branch.contains(&0),
-            "network.branch needs at least one positive width"
-        );
-        anyhow::ensure!(
-            !self.network.trunk.contains(&0) && !self.gate.hidden.contains(&0),
-            "layer widths must be positive"
-        );
+        if !(t.learning_rate.is_finite() && t.learning_rate > 0.0) {
+            return Err(crate::error::TrainError::Invalid(format!(
+                "training.learning_rate must be positive, got {}",
+                t.learning_rate
+            )));
+        }
+        if !(t.final_learning_rate.is_finite() && t.final_learning_rate >= 0.0) {
+            return Err(crate::error::TrainError::Invalid(
+                "training.final_learning_rate must be non-negative".to_string(),
+            ));
+        }
+        if !(t.clip_norm.is_finite() && t.clip_norm >= 0.0) {
+            return Err(crate::error::TrainError::Invalid(
+                "training.clip_norm must be non-negative".to_string(),
+            ));
+        }
+        if !(d.validation_fraction > 0.0 && d.validation_fraction < 1.0) {
+            return Err(crate::error::TrainError::Invalid(format!(
+                "data.validation_fraction must be in (0, 1), got {}",
+                d.validation_fraction
+            )));
+        }
+        if d.shuffle_buffer == 0 {
+            return Err(crate::error::TrainError::Invalid(
+                "data.shuffle_buffer must be positive".to_string(),
+            ));
+        }
+        if !(d.block_seconds.is_finite() && d.block_seconds > 0.0) {
+            return Err(crate::error::TrainError::Invalid(
+                "data.block_seconds must be positive".to_string(),
+            ));
+        }
+        if !(!self.network.branch.is_empty() && !self.network.branch.contains(&0)) {
+            return Err(crate::error::TrainError::Invalid(
+                "network.branch needs at least one positive width".to_string(),
+            ));
+        }
+        if !(!self.network.trunk.contains(&0) && !self.gate.hidden.contains(&0)) {
+            return Err(crate::error::TrainError::Invalid(
+                "layer widths must be positive".to_string(),
+            ));
+        }
         Ok(())
     }
 }

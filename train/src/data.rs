@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
+use crate::error::Context;
 use burn::tensor::{Device, Tensor, TensorData};
 use perceive::checkpoint::{file_sha256, DatasetDigest, InputForm, Normalisation};
 use perceive::dataset::windows::{sample_period, OBJECT_FEATURES};
@@ -207,7 +207,7 @@ pub fn split_of(
     config: &DataConfig,
     seed: u64,
     dt: f64,
-) -> anyhow::Result<(String, usize, u64)> {
+) -> crate::error::Result<(String, usize, u64)> {
     let block = ((config.block_seconds / dt).round() as usize).max(1);
     let sha256 = file_sha256(path)?;
     let file_seed = u64::from_str_radix(&sha256[..16], 16).unwrap_or(0);
@@ -221,16 +221,16 @@ pub fn same_joints(
     k: usize,
     path: &std::path::Path,
     names: &[String],
-) -> anyhow::Result<()> {
+) -> crate::error::Result<()> {
     if k == 0 {
         *first = names.to_vec();
     } else if names != first.as_slice() {
-        anyhow::bail!(
+        return Err(crate::error::TrainError::Invalid(format!(
             "dataset {} has joints {:?}, the first dataset {:?}",
             path.display(),
             names,
             first
-        );
+        )));
     }
     Ok(())
 }
@@ -243,8 +243,12 @@ impl TrainingData {
         config: &DataConfig,
         seed: u64,
         with_features: bool,
-    ) -> anyhow::Result<Self> {
-        anyhow::ensure!(!paths.is_empty(), "no dataset given");
+    ) -> crate::error::Result<Self> {
+        if paths.is_empty() {
+            return Err(crate::error::TrainError::Invalid(
+                "no dataset given".to_string(),
+            ));
+        }
         let mut all: Option<Windows> = None;
         let mut features = Vec::new();
         let mut source = Vec::new();
@@ -259,14 +263,17 @@ impl TrainingData {
             let rec = Recording::read_with(path, options)
                 .with_context(|| format!("dataset {}", path.display()))?;
             if rec.position.is_empty() {
-                anyhow::bail!("dataset {} has no /joint_states messages", path.display());
+                return Err(crate::error::TrainError::Invalid(format!(
+                    "dataset {} has no /joint_states messages",
+                    path.display()
+                )));
             }
             same_joints(&mut joint_names, k, path, &rec.joint_names)?;
             if rec.effort.iter().any(|e| e.is_empty()) {
-                anyhow::bail!(
+                return Err(crate::error::TrainError::Invalid(format!(
                     "dataset {}: /joint_states messages without efforts (the targets)",
                     path.display()
-                );
+                )));
             }
             let dt = sample_period(&rec).with_context(|| format!("dataset {}", path.display()))?;
             periods.push(dt);
@@ -279,15 +286,14 @@ impl TrainingData {
             .with_context(|| format!("dataset {}", path.display()))?;
             let (sha256, block, split_seed) = split_of(path, config, seed, dt)?;
             let (tr, va) = w.block_split(block, config.validation_fraction, split_seed);
-            anyhow::ensure!(
-                !tr.is_empty() && !va.is_empty(),
-                "dataset {}: {} windows give {} training and {} validation rows with {} s blocks; record longer or shorten data.block_seconds",
+            if !(!tr.is_empty() && !va.is_empty()) {
+                return Err(crate::error::TrainError::Invalid(format!("dataset {}: {} windows give {} training and {} validation rows with {} s blocks; record longer or shorten data.block_seconds",
                 path.display(),
                 w.len(),
                 tr.len(),
                 va.len(),
-                config.block_seconds
-            );
+                config.block_seconds)));
+            }
             if with_features {
                 features.extend(
                     w.object_features(&rec)
@@ -572,7 +578,7 @@ impl Batches for TrainingData {
         epoch: usize,
         seed: u64,
         batch: usize,
-    ) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_> {
+    ) -> Box<dyn Iterator<Item = crate::error::Result<RowBlock>> + '_> {
         Box::new(
             crate::fit::epoch_chunks(&self.train, seed, epoch, batch)
                 .into_iter()

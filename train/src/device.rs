@@ -8,16 +8,15 @@ use crate::config::TrainingConfig;
 
 /// The devices a run trains on: its evaluation device (the first, without autodiff) and every
 /// training device with autodiff, in order (`training.devices`, else `training.device`).
-pub fn training_devices(config: &TrainingConfig) -> anyhow::Result<(Device, Vec<Device>)> {
+pub fn training_devices(config: &TrainingConfig) -> crate::error::Result<(Device, Vec<Device>)> {
     let names = config.device_names();
     let devices = names
         .iter()
         .map(|n| parse_device(n))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let eval = devices
-        .first()
-        .cloned()
-        .ok_or_else(|| anyhow::anyhow!("training.devices is empty"))?;
+        .collect::<crate::error::Result<Vec<_>>>()?;
+    let eval = devices.first().cloned().ok_or_else(|| {
+        crate::error::TrainError::Invalid("training.devices is empty".to_string())
+    })?;
     Ok((eval, devices.into_iter().map(Device::autodiff).collect()))
 }
 
@@ -34,12 +33,15 @@ pub enum DeviceKind {
 
 /// Reads a device name (`flex`, `cpu`, `wgpu[:N]`, `cuda[:N]`) into its kind and index, without
 /// creating the device: a configuration's names are checked when it is read, before any data is.
-pub fn parse_device_name(name: &str) -> anyhow::Result<(DeviceKind, usize)> {
+pub fn parse_device_name(name: &str) -> crate::error::Result<(DeviceKind, usize)> {
     let (kind, index) = match name.split_once(':') {
         Some((k, i)) => (
             k,
-            i.parse::<usize>()
-                .map_err(|_| anyhow::anyhow!("device {name:?}: {i:?} is not a device index"))?,
+            i.parse::<usize>().map_err(|_| {
+                crate::error::TrainError::Invalid(format!(
+                    "device {name:?}: {i:?} is not a device index"
+                ))
+            })?,
         ),
         None => (name, 0),
     };
@@ -47,17 +49,22 @@ pub fn parse_device_name(name: &str) -> anyhow::Result<(DeviceKind, usize)> {
         "flex" | "cpu" => DeviceKind::Flex,
         "wgpu" => DeviceKind::Wgpu,
         "cuda" => DeviceKind::Cuda,
-        other => anyhow::bail!("unknown device {other:?}: use flex, wgpu[:N] or cuda[:N]"),
+        other => {
+            return Err(crate::error::TrainError::Invalid(format!(
+                "unknown device {other:?}: use flex, wgpu[:N] or cuda[:N]"
+            )))
+        }
     };
-    anyhow::ensure!(
-        kind != DeviceKind::Flex || index == 0,
-        "device {name:?}: the CPU backend has one device, flex (or flex:0)"
-    );
+    if !(kind != DeviceKind::Flex || index == 0) {
+        return Err(crate::error::TrainError::Invalid(format!(
+            "device {name:?}: the CPU backend has one device, flex (or flex:0)"
+        )));
+    }
     Ok((kind, index))
 }
 
 /// Parses a device name into a burn device (without autodiff).
-pub fn parse_device(name: &str) -> anyhow::Result<Device> {
+pub fn parse_device(name: &str) -> crate::error::Result<Device> {
     match parse_device_name(name)? {
         (DeviceKind::Flex, _) => Ok(Device::flex()),
         (DeviceKind::Wgpu, index) => wgpu(index),
@@ -66,27 +73,29 @@ pub fn parse_device(name: &str) -> anyhow::Result<Device> {
 }
 
 #[cfg(feature = "wgpu")]
-fn wgpu(index: usize) -> anyhow::Result<Device> {
+fn wgpu(index: usize) -> crate::error::Result<Device> {
     Ok(Device::wgpu(burn::tensor::DeviceKind::DiscreteGpu(index)))
 }
 
 #[cfg(not(feature = "wgpu"))]
-fn wgpu(_index: usize) -> anyhow::Result<Device> {
-    anyhow::bail!(
+fn wgpu(_index: usize) -> crate::error::Result<Device> {
+    Err(crate::error::TrainError::Invalid(
         "this perceive-train was built without the wgpu backend: rebuild with `--features wgpu`"
-    )
+            .to_string(),
+    ))
 }
 
 #[cfg(feature = "cuda")]
-fn cuda(index: usize) -> anyhow::Result<Device> {
+fn cuda(index: usize) -> crate::error::Result<Device> {
     Ok(Device::cuda(index))
 }
 
 #[cfg(not(feature = "cuda"))]
-fn cuda(_index: usize) -> anyhow::Result<Device> {
-    anyhow::bail!(
+fn cuda(_index: usize) -> crate::error::Result<Device> {
+    Err(crate::error::TrainError::Invalid(
         "this perceive-train was built without the CUDA backend: rebuild with `--features cuda`"
-    )
+            .to_string(),
+    ))
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Context, Result};
 use burn::module::{Module, Param, ParamId};
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::activation::log_softmax;
@@ -103,27 +103,35 @@ impl EmiFitConfig {
             ("beta", self.beta),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                bail!("{name} must be positive, got {v}");
+                return Err(crate::error::TrainError::Invalid(format!(
+                    "{name} must be positive, got {v}"
+                )));
             }
         }
         if self.max_pool_radius < 1 || self.max_pool_radius > 64 {
-            bail!(
+            return Err(crate::error::TrainError::Invalid(format!(
                 "max_pool_radius must be in 1..=64, got {}",
                 self.max_pool_radius
-            );
+            )));
         }
         if 3.0 * self.sigma > self.max_pool_radius as f32 {
-            bail!(
+            return Err(crate::error::TrainError::Invalid(format!(
                 "sigma {} needs max_pool_radius of at least {}",
                 self.sigma,
                 (3.0 * self.sigma).ceil()
-            );
+            )));
         }
         if self.max_side < 16 {
-            bail!("max_side must be at least 16, got {}", self.max_side);
+            return Err(crate::error::TrainError::Invalid(format!(
+                "max_side must be at least 16, got {}",
+                self.max_side
+            )));
         }
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            bail!("learning_rate must be positive, got {}", self.learning_rate);
+            return Err(crate::error::TrainError::Invalid(format!(
+                "learning_rate must be positive, got {}",
+                self.learning_rate
+            )));
         }
         Ok(())
     }
@@ -402,10 +410,10 @@ pub fn fit(
         });
     }
     if samples.is_empty() {
-        bail!(
+        return Err(crate::error::TrainError::Invalid(format!(
             "{}: no stimulus has fixation points (the fit needs fixations.csv)",
             dataset_dir.display()
-        );
+        )));
     }
     let mut layer = EmiLayer::new(config, 3, &device);
     let before = layer.settings();
@@ -431,7 +439,9 @@ pub fn fit(
             );
             let value = loss.clone().into_scalar::<f32>() as f64;
             if !value.is_finite() {
-                bail!("the fit diverged (loss {value}); lower learning_rate");
+                return Err(crate::error::TrainError::Invalid(format!(
+                    "the fit diverged (loss {value}); lower learning_rate"
+                )));
             }
             sum += value;
             let grads = GradientsParams::from_grads(loss.backward(), &layer);

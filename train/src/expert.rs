@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use crate::error::Context;
 use burn::tensor::{Device, Tensor, TensorData};
 use perceive::checkpoint::{
     Architecture, DatasetDigest, ExpertArchitecture, Manifest, ModelKind, Normalisation, FORMAT,
@@ -137,12 +137,16 @@ pub trait ExpertData: Batches<Batch = RowBlock> {
     /// Validation windows.
     fn validation_rows(&self) -> usize;
     /// The validation windows in blocks of [`EVAL_CHUNK`] rows, with physical targets.
-    fn validation_blocks(&self) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_>;
+    fn validation_blocks(&self) -> Box<dyn Iterator<Item = crate::error::Result<RowBlock>> + '_>;
     /// The physics baseline's validation metrics, when configured and possible.
-    fn physics(&self, config: &RunConfig, log: &mut RunLog) -> anyhow::Result<Option<FitMetrics>>;
+    fn physics(
+        &self,
+        config: &RunConfig,
+        log: &mut RunLog,
+    ) -> crate::error::Result<Option<FitMetrics>>;
 
     /// Normalised validation loss of `net`.
-    fn validation_loss(&self, net: &ExpertNet, device: &Device) -> anyhow::Result<f64> {
+    fn validation_loss(&self, net: &ExpertNet, device: &Device) -> crate::error::Result<f64> {
         let mut total = 0.0;
         for block in self.validation_blocks() {
             let block = block?;
@@ -156,7 +160,11 @@ pub trait ExpertData: Batches<Batch = RowBlock> {
     }
 
     /// Pearson r and nMSE of `net` on the validation windows, in physical units.
-    fn validation_metrics(&self, net: &ExpertNet, device: &Device) -> anyhow::Result<FitMetrics> {
+    fn validation_metrics(
+        &self,
+        net: &ExpertNet,
+        device: &Device,
+    ) -> crate::error::Result<FitMetrics> {
         let norm = self.normalisation();
         let j = self.joints();
         let mut metrics = FitAccumulator::new(j);
@@ -205,7 +213,7 @@ impl ExpertData for TrainingData {
     fn validation_rows(&self) -> usize {
         self.validation.len()
     }
-    fn validation_blocks(&self) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_> {
+    fn validation_blocks(&self) -> Box<dyn Iterator<Item = crate::error::Result<RowBlock>> + '_> {
         Box::new(
             self.validation
                 .chunks(EVAL_CHUNK)
@@ -213,7 +221,11 @@ impl ExpertData for TrainingData {
         )
     }
     /// The whole validation set at once ([`fit_metrics`]).
-    fn validation_metrics(&self, net: &ExpertNet, device: &Device) -> anyhow::Result<FitMetrics> {
+    fn validation_metrics(
+        &self,
+        net: &ExpertNet,
+        device: &Device,
+    ) -> crate::error::Result<FitMetrics> {
         let predicted = predict(net, self, &self.validation, device);
         let measured = targets(self, &self.validation);
         Ok(fit_metrics(
@@ -222,7 +234,11 @@ impl ExpertData for TrainingData {
             TrainingData::joints(self),
         ))
     }
-    fn physics(&self, config: &RunConfig, log: &mut RunLog) -> anyhow::Result<Option<FitMetrics>> {
+    fn physics(
+        &self,
+        config: &RunConfig,
+        log: &mut RunLog,
+    ) -> crate::error::Result<Option<FitMetrics>> {
         match (&config.physics, config.data.input_form) {
             (Some(p), perceive::checkpoint::InputForm::Potentiometer) => {
                 let arm = ArmConfig::load(&p.robot)
@@ -281,10 +297,14 @@ impl ExpertData for StreamingData {
     fn validation_rows(&self) -> usize {
         self.validation_rows
     }
-    fn validation_blocks(&self) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_> {
+    fn validation_blocks(&self) -> Box<dyn Iterator<Item = crate::error::Result<RowBlock>> + '_> {
         Box::new(StreamingData::validation_blocks(self, EVAL_CHUNK))
     }
-    fn physics(&self, config: &RunConfig, log: &mut RunLog) -> anyhow::Result<Option<FitMetrics>> {
+    fn physics(
+        &self,
+        config: &RunConfig,
+        log: &mut RunLog,
+    ) -> crate::error::Result<Option<FitMetrics>> {
         if config.physics.is_some() {
             log.line(
                 "physics baseline skipped: its least-squares fit holds the training windows in memory, and this run streams them (data.stream)",
@@ -303,7 +323,7 @@ pub fn train_expert(
     out: &Path,
     session: Session,
     with_features: bool,
-) -> anyhow::Result<ExpertResult> {
+) -> crate::error::Result<ExpertResult> {
     let mut log = RunLog::start(out, config, session.resume)?;
     let seed = config.training.seed;
     if config.data.stream {
@@ -349,7 +369,7 @@ fn train_on(
     session: Session,
     with_features: bool,
     log: &mut RunLog,
-) -> anyhow::Result<ExpertResult> {
+) -> crate::error::Result<ExpertResult> {
     let seed = config.training.seed;
     log.line(&format!(
         "{} windows from {} dataset(s): {} training, {} validation; J = {}, w = {}",
@@ -463,7 +483,7 @@ fn train_on(
 
 /// Logs why training stopped; a diverged run is an error after the last good checkpoint is
 /// kept.
-pub fn finish(out: &Path, log: &mut RunLog, outcome: &FitOutcome) -> anyhow::Result<()> {
+pub fn finish(out: &Path, log: &mut RunLog, outcome: &FitOutcome) -> crate::error::Result<()> {
     let weights = out.join(perceive::checkpoint::WEIGHTS_FILE);
     match &outcome.stop {
         Stop::Diverged { epoch, step } => {
@@ -481,7 +501,7 @@ pub fn finish(out: &Path, log: &mut RunLog, outcome: &FitOutcome) -> anyhow::Res
                 epoch + 1
             );
             log.line(&msg)?;
-            anyhow::bail!(msg);
+            return Err(crate::error::TrainError::Invalid(msg));
         }
         Stop::Paused => {
             log.line(&format!(

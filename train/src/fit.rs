@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use crate::error::Context;
 use burn::module::Module;
 use burn::optim::grad_clipping::GradientClippingConfig;
 use burn::optim::{AdamConfig, GradientsAccumulator, GradientsParams, ModuleOptimizer};
@@ -123,13 +123,13 @@ impl ResumeFiles {
         state: &ResumeState,
         model: &M,
         optim: &ModuleOptimizer,
-    ) -> anyhow::Result<()> {
+    ) -> crate::error::Result<()> {
         let done = state.epochs_done;
         write_tensors(&self.model(done), &named_values(model))?;
         let optimizer = self.optimizer(done);
-        let bytes = optim
-            .into_bytes()
-            .map_err(|e| anyhow::anyhow!("saving {}: {e:?}", optimizer.display()))?;
+        let bytes = optim.into_bytes().map_err(|e| {
+            crate::error::TrainError::Invalid(format!("saving {}: {e:?}", optimizer.display()))
+        })?;
         perceive::io::write_atomic(&optimizer, &bytes)?;
         perceive::io::write_atomic(&self.state(), serde_json::to_string(state)?.as_bytes())?;
         // Earlier epochs' files (and any a killed run left half-way) are no longer needed.
@@ -151,7 +151,7 @@ impl ResumeFiles {
     /// Removes the state (after a finished run). `state.json` goes first, so a run killed
     /// while the rest is removed leaves no state naming files that are already gone; the
     /// leftovers are ignored by a later run (and removed by its first [`Self::save`]).
-    pub fn remove(&self) -> anyhow::Result<()> {
+    pub fn remove(&self) -> crate::error::Result<()> {
         if self.exists() {
             std::fs::remove_file(self.state())
                 .with_context(|| format!("removing {}", self.state().display()))?;
@@ -165,14 +165,17 @@ impl ResumeFiles {
 }
 
 /// Writes named tensors as a plain safetensors file, atomically.
-pub fn write_tensors(path: &Path, tensors: &BTreeMap<String, StoredTensor>) -> anyhow::Result<()> {
+pub fn write_tensors(
+    path: &Path,
+    tensors: &BTreeMap<String, StoredTensor>,
+) -> crate::error::Result<()> {
     let bytes = perceive::checkpoint::tensors_to_bytes(tensors, None)?;
     perceive::io::write_atomic(path, &bytes)?;
     Ok(())
 }
 
 /// Reads a plain safetensors file of F32 tensors.
-pub fn read_tensors(path: &Path) -> anyhow::Result<BTreeMap<String, StoredTensor>> {
+pub fn read_tensors(path: &Path) -> crate::error::Result<BTreeMap<String, StoredTensor>> {
     let bytes = perceive::io::read_bounded(path, perceive::io::MAX_LARGE_INPUT_BYTES)
         .with_context(|| format!("reading {}", path.display()))?;
     Ok(perceive::checkpoint::tensors_from_bytes(path, &bytes)?)
@@ -201,11 +204,11 @@ pub fn fit<M: Module, S: Batches>(
     run_dir: &Path,
     session: Session,
     loss: impl Fn(&M, &S::Batch, &Device) -> Tensor<1> + Sync,
-    validate: impl Fn(&M) -> anyhow::Result<f64>,
-    mut on_best: impl FnMut(&M, &EpochRecord) -> anyhow::Result<()>,
+    validate: impl Fn(&M) -> crate::error::Result<f64>,
+    mut on_best: impl FnMut(&M, &EpochRecord) -> crate::error::Result<()>,
     rebuild: impl Fn(&BTreeMap<String, StoredTensor>) -> M,
-    mut log: impl FnMut(&str) -> anyhow::Result<()>,
-) -> anyhow::Result<FitOutcome> {
+    mut log: impl FnMut(&str) -> crate::error::Result<()>,
+) -> crate::error::Result<FitOutcome> {
     let main_device = devices
         .first()
         .context("training needs at least one device")?;
@@ -233,23 +236,19 @@ pub fn fit<M: Module, S: Batches>(
         for (name, t) in named_values(&model) {
             match saved.get(&name) {
                 Some(s) if s.shape == t.shape && s.values.iter().all(|v| v.is_finite()) => {}
-                Some(s) => anyhow::bail!(
-                    "{}: tensor {name:?} has shape {:?} or non-finite values; the run's architecture needs {:?}",
+                Some(s) => return Err(crate::error::TrainError::Invalid(format!("{}: tensor {name:?} has shape {:?} or non-finite values; the run's architecture needs {:?}",
                     files.model(state.epochs_done).display(),
                     s.shape,
-                    t.shape
-                ),
-                None => anyhow::bail!(
-                    "{}: tensor {name:?} is missing; was the run's configuration changed?",
-                    files.model(state.epochs_done).display()
-                ),
+                    t.shape))),
+                None => return Err(crate::error::TrainError::Invalid(format!("{}: tensor {name:?} is missing; was the run's configuration changed?",
+                    files.model(state.epochs_done).display()))),
             }
         }
         model = rebuild(&saved);
         let optimizer = files.optimizer(state.epochs_done);
-        optim = optim
-            .load(&optimizer)
-            .map_err(|e| anyhow::anyhow!("loading {}: {e:?}", optimizer.display()))?;
+        optim = optim.load(&optimizer).map_err(|e| {
+            crate::error::TrainError::Invalid(format!("loading {}: {e:?}", optimizer.display()))
+        })?;
         resumed_from = Some(state.epochs_done);
         log(&format!("resumed after epoch {}", state.epochs_done))?;
     }
@@ -293,11 +292,12 @@ pub fn fit<M: Module, S: Batches>(
         if stop != Stop::Completed {
             break;
         }
-        anyhow::ensure!(
-            seen == train_rows,
-            "epoch {} gave {seen} training rows, not the {train_rows} the data holds",
-            epoch + 1
-        );
+        if seen != train_rows {
+            return Err(crate::error::TrainError::Invalid(format!(
+                "epoch {} gave {seen} training rows, not the {train_rows} the data holds",
+                epoch + 1
+            )));
+        }
         let train_loss = sum / train_rows.max(1) as f64;
         let inference = model.valid();
         let validation_loss = validate(&inference)?;
@@ -376,7 +376,7 @@ pub trait Batches: Sync {
         epoch: usize,
         seed: u64,
         batch: usize,
-    ) -> Box<dyn Iterator<Item = anyhow::Result<Self::Batch>> + '_>;
+    ) -> Box<dyn Iterator<Item = crate::error::Result<Self::Batch>> + '_>;
 }
 
 /// A minibatch as the loop sees it: its size, and its parts for data-parallel steps.
@@ -432,7 +432,7 @@ impl Batches for ShuffledRows<'_> {
         epoch: usize,
         seed: u64,
         batch: usize,
-    ) -> Box<dyn Iterator<Item = anyhow::Result<Vec<usize>>> + '_> {
+    ) -> Box<dyn Iterator<Item = crate::error::Result<Vec<usize>>> + '_> {
         Box::new(epoch_chunks(self.0, seed, epoch, batch).into_iter().map(Ok))
     }
 }
@@ -468,7 +468,7 @@ pub fn data_parallel_step<M: Module, S: Batches>(
     batch: &S::Batch,
     devices: &[Device],
     loss: &(impl Fn(&M, &S::Batch, &Device) -> Tensor<1> + Sync),
-) -> anyhow::Result<(f64, Option<GradientsParams>)> {
+) -> crate::error::Result<(f64, Option<GradientsParams>)> {
     let main_device = devices
         .first()
         .context("training needs at least one device")?;
@@ -500,10 +500,10 @@ pub fn data_parallel_step<M: Module, S: Batches>(
     let mut finite = true;
     for (k, output) in outputs.into_iter().enumerate() {
         let (part_value, grads) = output.map_err(|_| {
-            anyhow::anyhow!(
+            crate::error::TrainError::Invalid(format!(
                 "the training worker on device {k} ({:?}) panicked",
                 devices[k]
-            )
+            ))
         })?;
         value += part_value;
         match grads {

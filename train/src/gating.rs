@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 
-use anyhow::Context;
+use crate::error::Context;
 use burn::tensor::{Device, Tensor, TensorData};
 use perceive::checkpoint::{
     Architecture, CheckpointFile, ExpertRef, GateOutput, GatingArchitecture, Manifest, ModelKind,
@@ -28,8 +28,8 @@ use crate::network::{initial_values, named_values, ExpertNet, GatingNet};
 use crate::report::RunLog;
 
 /// `target` relative to the directory `base` (both made absolute).
-pub fn relative_path(target: &Path, base: &Path) -> anyhow::Result<PathBuf> {
-    let abs = |p: &Path| -> anyhow::Result<PathBuf> {
+pub fn relative_path(target: &Path, base: &Path) -> crate::error::Result<PathBuf> {
+    let abs = |p: &Path| -> crate::error::Result<PathBuf> {
         p.canonicalize()
             .with_context(|| format!("resolving {}", p.display()))
     };
@@ -54,28 +54,35 @@ struct Frozen {
     dir: PathBuf,
 }
 
-fn load_experts(paths: &[PathBuf], device: &Device) -> anyhow::Result<Vec<Frozen>> {
-    anyhow::ensure!(!paths.is_empty(), "the gate needs at least one expert");
+fn load_experts(paths: &[PathBuf], device: &Device) -> crate::error::Result<Vec<Frozen>> {
+    if paths.is_empty() {
+        return Err(crate::error::TrainError::Invalid(
+            "the gate needs at least one expert".to_string(),
+        ));
+    }
     let mut out: Vec<Frozen> = Vec::new();
     for p in paths {
         let (net, file) = load_expert(p, device)?;
-        anyhow::ensure!(
-            file.manifest.kind == ModelKind::Expert,
-            "{}: the gate mixes plain experts, this is {}",
-            p.display(),
-            file.manifest.kind.name()
-        );
+        if file.manifest.kind != ModelKind::Expert {
+            return Err(crate::error::TrainError::Invalid(format!(
+                "{}: the gate mixes plain experts, this is {}",
+                p.display(),
+                file.manifest.kind.name()
+            )));
+        }
         if let Some(first) = out.first() {
             let (a, b) = (&first.file.manifest, &file.manifest);
-            anyhow::ensure!(
-                a.joint_names == b.joint_names
-                    && a.input_form == b.input_form
-                    && a.window_before == b.window_before
-                    && a.window_after == b.window_after,
-                "experts {} and {} differ in joints or input windows",
-                first.dir.display(),
-                p.display()
-            );
+            if !(a.joint_names == b.joint_names
+                && a.input_form == b.input_form
+                && a.window_before == b.window_before
+                && a.window_after == b.window_after)
+            {
+                return Err(crate::error::TrainError::Invalid(format!(
+                    "experts {} and {} differ in joints or input windows",
+                    first.dir.display(),
+                    p.display()
+                )));
+            }
         }
         out.push(Frozen {
             net,
@@ -180,12 +187,11 @@ pub fn train_gating(
     datasets: &[PathBuf],
     out: &Path,
     session: Session,
-) -> anyhow::Result<GatingResult> {
+) -> crate::error::Result<GatingResult> {
     let mut log = RunLog::start(out, config, session.resume)?;
-    anyhow::ensure!(
-        !config.data.stream,
-        "data.stream is for expert runs: the gate trains on its experts' predictions of the windows, held in memory"
-    );
+    if config.data.stream {
+        return Err(crate::error::TrainError::Invalid("data.stream is for expert runs: the gate trains on its experts' predictions of the windows, held in memory".to_string()));
+    }
     let (eval_device, train_devices) = crate::device::training_devices(&config.training)?;
     let frozen = load_experts(experts, &eval_device)?;
     let first = &frozen[0].file.manifest;
@@ -258,7 +264,7 @@ pub fn train_gating(
                 sha256: f.file.sha256.clone(),
             })
         })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect::<crate::error::Result<Vec<_>>>()?;
     let manifest = Manifest {
         format: FORMAT.into(),
         kind: ModelKind::Gating,
@@ -407,7 +413,7 @@ impl DatasetEvaluation {
 }
 
 /// Evaluates a checkpoint of any kind on every window of a recording.
-pub fn evaluate(checkpoint: &Path, dataset: &Path) -> anyhow::Result<DatasetEvaluation> {
+pub fn evaluate(checkpoint: &Path, dataset: &Path) -> crate::error::Result<DatasetEvaluation> {
     let device = Device::flex();
     let file = CheckpointFile::open(checkpoint)?;
     let m = &file.manifest;
@@ -432,7 +438,9 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> anyhow::Result<DatasetEval
         ModelKind::Gating => {
             let (gate, _) = load_gating(checkpoint, &device)?;
             let Architecture::Gating(arch) = &m.architecture else {
-                anyhow::bail!("inconsistent gating manifest");
+                return Err(crate::error::TrainError::Invalid(
+                    "inconsistent gating manifest".to_string(),
+                ));
             };
             let dir = if checkpoint.is_dir() {
                 checkpoint.to_path_buf()
@@ -445,11 +453,12 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> anyhow::Result<DatasetEval
             let mut per_expert = Vec::new();
             for r in &m.experts {
                 let (net, ef) = load_expert(&dir.join(&r.dir), &device)?;
-                anyhow::ensure!(
-                    ef.sha256 == r.sha256,
-                    "expert {} changed since the gate was trained",
-                    r.dir
-                );
+                if ef.sha256 != r.sha256 {
+                    return Err(crate::error::TrainError::Invalid(format!(
+                        "expert {} changed since the gate was trained",
+                        r.dir
+                    )));
+                }
                 per_expert.push(predict_windows(
                     &net,
                     &ef.manifest.normalisation,

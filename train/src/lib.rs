@@ -10,6 +10,7 @@ pub mod config;
 pub mod data;
 pub mod device;
 pub mod emi;
+pub mod error;
 pub mod expert;
 pub mod fit;
 pub mod gating;

@@ -34,7 +34,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Context, Result};
 use burn::module::{Module, Param, ParamId};
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{DType, Device, Int, Tensor, TensorData};
@@ -154,19 +154,19 @@ impl Batch {
     ) -> Result<Self> {
         let dt = 1e-3;
         if amplitudes.is_empty() || amplitudes.len() != durations.len() {
-            bail!(
+            return Err(crate::error::TrainError::Invalid(format!(
                 "a batch needs one duration per amplitude, got {} amplitudes and {} durations",
                 amplitudes.len(),
                 durations.len()
-            );
+            )));
         }
         for (a, d) in amplitudes.iter().zip(durations) {
             if !(a.is_finite() && *d > 0.0 && d.is_finite()) {
-                bail!("amplitude {a} with segment {d} s: want a finite amplitude and a positive segment");
+                return Err(crate::error::TrainError::Invalid(format!("amplitude {a} with segment {d} s: want a finite amplitude and a positive segment")));
             }
         }
         if !(fixation > 0.0 && initial_variance > 0.0) {
-            bail!("fixation ({fixation} s) and initial variance ({initial_variance}) must be positive");
+            return Err(crate::error::TrainError::Invalid(format!("fixation ({fixation} s) and initial variance ({initial_variance}) must be positive")));
         }
         let fixation_steps = (fixation / dt).round() as usize;
         let saccade_steps: Vec<usize> = durations
@@ -696,7 +696,11 @@ fn solve_on(
         Some(w) if w.len() == b && w.iter().all(|u| u.len() == n) => {
             (0..n * b).map(|i| w[i % b][i / b]).collect()
         }
-        Some(_) => bail!("warm start: want {b} trials of {n} controls"),
+        Some(_) => {
+            return Err(crate::error::TrainError::Invalid(format!(
+                "warm start: want {b} trials of {n} controls"
+            )))
+        }
         None => batch.initial_controls(),
     };
     let start = u0.clone();
@@ -707,10 +711,10 @@ fn solve_on(
     let mut current = rollout(&model, &masks, x0.clone(), &controls, None);
     let mut cost = host(current.cost.clone());
     if let Some(j) = cost.iter().position(|c| !c.is_finite()) {
-        bail!(
+        return Err(crate::error::TrainError::Invalid(format!(
             "the rollout of the {}° trial diverged before the first iteration",
             batch.amplitudes[j]
-        );
+        )));
     }
     let mut mu = vec![settings.mu_initial; b];
     let mut done: Vec<Option<Status>> = vec![None; b];
@@ -743,10 +747,8 @@ fn solve_on(
             for &j in &bad {
                 mu[j] = (mu[j] * settings.mu_factor).max(settings.mu_min);
                 if mu[j] > settings.mu_max {
-                    bail!(
-                        "the {}° trial's backward pass is ill-conditioned even with μ = {:e} (after {} iterations; cost {})",
-                        batch.amplitudes[j], mu[j], history[j].len(), cost[j]
-                    );
+                    return Err(crate::error::TrainError::Invalid(format!("the {}° trial's backward pass is ill-conditioned even with μ = {:e} (after {} iterations; cost {})",
+                        batch.amplitudes[j], mu[j], history[j].len(), cost[j])));
                 }
             }
         };
@@ -883,12 +885,12 @@ fn to_host(batch: &Batch, solved: &Solved) -> BatchSolution {
 /// Checks `params` for the batched solver, which has no control limits: a drive limit is
 /// an error (the core's solver handles it).
 fn batched_params(params: &InfomaxParams) -> Result<()> {
-    params.validate().map_err(anyhow::Error::msg)?;
+    params.validate().map_err(crate::error::TrainError::from)?;
     if let Some(limit) = params.drive_limit {
-        bail!(
+        return Err(crate::error::TrainError::Invalid(format!(
             "drive_limit = {limit}: the batched solver has no control limits; \
              fit a drive-limited eye with `perceive oculomotor fit`"
-        );
+        )));
     }
     Ok(())
 }
@@ -1187,18 +1189,26 @@ impl GradientFitSettings {
     /// Checks the values.
     pub fn validate(&self) -> Result<()> {
         if self.parameters.is_empty() {
-            bail!("nothing to fit: name at least one parameter");
+            return Err(crate::error::TrainError::Invalid(
+                "nothing to fit: name at least one parameter".to_string(),
+            ));
         }
         if self.parameters.contains(&FitParameter::DriveLimit) {
-            bail!(
+            return Err(crate::error::TrainError::Invalid(
                 "drive_limit cannot be fitted by the batched solver, which has no control limits"
-            );
+                    .to_string(),
+            ));
         }
         if self.steps == 0 {
-            bail!("steps must be at least 1");
+            return Err(crate::error::TrainError::Invalid(
+                "steps must be at least 1".to_string(),
+            ));
         }
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            bail!("learning_rate must be positive, got {}", self.learning_rate);
+            return Err(crate::error::TrainError::Invalid(format!(
+                "learning_rate must be positive, got {}",
+                self.learning_rate
+            )));
         }
         Ok(())
     }
@@ -1257,14 +1267,16 @@ pub fn fit(
     settings.validate()?;
     batched_params(initial)?;
     if trials.is_empty() {
-        bail!("no trials to fit");
+        return Err(crate::error::TrainError::Invalid(
+            "no trials to fit".to_string(),
+        ));
     }
     if let Some(p) = settings.parameters.iter().find(|p| p.get(initial) <= 0.0) {
-        bail!(
+        return Err(crate::error::TrainError::Invalid(format!(
             "{} must be positive to be fitted (searched in log space), got {}",
             p.name(),
             p.get(initial)
-        );
+        )));
     }
     let pattern_settings = FitSettings {
         parameters: settings.parameters.clone(),
@@ -1273,7 +1285,7 @@ pub fn fit(
     let solver = pattern_settings.solver();
     let batch = Batch::for_trials(trials, &pattern_settings)?;
     let initial_error =
-        summed_error(initial, trials, &pattern_settings).map_err(anyhow::Error::msg)?;
+        summed_error(initial, trials, &pattern_settings).map_err(crate::error::TrainError::from)?;
 
     let start = Instant::now();
     let plain = Device::flex();
@@ -1306,11 +1318,15 @@ pub fn fit(
         );
         let error: f64 = per_trial.iter().sum();
         if !error.is_finite() {
-            bail!("gradient step {step}: the error is not finite at {params:?}");
+            return Err(crate::error::TrainError::Invalid(format!(
+                "gradient step {step}: the error is not finite at {params:?}"
+            )));
         }
         let gradient = module.gradient(&grads)?;
         if gradient.iter().any(|g| !g.is_finite()) {
-            bail!("gradient step {step}: a non-finite gradient {gradient:?}");
+            return Err(crate::error::TrainError::Invalid(format!(
+                "gradient step {step}: a non-finite gradient {gradient:?}"
+            )));
         }
         if best.as_ref().is_none_or(|(e, _)| error < *e) {
             best = Some((error, logs.clone()));
@@ -1340,13 +1356,13 @@ pub fn fit(
     let (_, best_logs) = best.context("no gradient step ran")?;
     let gradient_fitted = with_logs(initial, &settings.parameters, &best_logs);
     let gradient_error = summed_error(&gradient_fitted, trials, &pattern_settings)
-        .map_err(anyhow::Error::msg)
+        .map_err(crate::error::TrainError::from)
         .context("the gradient fit's parameters")?;
     let gradient_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let pattern =
-        pattern_fit(initial, trials, &pattern_settings, tick).map_err(anyhow::Error::msg)?;
+    let pattern = pattern_fit(initial, trials, &pattern_settings, tick)
+        .map_err(crate::error::TrainError::from)?;
     let pattern_seconds = start.elapsed().as_secs_f64();
     Ok(GradientFitReport {
         settings: settings.clone(),

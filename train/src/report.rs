@@ -4,7 +4,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use crate::error::Context;
 use plotters::prelude::*;
 
 use crate::expert::ExpertResult;
@@ -19,7 +19,7 @@ pub struct RunLog {
 
 impl RunLog {
     /// Opens `dir/train.log`, truncating it unless resuming.
-    pub fn open(dir: &Path, resume: bool) -> anyhow::Result<Self> {
+    pub fn open(dir: &Path, resume: bool) -> crate::error::Result<Self> {
         let path = dir.join("train.log");
         let file = std::fs::OpenOptions::new()
             .create(true)
@@ -36,7 +36,7 @@ impl RunLog {
         dir: &Path,
         config: &crate::config::RunConfig,
         resume: bool,
-    ) -> anyhow::Result<Self> {
+    ) -> crate::error::Result<Self> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let log = Self::open(dir, resume)?;
         perceive::io::write_atomic(
@@ -47,14 +47,14 @@ impl RunLog {
     }
 
     /// Writes one line (and traces it).
-    pub fn line(&mut self, text: &str) -> anyhow::Result<()> {
+    pub fn line(&mut self, text: &str) -> crate::error::Result<()> {
         tracing::info!("{text}");
         writeln!(self.file, "{text}").with_context(|| format!("writing {}", self.path.display()))
     }
 }
 
 /// `loss.svg`: training and validation loss per epoch, log scale.
-pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> anyhow::Result<()> {
+pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> crate::error::Result<()> {
     perceive::report::write_svg(path, (720, 420), |root| {
         let values: Vec<f64> = history
             .iter()
@@ -107,7 +107,7 @@ pub fn plot_series(
     x_desc: &str,
     y_desc: &str,
     values: &[f64],
-) -> anyhow::Result<()> {
+) -> crate::error::Result<()> {
     plot_named_series(path, caption, x_desc, y_desc, &[("", values)])
 }
 
@@ -118,7 +118,7 @@ pub fn plot_named_series(
     x_desc: &str,
     y_desc: &str,
     series: &[(&str, &[f64])],
-) -> anyhow::Result<()> {
+) -> crate::error::Result<()> {
     perceive::report::write_svg(path, (720, 420), |root| {
         let finite = series
             .iter()
@@ -170,7 +170,7 @@ pub fn write_expert_report(
     joint_names: &[String],
     result: &ExpertResult,
     outcome: &FitOutcome,
-) -> anyhow::Result<()> {
+) -> crate::error::Result<()> {
     write_loss_plot(&dir.join("loss.svg"), &outcome.history)?;
     perceive::io::write_atomic(
         &dir.join("metrics.json"),
@@ -267,7 +267,7 @@ pub fn write_evaluation(
     dir: &Path,
     results: &[(PathBuf, crate::gating::DatasetEvaluation)],
     table: &str,
-) -> anyhow::Result<()> {
+) -> crate::error::Result<()> {
     let json: Vec<serde_json::Value> = results
         .iter()
         .map(|(c, e)| serde_json::json!({"checkpoint": c.display().to_string(), "evaluation": e, "mean_bias": e.mean_bias()}))

@@ -22,7 +22,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
 
-use anyhow::Context;
+use crate::error::Context;
 use perceive::checkpoint::{DatasetDigest, InputForm, Normalisation};
 use perceive::dataset::messages::ObjectInfo;
 use perceive::dataset::windows::{
@@ -88,15 +88,15 @@ impl Plan {
         &self,
         order: &[usize],
         role: Role,
-        mut visit: impl FnMut(RawRow<'_>) -> anyhow::Result<()>,
-    ) -> anyhow::Result<()> {
+        mut visit: impl FnMut(RawRow<'_>) -> crate::error::Result<()>,
+    ) -> crate::error::Result<()> {
         let (before, after) = Windows::span(self.form, self.before, self.after);
         let overlap = before + after;
         let (j, f) = (self.joints, self.feature_count());
         for &k in order {
             let file = &self.files[k];
             let here = || format!("dataset {}", file.path.display());
-            Recording::stream_segments::<anyhow::Error>(
+            Recording::stream_segments::<crate::error::TrainError>(
                 &file.path,
                 self.options,
                 SEGMENT_SAMPLES,
@@ -166,18 +166,6 @@ pub struct StreamingData {
     shuffle_buffer: usize,
 }
 
-/// Why a reader thread stopped early: the trainer dropped its minibatches.
-#[derive(Debug)]
-struct TrainerGone;
-
-impl std::fmt::Display for TrainerGone {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("the trainer stopped taking minibatches")
-    }
-}
-
-impl std::error::Error for TrainerGone {}
-
 impl StreamingData {
     /// Prepares `paths` for streaming with `config` (see the module docs); `with_features`
     /// adds the recorded rod features of every window.
@@ -186,8 +174,12 @@ impl StreamingData {
         config: &DataConfig,
         seed: u64,
         with_features: bool,
-    ) -> anyhow::Result<Self> {
-        anyhow::ensure!(!paths.is_empty(), "no dataset given");
+    ) -> crate::error::Result<Self> {
+        if paths.is_empty() {
+            return Err(crate::error::TrainError::Invalid(
+                "no dataset given".to_string(),
+            ));
+        }
         let options = ReadOptions {
             skip_bad_samples: config.skip_bad_samples,
         };
@@ -206,12 +198,13 @@ impl StreamingData {
             periods.push(period);
             let centers = gap_free_centers(&times, before, after, period);
             let w = before + after + 1;
-            anyhow::ensure!(
-                !centers.is_empty(),
-                "dataset {}: {} samples give no window of {w} samples without a gap",
-                path.display(),
-                times.len()
-            );
+            if centers.is_empty() {
+                return Err(crate::error::TrainError::Invalid(format!(
+                    "dataset {}: {} samples give no window of {w} samples without a gap",
+                    path.display(),
+                    times.len()
+                )));
+            }
             let (sha256, block, split_seed) = split_of(path, config, seed, period)?;
             let split = BlockSplit::new(
                 centers.last().copied().unwrap_or(0),
@@ -228,18 +221,15 @@ impl StreamingData {
                     None => {}
                 }
             }
-            anyhow::ensure!(
-                tr > 0 && va > 0,
-                "dataset {}: {} windows give {tr} training and {va} validation rows with {} s blocks; record longer or shorten data.block_seconds",
+            if !(tr > 0 && va > 0) {
+                return Err(crate::error::TrainError::Invalid(format!("dataset {}: {} windows give {tr} training and {va} validation rows with {} s blocks; record longer or shorten data.block_seconds",
                 path.display(),
                 centers.len(),
-                config.block_seconds
-            );
+                config.block_seconds)));
+            }
             if with_features && last.objects.is_empty() {
-                anyhow::bail!(
-                    "dataset {}: the recording has no /object messages, so its windows have no visual features",
-                    path.display()
-                );
+                return Err(crate::error::TrainError::Invalid(format!("dataset {}: the recording has no /object messages, so its windows have no visual features",
+                    path.display())));
             }
             training_rows += tr;
             validation_rows += va;
@@ -335,7 +325,7 @@ impl StreamingData {
     pub fn validation_blocks(
         &self,
         chunk: usize,
-    ) -> impl Iterator<Item = anyhow::Result<RowBlock>> + use<> {
+    ) -> impl Iterator<Item = crate::error::Result<RowBlock>> + use<> {
         self.spawn_reader(Role::Validation, None, chunk.max(1))
     }
 
@@ -345,14 +335,14 @@ impl StreamingData {
         role: Role,
         shuffle: Option<(u64, usize)>,
         batch: usize,
-    ) -> impl Iterator<Item = anyhow::Result<RowBlock>> + use<> {
+    ) -> impl Iterator<Item = crate::error::Result<RowBlock>> + use<> {
         let (sender, receiver) = sync_channel(READY_BATCHES);
         let plan = Arc::clone(&self.plan);
         let norm = self.normalisation.clone();
         std::thread::spawn(move || {
             let result = read_blocks(&plan, &norm, role, shuffle, batch, &sender);
             if let Err(e) = result {
-                if e.downcast_ref::<TrainerGone>().is_none() {
+                if !matches!(e.root(), crate::error::TrainError::TrainerGone) {
                     let _ = sender.send(Err(e));
                 }
             }
@@ -362,19 +352,19 @@ impl StreamingData {
 }
 
 /// The sample times of `path` and its last segment (joint names, `/object` messages).
-fn sample_times(path: &Path, options: ReadOptions) -> anyhow::Result<(Vec<u64>, Recording)> {
+fn sample_times(path: &Path, options: ReadOptions) -> crate::error::Result<(Vec<u64>, Recording)> {
     let mut times = Vec::new();
-    let (_, last) = Recording::stream_segments::<anyhow::Error>(
+    let (_, last) = Recording::stream_segments::<crate::error::TrainError>(
         path,
         options,
         SEGMENT_SAMPLES,
         0,
         |segment, _| {
             if segment.effort.iter().any(|e| e.is_empty()) {
-                anyhow::bail!(
+                return Err(crate::error::TrainError::Invalid(format!(
                     "dataset {}: /joint_states messages without efforts (the targets)",
                     path.display()
-                );
+                )));
             }
             times.extend_from_slice(&segment.time_ns);
             Ok(())
@@ -417,8 +407,8 @@ fn read_blocks(
     role: Role,
     shuffle: Option<(u64, usize)>,
     batch: usize,
-    sender: &SyncSender<anyhow::Result<RowBlock>>,
-) -> anyhow::Result<()> {
+    sender: &SyncSender<crate::error::Result<RowBlock>>,
+) -> crate::error::Result<()> {
     let (j, f) = (plan.joints, plan.feature_count());
     let len = j * plan.width;
     let stride = len + 2 * j + f;
@@ -435,10 +425,12 @@ fn read_blocks(
     };
     let mut pending: Vec<f64> = Vec::with_capacity(batch * stride);
     let mut row = Vec::with_capacity(stride);
-    let send = |pending: &mut Vec<f64>| -> anyhow::Result<()> {
+    let send = |pending: &mut Vec<f64>| -> crate::error::Result<()> {
         let block = to_block(pending, plan, raw);
         pending.clear();
-        sender.send(Ok(block)).map_err(|_| TrainerGone.into())
+        sender
+            .send(Ok(block))
+            .map_err(|_| crate::error::TrainError::TrainerGone)
     };
     // Validation holds one block of `batch` rows; training readers record their peak.
     let note_peak = |rows: usize| {
@@ -526,7 +518,7 @@ impl Batches for StreamingData {
         epoch: usize,
         seed: u64,
         batch: usize,
-    ) -> Box<dyn Iterator<Item = anyhow::Result<RowBlock>> + '_> {
+    ) -> Box<dyn Iterator<Item = crate::error::Result<RowBlock>> + '_> {
         Box::new(self.spawn_reader(
             Role::Train,
             Some((epoch_seed(seed, epoch), self.shuffle_buffer)),
