@@ -8,13 +8,12 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use nalgebra::Vector3;
 use plotters::prelude::*;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
-use perceive::dynamics::density::{simulate_holding_trial, ExcitationTrajectory};
-use perceive::dynamics::{load_urdf_file, CompositeObject, DensityBelief, Part, Transform};
+use perceive::dynamics::load_urdf_file;
+use perceive::experiment::identify::{
+    identify_densities, IdentifySettings, MATERIALS, TRUE_DENSITIES,
+};
 use perceive::io::write_atomic;
 
 /// Arguments of `perceive identify`.
@@ -46,30 +45,6 @@ pub struct IdentifyArgs {
     pub out: PathBuf,
 }
 
-const MATERIALS: [&str; 2] = ["wood (brown)", "steel (grey)"];
-const TRUE_DENSITIES: [f64; 2] = [600.0, 7850.0];
-const PRIOR_MEAN: [f64; 2] = [1000.0, 1000.0];
-const PRIOR_SD: [f64; 2] = [3000.0, 3000.0];
-
-/// A hammer-like object: a wooden handle ellipsoid and a steel head, hanging below the hand.
-fn hammer() -> Result<CompositeObject> {
-    Ok(CompositeObject::new(
-        vec![
-            Part::ellipsoid(
-                Vector3::new(0.0, 0.0, -0.06),
-                Vector3::new(0.015, 0.015, 0.08),
-                0,
-            ),
-            Part::ellipsoid(
-                Vector3::new(0.0, 0.0, -0.16),
-                Vector3::new(0.05, 0.02, 0.02),
-                1,
-            ),
-        ],
-        2,
-    )?)
-}
-
 /// Runs the subcommand.
 pub fn run(args: IdentifyArgs) -> Result<()> {
     if args.trials == 0 {
@@ -86,37 +61,44 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
     let hand = model
         .joint_index(&args.hand_joint)
         .with_context(|| format!("no joint {:?} in {}", args.hand_joint, args.urdf.display()))?;
-    let eta = args.eta.unwrap_or(1.0 / (args.noise * args.noise));
-    // The object hangs from the grasp point, 0.0945 m below the wrist along the hand.
-    let grasp = Transform {
-        rotation: nalgebra::Matrix3::identity(),
-        translation: Vector3::new(0.0, 0.0, -0.0945),
+    let settings = IdentifySettings {
+        hand,
+        trials: args.trials,
+        seconds: args.seconds,
+        noise: args.noise,
+        eta: args.eta.unwrap_or(1.0 / (args.noise * args.noise)),
+        seed: args.seed,
     };
-    let object = hammer()?.placed(&grasp);
-    let mut belief = DensityBelief::independent(&PRIOR_MEAN, &PRIOR_SD)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
-    let mut rows = vec![(belief.mean.clone(), belief.std_devs())];
-    for trial in 0..args.trials {
-        let trajectory = ExcitationTrajectory::random(&model, 0.5, &mut rng);
-        let data = simulate_holding_trial(
-            &model,
-            hand,
-            &object,
-            &TRUE_DENSITIES,
-            &trajectory,
-            args.seconds,
-            100.0,
-            args.noise,
-            &mut rng,
-        )
-        .with_context(|| format!("simulating trial {}", trial + 1))?;
-        belief
-            .update(&data.design, &data.object_torques, eta)
-            .with_context(|| format!("updating the belief after trial {}", trial + 1))?;
-        tracing::info!(trial = trial + 1, mean = ?belief.mean.as_slice(), "belief updated");
-        rows.push((belief.mean.clone(), belief.std_devs()));
+    let rows = identify_densities(&model, &settings)?;
+    for (t, (mean, sd)) in rows.iter().enumerate() {
+        if mean.iter().chain(sd.iter()).any(|v| !v.is_finite()) {
+            bail!("the belief after trial {t} is not finite; nothing written");
+        }
     }
+    let md = report(&args, settings.eta, &rows);
+    let svg = plot(&rows)?;
+    let json = serde_json::json!({
+        "materials": MATERIALS,
+        "true_densities": TRUE_DENSITIES,
+        "eta": settings.eta,
+        "seed": args.seed,
+        "trials": rows.iter().map(|(m, s)| serde_json::json!({
+            "mean": m.as_slice(), "std_dev": s.as_slice()
+        })).collect::<Vec<_>>(),
+    });
+    write_atomic(&args.out.join("densities.svg"), svg.as_bytes())?;
+    write_atomic(
+        &args.out.join("results.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    print!("{md}");
+    println!("\nwrote {}", args.out.join("report.md").display());
+    Ok(())
+}
 
+/// `report.md`: the run and the belief after each trial beside the truth.
+fn report(args: &IdentifyArgs, eta: f64, rows: &[Row]) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -134,57 +116,34 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
         eta,
         args.seed
     );
-    let _ = writeln!(
-        md,
-        "| trial | {} mean ± σ (kg/m³) | {} mean ± σ (kg/m³) |",
-        MATERIALS[0], MATERIALS[1]
-    );
-    let _ = writeln!(md, "|---|---|---|");
+    let mut table = perceive::report::Table::new([
+        "trial".to_string(),
+        format!("{} mean ± σ (kg/m³)", MATERIALS[0]),
+        format!("{} mean ± σ (kg/m³)", MATERIALS[1]),
+    ]);
     for (t, (mean, sd)) in rows.iter().enumerate() {
         let label = if t == 0 {
             "prior".to_string()
         } else {
             t.to_string()
         };
-        let _ = writeln!(
-            md,
-            "| {label} | {:.1} ± {:.1} | {:.1} ± {:.1} |",
-            mean[0], sd[0], mean[1], sd[1]
-        );
+        table.row([
+            label,
+            format!("{:.1} ± {:.1}", mean[0], sd[0]),
+            format!("{:.1} ± {:.1}", mean[1], sd[1]),
+        ]);
     }
-    let _ = writeln!(
-        md,
-        "| truth | {:.1} | {:.1} |\n\n![densities](densities.svg)",
-        TRUE_DENSITIES[0], TRUE_DENSITIES[1]
-    );
-
-    let svg = plot(&rows)?;
-    let json = serde_json::json!({
-        "materials": MATERIALS,
-        "true_densities": TRUE_DENSITIES,
-        "eta": eta,
-        "seed": args.seed,
-        "trials": rows.iter().map(|(m, s)| serde_json::json!({
-            "mean": m.as_slice(), "std_dev": s.as_slice()
-        })).collect::<Vec<_>>(),
-    });
-    for (t, (mean, sd)) in rows.iter().enumerate() {
-        if mean.iter().chain(sd.iter()).any(|v| !v.is_finite()) {
-            bail!("the belief after trial {t} is not finite; nothing written");
-        }
-    }
-    write_atomic(&args.out.join("densities.svg"), svg.as_bytes())?;
-    write_atomic(
-        &args.out.join("results.json"),
-        serde_json::to_string_pretty(&json)?.as_bytes(),
-    )?;
-    write_atomic(&args.out.join("report.md"), md.as_bytes())?;
-    print!("{md}");
-    println!("\nwrote {}", args.out.join("report.md").display());
-    Ok(())
+    table.row([
+        "truth".to_string(),
+        format!("{:.1}", TRUE_DENSITIES[0]),
+        format!("{:.1}", TRUE_DENSITIES[1]),
+    ]);
+    md.push_str(&table.to_markdown());
+    let _ = writeln!(md, "\n![densities](densities.svg)");
+    md
 }
 
-type Row = (nalgebra::DVector<f64>, nalgebra::DVector<f64>);
+type Row = perceive::experiment::identify::BeliefRow;
 
 fn plot(rows: &[Row]) -> Result<String> {
     perceive::report::render_svg((900, 420), |root| {

@@ -17,13 +17,15 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use perceive::experiment::oculomotor::{
+    plan_pursuit, plan_saccades, PursuitResult, SaccadeResult, SaccadeRun,
+};
 use perceive::ilqg::{Settings, Status};
 use perceive::oculomotor::fit::{
-    fit, published_duration, velocity_rse, FitParameter, FitSettings, SaccadeSegments,
+    fit, published_duration, FitParameter, FitSettings, SaccadeSegments,
 };
 use perceive::oculomotor::{
-    reach_task, Condition, EyeHand, Hand, InfomaxParams, InfomaxSaccade, MainSequence,
-    ProfileShape, SaccadeTask,
+    reach_task, Condition, EyeHand, Hand, InfomaxParams, MainSequence, ProfileShape,
 };
 
 /// Arguments of `perceive oculomotor`.
@@ -115,22 +117,6 @@ pub struct PursuitArgs {
     pub out: PathBuf,
 }
 
-#[derive(Debug, Serialize)]
-struct PursuitResult {
-    offset: f64,
-    target_velocity: f64,
-    peak_velocity: f64,
-    catch_up_saccade: bool,
-    catch_up_at_ms: Option<f64>,
-    matched_at_ms: Option<f64>,
-    iterations: usize,
-    status: Status,
-    time_ms: Vec<f64>,
-    position: Vec<f64>,
-    velocity: Vec<f64>,
-    target: Vec<f64>,
-}
-
 /// Arguments of `perceive oculomotor saccades`.
 #[derive(Debug, Args)]
 pub struct SaccadeArgs {
@@ -162,31 +148,6 @@ pub struct SaccadeArgs {
     /// Output directory.
     #[arg(short, long)]
     pub out: PathBuf,
-}
-
-#[derive(Debug, Serialize)]
-struct SaccadeResult {
-    amplitude: f64,
-    segment_ms: f64,
-    peak_velocity: f64,
-    duration_ms: f64,
-    acceleration_share: f64,
-    end_position: f64,
-    end_variance: f64,
-    iterations: usize,
-    status: Status,
-    /// Wall time of the solve (printed, not written: outputs are byte-for-byte repeatable).
-    #[serde(skip)]
-    solve_ms: f64,
-    time_ms: Vec<f64>,
-    position: Vec<f64>,
-    velocity: Vec<f64>,
-    /// Against a measured trial, when recordings were given: its name and the RSE (deg/s).
-    measured: Option<(String, f64)>,
-    /// The acceleration share of the same saccade planned without observations (SNR 0, so σ_Z
-    /// stays at its start and only effort and the fixation error remain): what the
-    /// information term adds to the shape.
-    share_without_information: f64,
 }
 
 /// Runs `perceive oculomotor`.
@@ -581,44 +542,7 @@ fn read_params(path: Option<&Path>, default: InfomaxParams) -> Result<InfomaxPar
 
 fn pursuit(args: PursuitArgs) -> Result<()> {
     let params = read_params(args.params.as_deref(), InfomaxParams::pursuit())?;
-    let runs: Vec<PursuitResult> = [(0.0, 20.0), (5.0, 10.0)]
-        .par_iter()
-        .map(|&(offset, speed)| {
-            let task = SaccadeTask::pursuit(offset, speed);
-            let dt = task.dt;
-            let problem = InfomaxSaccade::new(params.clone(), task).map_err(anyhow::Error::msg)?;
-            let s = problem
-                .solve(&Settings::default())
-                .with_context(|| format!("pursuit from {offset}° at {speed}°/s"))?;
-            let velocity: Vec<f64> = s.states.iter().map(|x| x[1]).collect();
-            let peak = velocity.iter().copied().fold(0.0, f64::max);
-            // a catch-up saccade: the eye at more than three times the target's speed
-            let catch_up = velocity.iter().position(|&v| v > 3.0 * speed);
-            let peak_at = velocity.iter().position(|&v| v == peak);
-            let matched = velocity
-                .iter()
-                .enumerate()
-                .skip(catch_up.and(peak_at).unwrap_or(0))
-                .find(|(_, v)| (**v - speed).abs() < 0.1 * speed)
-                .map(|(k, _)| k as f64 * dt * 1e3);
-            Ok(PursuitResult {
-                offset,
-                target_velocity: speed,
-                peak_velocity: peak,
-                catch_up_saccade: catch_up.is_some(),
-                catch_up_at_ms: catch_up.and(peak_at).map(|k| k as f64 * dt * 1e3),
-                matched_at_ms: matched,
-                iterations: s.history.len(),
-                status: s.status,
-                time_ms: (0..velocity.len()).map(|k| k as f64 * dt * 1e3).collect(),
-                position: s.states.iter().map(|x| x[0]).collect(),
-                target: (0..velocity.len())
-                    .map(|k| offset + speed * k as f64 * dt)
-                    .collect(),
-                velocity,
-            })
-        })
-        .collect::<Result<_>>()?;
+    let runs = plan_pursuit(&params, &[(0.0, 20.0), (5.0, 10.0)])?;
     let traces = |values: fn(&PursuitResult) -> &[f64]| -> Vec<Trace<'_>> {
         runs.iter()
             .map(|r| Trace {
@@ -702,76 +626,16 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
     };
     check_amplitudes(&amplitudes)?;
     let segments = saccade_segments(&amplitudes, &args)?;
-    let main_sequence = MainSequence::default();
     let trials = if trials.is_empty() {
-        main_sequence
-            .trials(&amplitudes)
-            .map_err(anyhow::Error::msg)?
+        MainSequence::default().trials(&amplitudes)?
     } else {
         trials
     };
-    let results: Vec<SaccadeResult> = amplitudes
-        .par_iter()
-        .enumerate()
-        .map(|(index, &amplitude)| {
-            let task = SaccadeTask {
-                amplitude,
-                duration: segments[index],
-                fixation: args.fixation,
-                initial_variance: args.initial_variance,
-                ..SaccadeTask::default()
-            };
-            let problem =
-                InfomaxSaccade::new(params.clone(), task.clone()).map_err(anyhow::Error::msg)?;
-            let started = std::time::Instant::now();
-            let s = problem
-                .solve(&Settings::default())
-                .with_context(|| format!("the {amplitude}° saccade"))?;
-            let solve_ms = started.elapsed().as_secs_f64() * 1e3;
-            let position: Vec<f64> = s.states.iter().map(|x| x[0]).collect();
-            let velocity: Vec<f64> = s.states.iter().map(|x| x[1]).collect();
-            let shape = ProfileShape::of(&velocity)
-                .with_context(|| format!("the {amplitude}° saccade does not move"))?;
-            let duration = shape.duration_samples() as f64 * task.dt;
-            let time_ms: Vec<f64> = (0..position.len())
-                .map(|k| k as f64 * task.dt * 1e3)
-                .collect();
-            let measured = trials
-                .get(index)
-                .map(|trial| (trial.name.clone(), velocity_rse(&velocity, task.dt, trial)));
-            let uninformed = InfomaxParams {
-                snr: 0.0,
-                ..params.clone()
-            };
-            let without = InfomaxSaccade::new(uninformed, task.clone())
-                .map_err(anyhow::Error::msg)?
-                .solve(&Settings::default())
-                .with_context(|| format!("the {amplitude}° saccade without information"))?;
-            let without_velocity: Vec<f64> = without.states.iter().map(|x| x[1]).collect();
-            let share_without_information = ProfileShape::of(&without_velocity)
-                .with_context(|| {
-                    format!("the {amplitude}° saccade without information does not move")
-                })?
-                .acceleration_share();
-            Ok(SaccadeResult {
-                amplitude,
-                segment_ms: task.duration * 1e3,
-                peak_velocity: shape.peak,
-                duration_ms: duration * 1e3,
-                acceleration_share: shape.acceleration_share(),
-                end_position: *position.last().unwrap_or(&0.0),
-                end_variance: s.states.last().map_or(f64::NAN, |x| x[3]),
-                iterations: s.history.len(),
-                status: s.status,
-                solve_ms,
-                time_ms,
-                position,
-                velocity,
-                measured,
-                share_without_information,
-            })
-        })
-        .collect::<Result<_>>()?;
+    let run = SaccadeRun {
+        fixation: args.fixation,
+        initial_variance: args.initial_variance,
+    };
+    let results = plan_saccades(&params, &amplitudes, &segments, &trials, run)?;
     let traces = |values: fn(&SaccadeResult) -> &[f64]| -> Vec<Trace<'_>> {
         results
             .iter()
@@ -788,6 +652,19 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
         &traces(|r| &r.velocity),
         &traces(|r| &r.position),
     )?;
+    let md = saccade_report(&args, &params, &results);
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    for r in &results {
+        eprintln!("{:>4}°: solved in {:.1} ms", r.amplitude, r.solve_ms);
+    }
+    Ok(())
+}
+
+/// `report.md` of `saccades`: the settings, a row per saccade beside the main sequence, the
+/// trend of the acceleration share, the recorded trials' errors and the references.
+fn saccade_report(args: &SaccadeArgs, params: &InfomaxParams, results: &[SaccadeResult]) -> String {
+    let main_sequence = MainSequence::default();
     let mut md = format!(
         "# Infomax saccades (seed Figure 3.3)\n\nρ = {}, β = {}, γ = {}, Q = {}, drive noise {} + {}·u, SNR {}, {}; plant τ1 = {} s, τ2 = {} s; \
          saccade segment T {}, fixation {} s, initial target variance {} deg².\n\n\
@@ -807,7 +684,7 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
         args.fixation,
         args.initial_variance
     );
-    for r in &results {
+    for r in results {
         md.push_str(&format!(
             "| {} | {:.0} | {:.0} | {:.0} | {:.2} | {:.2} | {:.3} | {} | {:?} | {:.0} | {:.0} | {:.2} | {:.2} |\n",
             r.amplitude,
@@ -825,40 +702,8 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
             r.share_without_information
         ));
     }
-    if results.len() > 2 {
-        let amplitudes: Vec<f64> = results.iter().map(|r| r.amplitude).collect();
-        let shares: Vec<f64> = results.iter().map(|r| r.acceleration_share).collect();
-        let published: Vec<f64> = amplitudes
-            .iter()
-            .map(|&a| main_sequence.acceleration_share(a))
-            .collect();
-        let trend = |rho: f64| if rho < 0.0 { "falls" } else { "rises" };
-        let (model, target) = (
-            perceive::metrics::spearman(&amplitudes, &shares),
-            perceive::metrics::spearman(&amplitudes, &published),
-        );
-        let without: Vec<f64> = results
-            .iter()
-            .map(|r| r.share_without_information)
-            .collect();
-        let uninformed = perceive::metrics::spearman(&amplitudes, &without);
-        md.push_str(&format!(
-            "\nThe acceleration share {} with amplitude (Spearman's ρ {model:+.2}); the main \
-             sequence's {} (ρ {target:+.2}); planned without information (SNR 0) it {} (ρ \
-             {uninformed:+.2}).\n",
-            trend(model),
-            trend(target),
-            trend(uninformed)
-        ));
-    }
-    if results.iter().any(|r| r.measured.is_some()) {
-        md.push_str("\n| trial | amplitude (°) | velocity RSE (°/s) |\n|---|---|---|\n");
-        for r in &results {
-            if let Some((name, rse)) = &r.measured {
-                md.push_str(&format!("| {name} | {:.2} | {rse:.1} |\n", r.amplitude));
-            }
-        }
-    }
+    md.push_str(&share_trend(results, &main_sequence));
+    md.push_str(&measured_rows(results));
     md.push_str(
         "\nReferences (the default targets, `oculomotor::MainSequence`): peak velocity in Baloh's form \
          500·(1 − e^(−A/8)) °/s, saturating near 500 °/s for large saccades (Collewijn, Erkelens & \
@@ -866,12 +711,53 @@ fn saccades(args: SaccadeArgs) -> Result<()> {
          the acceleration share falls from ≈ 0.45 at 10° to ≈ 0.2 at 50°. Without recordings the \
          velocity RSE is against these profiles. Duration here: velocity above 5 % of its peak.\n\n![velocity](velocity.svg)\n\n![position](position.svg)\n",
     );
-    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
-    println!("{md}");
-    for r in &results {
-        eprintln!("{:>4}°: solved in {:.1} ms", r.amplitude, r.solve_ms);
+    md
+}
+
+/// How the acceleration share goes with amplitude, against the main sequence and without
+/// information (for three saccades or more).
+fn share_trend(results: &[SaccadeResult], main_sequence: &MainSequence) -> String {
+    if results.len() <= 2 {
+        return String::new();
     }
-    Ok(())
+    let amplitudes: Vec<f64> = results.iter().map(|r| r.amplitude).collect();
+    let shares: Vec<f64> = results.iter().map(|r| r.acceleration_share).collect();
+    let published: Vec<f64> = amplitudes
+        .iter()
+        .map(|&a| main_sequence.acceleration_share(a))
+        .collect();
+    let trend = |rho: f64| if rho < 0.0 { "falls" } else { "rises" };
+    let (model, target) = (
+        perceive::metrics::spearman(&amplitudes, &shares),
+        perceive::metrics::spearman(&amplitudes, &published),
+    );
+    let without: Vec<f64> = results
+        .iter()
+        .map(|r| r.share_without_information)
+        .collect();
+    let uninformed = perceive::metrics::spearman(&amplitudes, &without);
+    format!(
+        "\nThe acceleration share {} with amplitude (Spearman's ρ {model:+.2}); the main \
+         sequence's {} (ρ {target:+.2}); planned without information (SNR 0) it {} (ρ \
+         {uninformed:+.2}).\n",
+        trend(model),
+        trend(target),
+        trend(uninformed)
+    )
+}
+
+/// The recorded trials' velocity errors, when recordings were given.
+fn measured_rows(results: &[SaccadeResult]) -> String {
+    if !results.iter().any(|r| r.measured.is_some()) {
+        return String::new();
+    }
+    let mut md = String::from("\n| trial | amplitude (°) | velocity RSE (°/s) |\n|---|---|---|\n");
+    for r in results {
+        if let Some((name, rse)) = &r.measured {
+            md.push_str(&format!("| {name} | {:.2} | {rse:.1} |\n", r.amplitude));
+        }
+    }
+    md
 }
 
 /// One curve of a figure: its label, times (ms) and values.

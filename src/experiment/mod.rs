@@ -1,11 +1,15 @@
 //! What a command runs: the experiments of the seed on the simulated robots, above the
 //! controllers and the simulators (ARCHITECTURE.md). A scenario driven by the control loop
 //! ([`scenario`]), its recording into a dataset ([`record`]), the simulated camera beside it
-//! ([`capture`]) and the PID gain search over scenarios ([`gain_search`]).
+//! ([`capture`]), the PID gain search over scenarios ([`gain_search`]), the density estimate
+//! of a held object ([`identify`], Chapter 4) and the infomax saccades ([`oculomotor`],
+//! Chapter 3).
 
 #[cfg(feature = "vision")]
 pub mod capture;
 pub mod gain_search;
+pub mod identify;
+pub mod oculomotor;
 pub mod record;
 pub mod scenario;
 
@@ -49,6 +53,12 @@ pub enum ExperimentError {
         /// What went wrong.
         error: SimError,
     },
+    /// A density estimate that failed (the message names the trial).
+    #[error("{0}")]
+    Identify(String),
+    /// A planned eye movement that failed (the message names the saccade).
+    #[error("{0}")]
+    Eye(String),
     /// Parts of a sharded run that do not merge.
     #[error("{0}")]
     Parts(String),

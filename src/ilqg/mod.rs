@@ -208,6 +208,65 @@ impl Default for Settings {
     }
 }
 
+/// The solver's schedule: how μ moves, which step the line search accepts and when a solve
+/// ends. [`solve`] and the batched tensor solver of perceive-train (`train/src/oculomotor.rs`)
+/// both follow it, so the two differ only in how they compute the expansion, the backward pass
+/// and the rollout.
+impl Settings {
+    /// Raises `mu` after a failed backward pass or a rejected step, to `max(μ·factor, μ_min)`;
+    /// false when it has passed `mu_max` (the solve cannot go on).
+    pub fn raise_mu(&self, mu: &mut f64) -> bool {
+        *mu = (*mu * self.mu_factor).max(self.mu_min);
+        *mu <= self.mu_max
+    }
+
+    /// Lowers `mu` after an accepted step, to `μ / factor`, or 0 below `mu_min`.
+    pub fn lower_mu(&self, mu: &mut f64) {
+        *mu /= self.mu_factor;
+        if *mu < self.mu_min {
+            *mu = 0.0;
+        }
+    }
+
+    /// The reduction the quadratic model expects of step size `alpha`: `−(α ΔV₁ + α² ΔV₂)`.
+    pub fn expected_reduction(alpha: f64, dv: [f64; 2]) -> f64 {
+        -(alpha * dv[0] + alpha * alpha * dv[1])
+    }
+
+    /// Whether a step that reduced the cost by `actual`, where the model expected `expected`,
+    /// is accepted: by the ratio when a reduction was expected, else by any reduction.
+    pub fn accepts(&self, expected: f64, actual: f64) -> bool {
+        if expected > 0.0 {
+            actual / expected > self.accept_ratio
+        } else {
+            actual > 0.0
+        }
+    }
+
+    /// Whether an accepted step that reduced the cost `cost` by `actual` ends the solve as
+    /// converged (relative reduction below the tolerance).
+    pub fn converged(&self, actual: f64, cost: f64) -> bool {
+        actual / cost.abs().max(1e-300) < self.tolerance
+    }
+
+    /// Whether a rejected iteration, whose full step the model expected to reduce `cost` by
+    /// `expected_full`, ends the solve as stationary.
+    pub fn stationary(&self, expected_full: f64, cost: f64) -> bool {
+        expected_full.abs() <= self.tolerance * cost.abs().max(1e-300)
+    }
+
+    /// Whether the stall rule ends a solve of `iterations` iterations so far, whose cost after
+    /// iteration `k` is `cost_after(k)` (the last is the current cost).
+    pub fn stalled(&self, iterations: usize, cost_after: impl Fn(usize) -> f64) -> bool {
+        let w = self.stall_window;
+        if w == 0 || iterations <= w {
+            return false;
+        }
+        let (before, now) = (cost_after(iterations - 1 - w), cost_after(iterations - 1));
+        before - now < self.stall_tolerance * before.abs().max(1e-300)
+    }
+}
+
 /// One iteration's record.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Iteration {
@@ -515,8 +574,7 @@ pub fn solve<P: Problem + ?Sized>(
             match backward(&expansion, &current.controls, mu, &limits) {
                 Ok(b) => break b,
                 Err(step) => {
-                    mu = (mu * settings.mu_factor).max(settings.mu_min);
-                    if mu > settings.mu_max {
+                    if !settings.raise_mu(&mut mu) {
                         return Err(IlqgError::IllConditioned {
                             step,
                             mu,
@@ -531,7 +589,7 @@ pub fn solve<P: Problem + ?Sized>(
         let t2 = Instant::now();
         let mut accepted = None;
         for &alpha in &settings.line_search {
-            let expected = -(alpha * pass.dv[0] + alpha * alpha * pass.dv[1]);
+            let expected = Settings::expected_reduction(alpha, pass.dv);
             let feedback = Feedback {
                 states: &current.states,
                 k: &pass.k,
@@ -543,22 +601,17 @@ pub fn solve<P: Problem + ?Sized>(
                 continue;
             }
             let actual = current.cost - trial.cost;
-            let ok = if expected > 0.0 {
-                actual / expected > settings.accept_ratio
-            } else {
-                actual > 0.0
-            };
-            if ok {
+            if settings.accepts(expected, actual) {
                 accepted = Some((alpha, expected, actual, trial));
                 break;
             }
         }
         let forward_s = t2.elapsed().as_secs_f64();
-        let expected_full = -(pass.dv[0] + pass.dv[1]);
+        let expected_full = Settings::expected_reduction(1.0, pass.dv);
         last_gains = (pass.k, pass.kk);
         match accepted {
             Some((alpha, expected, actual, trial)) => {
-                let relative = actual / current.cost.abs().max(1e-300);
+                let converged = settings.converged(actual, current.cost);
                 current = trial;
                 history.push(Iteration {
                     cost: current.cost,
@@ -570,11 +623,8 @@ pub fn solve<P: Problem + ?Sized>(
                     backward_s,
                     forward_s,
                 });
-                mu /= settings.mu_factor;
-                if mu < settings.mu_min {
-                    mu = 0.0;
-                }
-                if relative < settings.tolerance {
+                settings.lower_mu(&mut mu);
+                if converged {
                     status = Status::Converged;
                     break;
                 }
@@ -590,24 +640,19 @@ pub fn solve<P: Problem + ?Sized>(
                     backward_s,
                     forward_s,
                 });
-                if expected_full.abs() <= settings.tolerance * current.cost.abs().max(1e-300) {
+                if settings.stationary(expected_full, current.cost) {
                     status = Status::Stationary;
                     break;
                 }
-                mu = (mu * settings.mu_factor).max(settings.mu_min);
-                if mu > settings.mu_max {
+                if !settings.raise_mu(&mut mu) {
                     status = Status::NoProgress;
                     break;
                 }
             }
         }
-        let w = settings.stall_window;
-        if w > 0 && history.len() > w {
-            let before = history[history.len() - 1 - w].cost;
-            if (before - current.cost) < settings.stall_tolerance * before.abs().max(1e-300) {
-                status = Status::Stalled;
-                break;
-            }
+        if settings.stalled(history.len(), |k| history[k].cost) {
+            status = Status::Stalled;
+            break;
         }
     }
     Ok(Solution {

@@ -745,8 +745,7 @@ fn solve_on(
                 break g;
             }
             for &j in &bad {
-                mu[j] = (mu[j] * settings.mu_factor).max(settings.mu_min);
-                if mu[j] > settings.mu_max {
+                if !settings.raise_mu(&mut mu[j]) {
                     return Err(crate::error::TrainError::Invalid(format!("the {}° trial's backward pass is ill-conditioned even with μ = {:e} (after {} iterations; cost {})",
                         batch.amplitudes[j], mu[j], history[j].len(), cost[j])));
                 }
@@ -780,14 +779,9 @@ fn solve_on(
                 if !trial_cost[j].is_finite() {
                     continue;
                 }
-                let expected = -(alpha * dv0[j] + alpha * alpha * dv1[j]);
+                let expected = Settings::expected_reduction(alpha, [dv0[j], dv1[j]]);
                 let actual = cost[j] - trial_cost[j];
-                let ok = if expected > 0.0 {
-                    actual / expected > settings.accept_ratio
-                } else {
-                    actual > 0.0
-                };
-                if ok {
+                if settings.accepts(expected, actual) {
                     accepted[j] = Some((actual, trial_cost[j]));
                     take[j] = 1.0;
                     choice[j] = alpha;
@@ -814,37 +808,27 @@ fn solve_on(
             }
             match accepted[j] {
                 Some((actual, new_cost)) => {
-                    let relative = actual / cost[j].abs().max(1e-300);
+                    let converged = settings.converged(actual, cost[j]);
                     cost[j] = new_cost;
                     history[j].push(new_cost);
-                    mu[j] /= settings.mu_factor;
-                    if mu[j] < settings.mu_min {
-                        mu[j] = 0.0;
-                    }
-                    if relative < settings.tolerance {
+                    settings.lower_mu(&mut mu[j]);
+                    if converged {
                         done[j] = Some(Status::Converged);
                     }
                 }
                 None => {
                     history[j].push(cost[j]);
-                    let expected_full = -(dv0[j] + dv1[j]);
-                    if expected_full.abs() <= settings.tolerance * cost[j].abs().max(1e-300) {
+                    let expected_full = Settings::expected_reduction(1.0, [dv0[j], dv1[j]]);
+                    if settings.stationary(expected_full, cost[j]) {
                         done[j] = Some(Status::Stationary);
-                    } else {
-                        mu[j] = (mu[j] * settings.mu_factor).max(settings.mu_min);
-                        if mu[j] > settings.mu_max {
-                            done[j] = Some(Status::NoProgress);
-                        }
+                    } else if !settings.raise_mu(&mut mu[j]) {
+                        done[j] = Some(Status::NoProgress);
                     }
                 }
             }
-            let w = settings.stall_window;
             let hj = &history[j];
-            if done[j].is_none() && w > 0 && hj.len() > w {
-                let before = hj[hj.len() - 1 - w];
-                if before - cost[j] < settings.stall_tolerance * before.abs().max(1e-300) {
-                    done[j] = Some(Status::Stalled);
-                }
+            if done[j].is_none() && settings.stalled(hj.len(), |k| hj[k]) {
+                done[j] = Some(Status::Stalled);
             }
         }
         iterations.push((mu_used, choice));
