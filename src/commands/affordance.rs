@@ -141,28 +141,31 @@ pub fn run(args: AffordanceArgs) -> Result<()> {
         )?);
     }
     if which == Which::All {
-        let mut md = String::from(
-            "# Visual perception of inertial affordances (seed chapter 4)\n\n\
-             The 7-DoF arm (`robots/human_arm_7dof.urdf`), RK4 on the articulated-body dynamics, a \
-             receding-horizon minimum-angular-acceleration controller through the internal model, \
-             and Bayesian density regression (4.19).\n\n",
-        );
-        for s in &sections {
-            for line in s.lines() {
-                if line.starts_with('#') {
-                    md.push('#');
-                }
-                md.push_str(line);
-                md.push('\n');
+        perceive::io::write_atomic(&a.out.join("report.md"), whole_report(&sections).as_bytes())?;
+    }
+    println!("{}", a.out.join("report.md").display());
+    Ok(())
+}
+
+/// The report of `affordance all`: every simulation's section, one heading level down.
+fn whole_report(sections: &[String]) -> String {
+    let mut md = String::from(
+        "# Visual perception of inertial affordances (seed chapter 4)\n\n\
+         The 7-DoF arm (`robots/human_arm_7dof.urdf`), RK4 on the articulated-body dynamics, a \
+         receding-horizon minimum-angular-acceleration controller through the internal model, \
+         and Bayesian density regression (4.19).\n\n",
+    );
+    for s in sections {
+        for line in s.lines() {
+            if line.starts_with('#') {
+                md.push('#');
             }
+            md.push_str(line);
             md.push('\n');
         }
-        perceive::io::write_atomic(&a.out.join("report.md"), md.as_bytes())?;
-        println!("{}", a.out.join("report.md").display());
-    } else {
-        println!("{}", a.out.join("report.md").display());
+        md.push('\n');
     }
-    Ok(())
+    md
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -318,37 +321,12 @@ fn belief_cell(s: &Sequence, k: usize) -> String {
 /// `belief.svg` (mean ± σ per trial against the truth), `displacement.svg` (|displacement| per
 /// trial), `decoy.svg` (height through time of the last training trial and the decoy).
 fn sequence_figures(dir: &Path, s: &Sequence) -> Result<()> {
-    let mut curves = Vec::new();
-    for (i, m) in s.materials.iter().enumerate() {
-        let mean: Vec<(f64, f64)> = s
-            .beliefs
-            .iter()
-            .enumerate()
-            .map(|(k, b)| (k as f64, b.mean[i]))
-            .collect();
-        let band = |sign: f64| -> Vec<(f64, f64)> {
-            s.beliefs
-                .iter()
-                .enumerate()
-                .map(|(k, b)| (k as f64, b.mean[i] + sign * b.sd[i]))
-                .collect()
-        };
-        curves.push(Curve::line(format!("{m} μ"), mean, i));
-        curves.push(Curve::dashed(format!("{m} μ ± σ"), band(1.0), i));
-        curves.push(Curve::dashed(String::new(), band(-1.0), i));
-        let n = s.beliefs.len() as f64 - 1.0;
-        curves.push(Curve::thin(
-            format!("{m} true"),
-            vec![(0.0, s.true_densities[i]), (n, s.true_densities[i])],
-            i,
-        ));
-    }
     chart(
         &dir.join("belief.svg"),
         "density belief after each trial",
         "trial",
         "density (kg/m³)",
-        &curves,
+        &belief_curves(s),
     )?;
     let points: Vec<(f64, f64)> = s
         .trials
@@ -391,6 +369,36 @@ fn sequence_figures(dir: &Path, s: &Sequence) -> Result<()> {
     )
 }
 
+/// The curves of `belief.svg`: per material the mean, the band of ± σ and the truth.
+fn belief_curves(s: &Sequence) -> Vec<Curve> {
+    let mut curves = Vec::new();
+    for (i, m) in s.materials.iter().enumerate() {
+        let mean: Vec<(f64, f64)> = s
+            .beliefs
+            .iter()
+            .enumerate()
+            .map(|(k, b)| (k as f64, b.mean[i]))
+            .collect();
+        let band = |sign: f64| -> Vec<(f64, f64)> {
+            s.beliefs
+                .iter()
+                .enumerate()
+                .map(|(k, b)| (k as f64, b.mean[i] + sign * b.sd[i]))
+                .collect()
+        };
+        curves.push(Curve::line(format!("{m} μ"), mean, i));
+        curves.push(Curve::dashed(format!("{m} μ ± σ"), band(1.0), i));
+        curves.push(Curve::dashed(String::new(), band(-1.0), i));
+        let n = s.beliefs.len() as f64 - 1.0;
+        curves.push(Curve::thin(
+            format!("{m} true"),
+            vec![(0.0, s.true_densities[i]), (n, s.true_densities[i])],
+            i,
+        ));
+    }
+    curves
+}
+
 fn grasp_section(learning: &GraspLearning, k: usize, dir: &Path) -> Result<String> {
     let task: &TaskLearning = &learning.tasks[k];
     #[derive(Serialize)]
@@ -407,28 +415,7 @@ fn grasp_section(learning: &GraspLearning, k: usize, dir: &Path) -> Result<Strin
             sequences: &learning.sequences,
         },
     )?;
-    let curves: Vec<Curve> = task
-        .curves
-        .iter()
-        .enumerate()
-        .map(|(i, (eta, c))| {
-            Curve::line(
-                format!("η = {eta:e}"),
-                c.iter()
-                    .enumerate()
-                    .map(|(t, c)| (t as f64, c.p_correct))
-                    .collect(),
-                i,
-            )
-        })
-        .collect();
-    chart(
-        &dir.join("choice.svg"),
-        &format!("p(correct grasp) for {}", task.task),
-        "trial",
-        "p(correct)",
-        &curves,
-    )?;
+    choice_chart(dir, task)?;
     let grasp_name = |g: Grasp| match g {
         Grasp::WoodEnd => "g_w (wooden end in the hand)",
         Grasp::SteelEnd => "g_s (steel end in the hand)",
@@ -469,6 +456,32 @@ fn grasp_section(learning: &GraspLearning, k: usize, dir: &Path) -> Result<Strin
     }
     md.push_str("\n![choice](choice.svg)\n");
     write_report(dir, md)
+}
+
+/// `choice.svg`: p(correct grasp) over the trials, a curve per η.
+fn choice_chart(dir: &Path, task: &TaskLearning) -> Result<()> {
+    let curves: Vec<Curve> = task
+        .curves
+        .iter()
+        .enumerate()
+        .map(|(i, (eta, c))| {
+            Curve::line(
+                format!("η = {eta:e}"),
+                c.iter()
+                    .enumerate()
+                    .map(|(t, c)| (t as f64, c.p_correct))
+                    .collect(),
+                i,
+            )
+        })
+        .collect();
+    chart(
+        &dir.join("choice.svg"),
+        &format!("p(correct grasp) for {}", task.task),
+        "trial",
+        "p(correct)",
+        &curves,
+    )
 }
 
 fn sensitivity(config: &AffordanceConfig, lab: &Lab, seed: u64, dir: &Path) -> Result<String> {
@@ -531,8 +544,44 @@ fn merge(m: &MergeArgs) -> Result<()> {
 /// the report's text.
 fn sensitivity_report(r: &SensitivityResult, seeds: usize, dir: &Path) -> Result<String> {
     write_json(dir, r)?;
-    let curves: Vec<Curve> = r
-        .curves
+    chart(
+        &dir.join("sensitivity.svg"),
+        "learning index of simulation I under noise (level 0 drawn at 10⁻³)",
+        "log₁₀ noise-to-signal power",
+        "learning index",
+        &sensitivity_curves(r),
+    )?;
+    let mut md = format!(
+        "# Sensitivity of the learning effect (seed 4.4.5, Figure 4.12)\n\nSimulation I, {} seeds per \
+         level; signal RMS of the noiseless run: accelerations {:.3} rad/s², torques {:.3} N·m; its \
+         evidence (drop reduction + decoy increase) {:.1} cm.\n\n| noise / signal power |",
+        seeds,
+        r.acceleration_rms,
+        r.torque_rms,
+        r.reference_evidence * 100.0
+    );
+    for c in &r.curves {
+        md.push_str(&format!(" {} |", signal_name(c.signal)));
+    }
+    md.push_str(&format!("\n|---|{}\n", "---|".repeat(r.curves.len())));
+    for (l, level) in r.levels.iter().enumerate() {
+        md.push_str(&format!("| {level} |"));
+        for c in &r.curves {
+            md.push_str(&format!(" {:.2} ± {:.2} |", c.mean[l], c.sd[l]));
+        }
+        md.push('\n');
+    }
+    md.push_str(
+        "\nThe seed: the effect fades as acceleration noise grows and is gone near half the \
+         signal's power; torque and geometry noise matter less.\n\n![sensitivity](sensitivity.svg)\n",
+    );
+    write_report(dir, md)
+}
+
+/// The curves of `sensitivity.svg`: per noisy signal the mean learning index and its ± sd
+/// band over the noise levels (log scale).
+fn sensitivity_curves(r: &SensitivityResult) -> Vec<Curve> {
+    r.curves
         .iter()
         .enumerate()
         .flat_map(|(i, c)| {
@@ -568,39 +617,7 @@ fn sensitivity_report(r: &SensitivityResult, seeds: usize, dir: &Path) -> Result
                 ),
             ]
         })
-        .collect();
-    chart(
-        &dir.join("sensitivity.svg"),
-        "learning index of simulation I under noise (level 0 drawn at 10⁻³)",
-        "log₁₀ noise-to-signal power",
-        "learning index",
-        &curves,
-    )?;
-    let mut md = format!(
-        "# Sensitivity of the learning effect (seed 4.4.5, Figure 4.12)\n\nSimulation I, {} seeds per \
-         level; signal RMS of the noiseless run: accelerations {:.3} rad/s², torques {:.3} N·m; its \
-         evidence (drop reduction + decoy increase) {:.1} cm.\n\n| noise / signal power |",
-        seeds,
-        r.acceleration_rms,
-        r.torque_rms,
-        r.reference_evidence * 100.0
-    );
-    for c in &r.curves {
-        md.push_str(&format!(" {} |", signal_name(c.signal)));
-    }
-    md.push_str(&format!("\n|---|{}\n", "---|".repeat(r.curves.len())));
-    for (l, level) in r.levels.iter().enumerate() {
-        md.push_str(&format!("| {level} |"));
-        for c in &r.curves {
-            md.push_str(&format!(" {:.2} ± {:.2} |", c.mean[l], c.sd[l]));
-        }
-        md.push('\n');
-    }
-    md.push_str(
-        "\nThe seed: the effect fades as acceleration noise grows and is gone near half the \
-         signal's power; torque and geometry noise matter less.\n\n![sensitivity](sensitivity.svg)\n",
-    );
-    write_report(dir, md)
+        .collect()
 }
 
 fn signal_name(s: NoisySignal) -> &'static str {

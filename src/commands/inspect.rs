@@ -111,6 +111,14 @@ fn inspect_recording(path: &std::path::Path, skip_bad_samples: bool) -> Result<(
             }
         );
     }
+    out.push_str(&joint_ranges(&rec));
+    print!("{out}");
+    Ok(())
+}
+
+/// Each joint's range of readings and of pressure differences in a recording.
+fn joint_ranges(rec: &perceive::dataset::Recording) -> String {
+    let mut out = String::new();
     let _ = writeln!(
         out,
         "joints (potentiometer V min / max, pressure difference V min / max):"
@@ -130,8 +138,7 @@ fn inspect_recording(path: &std::path::Path, skip_bad_samples: bool) -> Result<(
             "  {name:<20} {qa:>7.3} {qb:>7.3}   {ea:>7.3} {eb:>7.3}"
         );
     }
-    print!("{out}");
-    Ok(())
+    out
 }
 
 fn robot_json(model: &Model, base_count: usize) -> serde_json::Value {

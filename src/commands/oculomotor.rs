@@ -14,18 +14,17 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use plotters::prelude::*;
-use rayon::prelude::*;
 use serde::Serialize;
 
 use perceive::experiment::oculomotor::{
-    plan_pursuit, plan_saccades, PursuitResult, SaccadeResult, SaccadeRun,
+    plan_eye_hand, plan_pursuit, plan_saccades, EyeHandResult, PursuitResult, SaccadeResult,
+    SaccadeRun,
 };
-use perceive::ilqg::{Settings, Status};
 use perceive::oculomotor::fit::{
     fit, published_duration, FitParameter, FitSettings, SaccadeSegments,
 };
 use perceive::oculomotor::{
-    reach_task, Condition, EyeHand, Hand, InfomaxParams, MainSequence, ProfileShape,
+    reach_task, Condition, InfomaxParams, MainSequence, ProfileShape, SaccadeTask,
 };
 
 /// Arguments of `perceive oculomotor`.
@@ -92,20 +91,6 @@ pub struct FitCommandArgs {
     pub fit_durations: bool,
 }
 
-#[derive(Debug, Serialize)]
-struct EyeHandResult {
-    condition: Condition,
-    eye_end: f64,
-    eye_undershoot: f64,
-    hand_end: Option<f64>,
-    end_variance: f64,
-    iterations: usize,
-    status: Status,
-    time_ms: Vec<f64>,
-    eye: Vec<f64>,
-    hand: Vec<f64>,
-}
-
 /// Arguments of `perceive oculomotor pursuit`.
 #[derive(Debug, Args)]
 pub struct PursuitArgs {
@@ -168,7 +153,7 @@ fn targets(args: &FitArgs) -> Result<(Vec<perceive::oculomotor::recordings::Tria
 }
 
 fn compare_command(args: FitArgs) -> Result<()> {
-    use perceive::oculomotor::compare::{cross_validate, SaccadeModel};
+    use perceive::oculomotor::compare::cross_validate;
     let base = read_params(args.params.as_deref(), InfomaxParams::default())?;
     if let Some(limit) = base.drive_limit {
         bail!(
@@ -195,12 +180,31 @@ fn compare_command(args: FitArgs) -> Result<()> {
         &args.out.join("results.json"),
         &serde_json::to_vec_pretty(&cv)?,
     )?;
-    let name = |m: SaccadeModel| match m {
+    compare_figures(&args, &trials, &cv)?;
+    let md = compare_report(&args, &source, &trials, &cv);
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    Ok(())
+}
+
+/// A comparison model's name in reports and file names.
+fn model_name(m: perceive::oculomotor::compare::SaccadeModel) -> &'static str {
+    use perceive::oculomotor::compare::SaccadeModel;
+    match m {
         SaccadeModel::Infomax => "infomax",
         SaccadeModel::MinimumVariance => "minimum variance",
         SaccadeModel::InternalModel => "internal model",
-    };
-    // Figure 3.4 a, b (and infomax): each model's held-out predictions beside the targets
+    }
+}
+
+/// Figure 3.4 a, b (and infomax): each model's held-out predictions beside the targets.
+fn compare_figures(
+    args: &FitArgs,
+    trials: &[perceive::oculomotor::recordings::Trial],
+    cv: &perceive::oculomotor::compare::CrossValidation,
+) -> Result<()> {
+    use perceive::oculomotor::compare::SaccadeModel;
+    let name = model_name;
     for (m, &model) in SaccadeModel::ALL.iter().enumerate() {
         let times: Vec<Vec<f64>> = cv
             .folds
@@ -242,6 +246,18 @@ fn compare_command(args: FitArgs) -> Result<()> {
             &format!("{} velocity (deg/s)", name(model)),
         )?;
     }
+    Ok(())
+}
+
+/// `report.md` of `compare`: the folds, the models' mean errors with their tests, the shapes.
+fn compare_report(
+    args: &FitArgs,
+    source: &str,
+    trials: &[perceive::oculomotor::recordings::Trial],
+    cv: &perceive::oculomotor::compare::CrossValidation,
+) -> String {
+    use perceive::oculomotor::compare::SaccadeModel;
+    let name = model_name;
     let mut md = format!(
         "# Infomax against earlier saccade models (seed Figure 3.4)\n\nLeave-one-amplitude-out \
          cross-validation on {source} ({} trials): each model's parameters are fitted by pattern \
@@ -283,15 +299,13 @@ fn compare_command(args: FitArgs) -> Result<()> {
             s.sem
         ));
     }
-    md.push_str(&shape_table(&cv, &trials, &name));
+    md.push_str(&shape_table(cv, trials, &name));
     md.push_str(
         "\nThe seed: no significant difference between the three (p > 0.1).\n\n\
          ![infomax](infomax.svg)\n\n![minimum variance](minimum_variance.svg)\n\n\
          ![internal model](internal_model.svg)\n",
     );
-    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
-    println!("{md}");
-    Ok(())
+    md
 }
 
 /// Each held-out prediction's acceleration share beside its target's (Figure 3.3's shape
@@ -348,6 +362,20 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
     );
     let r = fit(&initial, &trials, &settings, &|| bar.inc(1)).map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
+    write_fit_files(&command, &trials, &r)?;
+    let md = fit_report(&command, &source, trials.len(), &parameters, &r);
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    Ok(())
+}
+
+/// `results.json`, `fitted.toml` and, with `--fit-durations`, `segments.toml` of a fit.
+fn write_fit_files(
+    command: &FitCommandArgs,
+    trials: &[perceive::oculomotor::recordings::Trial],
+    r: &perceive::oculomotor::fit::FitResult,
+) -> Result<()> {
+    let args = &command.common;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     perceive::io::write_atomic(
@@ -373,13 +401,24 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
             toml::to_string(&segments)?.as_bytes(),
         )?;
     }
+    Ok(())
+}
+
+/// `report.md` of a fit: the search, the parameters before and after, each trial's error.
+fn fit_report(
+    command: &FitCommandArgs,
+    source: &str,
+    trials: usize,
+    parameters: &[FitParameter],
+    r: &perceive::oculomotor::fit::FitResult,
+) -> String {
     let names: Vec<&str> = parameters.iter().map(|p| p.name()).collect();
     let mut md = format!(
         "# Infomax eye fitted to {} ({} trials)\n\nHooke-Jeeves pattern search in log space over {}{}{}, \
          {} evaluations; error: the velocity RSE summed over trials (°/s).\n\n\
          | | ρ | β | γ | Q | SNR | drive noise k | C | drive limit (°) | error |\n|---|---|---|---|---|---|---|---|---|---|\n",
         source,
-        trials.len(),
+        trials,
         names.join(", "),
         if command.rho.is_empty() {
             String::new()
@@ -425,43 +464,17 @@ fn fit_command(command: FitCommandArgs) -> Result<()> {
              segments, as fitted).\n",
         );
     }
-    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
-    println!("{md}");
-    Ok(())
+    md
 }
 
 fn eye_hand(args: PursuitArgs) -> Result<()> {
     let params = read_params(args.params.as_deref(), InfomaxParams::default())?;
     let task = reach_task();
-    let runs: Vec<EyeHandResult> = [Condition::EyeAndHand, Condition::EyesOnly]
-        .par_iter()
-        .map(|&condition| {
-            let problem = EyeHand::new(params.clone(), Hand::default(), task.clone(), condition)
-                .map_err(anyhow::Error::msg)?;
-            let s = problem
-                .solve(&Settings::default())
-                .with_context(|| format!("the {condition:?} reach"))?;
-            let end = s
-                .states
-                .last()
-                .cloned()
-                .unwrap_or_else(|| problem.initial_state());
-            Ok(EyeHandResult {
-                condition,
-                eye_end: end[0],
-                eye_undershoot: task.amplitude - end[0],
-                hand_end: (condition == Condition::EyeAndHand).then_some(end[4]),
-                end_variance: end[3],
-                iterations: s.history.len(),
-                status: s.status,
-                time_ms: (0..s.states.len())
-                    .map(|k| k as f64 * task.dt * 1e3)
-                    .collect(),
-                eye: s.states.iter().map(|x| x[0]).collect(),
-                hand: s.states.iter().map(|x| x[4]).collect(),
-            })
-        })
-        .collect::<Result<_>>()?;
+    let runs = plan_eye_hand(
+        &params,
+        &task,
+        &[Condition::EyeAndHand, Condition::EyesOnly],
+    )?;
     let mut position = Vec::new();
     for r in &runs {
         position.push(Trace {
@@ -491,6 +504,14 @@ fn eye_hand(args: PursuitArgs) -> Result<()> {
         })
         .collect();
     write_outputs(&args.out, &runs, &velocity_traces, &position)?;
+    let md = eye_hand_report(&task, &runs);
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    Ok(())
+}
+
+/// `report.md` of `eye-hand`: the reach and a row per condition.
+fn eye_hand_report(task: &SaccadeTask, runs: &[EyeHandResult]) -> String {
     let mut md = format!(
         "# Eye-hand coordination (seed 3.16, Figure 3.6)\n\nA reach to {}° within {} ms (the first {} ms \
          moving). Eye + hand: the hand's endpoint is rewarded, (p − Ẑ)² + σ_Z (3.16); eyes only: the eye's, \
@@ -501,7 +522,7 @@ fn eye_hand(args: PursuitArgs) -> Result<()> {
         (task.duration + task.fixation) * 1e3,
         task.duration * 1e3
     );
-    for r in &runs {
+    for r in runs {
         md.push_str(&format!(
             "| {:?} | {:.2} | {:.2} | {} | {:.3} | {} | {:?} |\n",
             r.condition,
@@ -517,9 +538,7 @@ fn eye_hand(args: PursuitArgs) -> Result<()> {
         "\nThe seed: the eyes undershoot the target more when only the hand is rewarded than when \
          the eye's endpoint is.\n\n![position](position.svg)\n\n![velocity](velocity.svg)\n",
     );
-    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
-    println!("{md}");
-    Ok(())
+    md
 }
 
 /// Amplitudes must be degrees in (0, 90].

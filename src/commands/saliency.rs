@@ -257,13 +257,30 @@ fn write_eval_report(
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let json = serde_json::to_vec_pretty(result)?;
     perceive::io::write_atomic(&out.join("results.json"), &json)?;
-    // per-image CSV
-    let metrics: Vec<&str> = POINT_METRICS
+    let metrics = reported_metrics(result);
+    perceive::io::write_atomic(
+        &out.join("per_image.csv"),
+        per_image_csv(result, &metrics).as_bytes(),
+    )?;
+    let md = eval_report(args, dataset, result, &metrics);
+    perceive::io::write_atomic(&out.join("report.md"), md.as_bytes())?;
+    plot_scores(&out.join("scores.svg"), result)?;
+    write_example(&out.join("example.png"), dataset, models, result)?;
+    Ok(())
+}
+
+/// The metrics some model was scored on, in the order of the tables.
+fn reported_metrics(result: &Evaluation) -> Vec<&'static str> {
+    POINT_METRICS
         .iter()
         .chain(&MAP_METRICS)
         .copied()
         .filter(|k| result.models.iter().any(|m| m.summary.contains_key(*k)))
-        .collect();
+        .collect()
+}
+
+/// `per_image.csv`: a row per model and image.
+fn per_image_csv(result: &Evaluation, metrics: &[&str]) -> String {
     let mut csv = format!("model,image,{}\n", metrics.join(","));
     for m in &result.models {
         for s in &m.per_image {
@@ -274,8 +291,16 @@ fn write_eval_report(
             csv.push_str(&format!("{},{},{}\n", m.model, s.image, values.join(",")));
         }
     }
-    perceive::io::write_atomic(&out.join("per_image.csv"), csv.as_bytes())?;
-    // report
+    csv
+}
+
+/// `report.md` of `saliency eval`: the settings, the means, the paired tests, each image.
+fn eval_report(
+    args: &EvalArgs,
+    dataset: &FixationDataset,
+    result: &Evaluation,
+    metrics: &[&str],
+) -> String {
     let mut md = String::new();
     md.push_str(&format!(
         "# Saliency models on {}\n\n{} stimuli, maps at a longest side of {} px, metrics after the {} code \
@@ -296,10 +321,10 @@ fn write_eval_report(
         ));
     }
     md.push_str("\n## Mean (sd) over images\n\n");
-    md.push_str(&table_header("model", &metrics));
+    md.push_str(&table_header("model", metrics));
     for m in &result.models {
         md.push_str(&format!("| {} |", m.model));
-        for k in &metrics {
+        for k in metrics {
             match m.summary.get(*k) {
                 Some((mean, sd)) => md.push_str(&format!(" {mean:.3} ({sd:.3}) |")),
                 None => md.push_str(" — |"),
@@ -321,13 +346,19 @@ fn write_eval_report(
         }
     }
     md.push_str("\n![scores](scores.svg)\n\n![example](example.png)\n\nThe example is the first stimulus: the image, the top 20 % of EMI, then each model's map and the human fixation map (Figure 2.2's layout).\n");
-    // per model, the score of every image
+    md.push_str(&per_image_tables(result, metrics));
+    md
+}
+
+/// Per model, the score of every image.
+fn per_image_tables(result: &Evaluation, metrics: &[&str]) -> String {
+    let mut md = String::new();
     for m in &result.models {
         md.push_str(&format!("\n## {} per image\n\n", m.model));
-        md.push_str(&table_header("image", &metrics));
+        md.push_str(&table_header("image", metrics));
         for s in &m.per_image {
             md.push_str(&format!("| {} |", s.image));
-            for k in &metrics {
+            for k in metrics {
                 match s.scores.get(*k) {
                     Some(v) => md.push_str(&format!(" {v:.3} |")),
                     None => md.push_str(" — |"),
@@ -336,10 +367,7 @@ fn write_eval_report(
             md.push('\n');
         }
     }
-    perceive::io::write_atomic(&out.join("report.md"), md.as_bytes())?;
-    plot_scores(&out.join("scores.svg"), result)?;
-    write_example(&out.join("example.png"), dataset, models, result)?;
-    Ok(())
+    md
 }
 
 /// `| first | m1 | m2 | … |` and its rule.

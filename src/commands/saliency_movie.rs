@@ -14,20 +14,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
-use rayon::prelude::*;
-use serde::Serialize;
 
-use perceive::saliency::dataset::{list_images, read_images_within};
-use perceive::saliency::dynamic::DynamicSettings;
-use perceive::saliency::itti::{Itti, IttiSettings, ItttNormalization};
-use perceive::saliency::movie::{
-    policy_trajectory, render, standard_path, MovieConfig, MovieRaters, MovieRating, MovieSettings,
-    MovingPath, Policy, Trajectory,
+use perceive::experiment::saliency_movie::{
+    rate_movies, MovieResults, MovieRun, PolicyPoint, SpeedPoint, SweepPoint,
 };
+use perceive::saliency::dataset::{list_images, read_images_within};
+use perceive::saliency::itti::ItttNormalization;
+use perceive::saliency::movie::{MovieConfig, MovieRating, MovingPath, Policy};
 use perceive::saliency::sun::SunModel;
-use perceive::saliency::{RgbImage, StaticEmi};
 
 /// Arguments of `perceive saliency movie`.
 #[derive(Debug, Args)]
@@ -81,41 +76,6 @@ pub struct MovieArgs {
     pub out: PathBuf,
 }
 
-#[derive(Debug, Serialize)]
-struct SpeedPoint {
-    tau: f64,
-    alpha: f64,
-    /// Mean over backgrounds.
-    mean: MovieRating,
-    per_background: Vec<MovieRating>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-struct PolicyPoint {
-    condition: &'static str,
-    tau: f64,
-    policy: Policy,
-    mean: MovieRating,
-    per_background: Vec<MovieRating>,
-}
-
-/// Figure 2.4 at one pair of the settings the seed leaves open.
-#[derive(Debug, Serialize)]
-struct SweepPoint {
-    diffusion: f32,
-    policy_speed: f64,
-    policies: Vec<PolicyPoint>,
-}
-
-#[derive(Debug, Serialize)]
-struct MovieResults {
-    backgrounds: Vec<String>,
-    settings: MovieConfig,
-    speed: Vec<SpeedPoint>,
-    policies: Vec<PolicyPoint>,
-    policy_sweep: Vec<SweepPoint>,
-}
-
 const MODELS: [&str; 5] = ["emi", "emi_gain", "emi_static", "itti", "sun"];
 
 fn value(r: &MovieRating, model: &str) -> f64 {
@@ -128,24 +88,71 @@ fn value(r: &MovieRating, model: &str) -> f64 {
     }
 }
 
-fn mean_rating(v: &[MovieRating]) -> MovieRating {
-    let n = v.len().max(1) as f64;
-    let sum = |f: fn(&MovieRating) -> f64| v.iter().map(f).sum::<f64>() / n;
-    MovieRating {
-        emi: sum(|r| r.emi),
-        emi_gain: sum(|r| r.emi_gain),
-        emi_static: sum(|r| r.emi_static),
-        itti: sum(|r| r.itti),
-        sun: sum(|r| r.sun),
-    }
-}
-
 /// Runs `perceive saliency movie`.
 pub fn run(args: MovieArgs) -> Result<()> {
     let config = match &args.settings {
         Some(p) => MovieConfig::load(p)?,
         None => MovieConfig::default(),
     };
+    check_args(&args)?;
+    let mut paths = list_images(&args.images)?;
+    paths.truncate(args.count);
+    let backgrounds = read_images_within(&paths, args.max_side)?;
+    let movie = &config.movie;
+    for (bg, p) in backgrounds.iter().zip(&paths) {
+        if bg.width < movie.fov_width + 16 || bg.height < movie.fov_height + 16 {
+            bail!(
+                "{}: a {}×{} background is too small for a {}×{} field of view",
+                p.display(),
+                bg.width,
+                bg.height,
+                movie.fov_width,
+                movie.fov_height
+            );
+        }
+    }
+    let run = MovieRun {
+        alpha: args.alpha.clone(),
+        tau: args.tau.clone(),
+        conditions: [("sharp", args.tau_sharp), ("blur", args.tau_blur)],
+        sweep_diffusion: if args.no_policy_sweep {
+            Vec::new()
+        } else {
+            args.sweep_diffusion.clone()
+        },
+        sweep_policy_speed: if args.no_policy_sweep {
+            Vec::new()
+        } else {
+            args.sweep_policy_speed.clone()
+        },
+        itti_normalization: args.itti_normalization,
+    };
+    let sun = SunModel::read(&args.sun)?;
+    let bar = super::progress_bar(
+        (run.movies_per_background(&config) * backgrounds.len()) as u64,
+        "movies [{bar:40}] {pos}/{len} ETA {eta}",
+    );
+    let names = paths.iter().map(|p| p.display().to_string()).collect();
+    let results = rate_movies(config, names, &backgrounds, sun, &run, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    perceive::io::write_atomic(
+        &args.out.join("results.json"),
+        &serde_json::to_vec_pretty(&results)?,
+    )?;
+    plot_speed(&args.out.join("fig_2_3b.svg"), &results, &args.tau)?;
+    plot_policies(&args.out.join("fig_2_4.svg"), &results)?;
+    let md = report(&results, &args);
+    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
+    println!("{md}");
+    eprintln!("wrote {}", args.out.join("report.md").display());
+    Ok(())
+}
+
+/// Renders and rates one movie over `bg`, ticking the bar.
+/// The speeds and diffusions of the arguments must be positive (the diffusions non-negative).
+fn check_args(args: &MovieArgs) -> Result<()> {
     if args.alpha.is_empty() || args.alpha.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
         bail!("--alpha: positive speeds, got {:?}", args.alpha);
     }
@@ -169,231 +176,7 @@ pub fn run(args: MovieArgs) -> Result<()> {
             args.sweep_policy_speed
         );
     }
-    let mut paths = list_images(&args.images)?;
-    paths.truncate(args.count);
-    let backgrounds = read_images_within(&paths, args.max_side)?;
-    let movie = &config.movie;
-    for (bg, p) in backgrounds.iter().zip(&paths) {
-        if bg.width < movie.fov_width + 16 || bg.height < movie.fov_height + 16 {
-            bail!(
-                "{}: a {}×{} background is too small for a {}×{} field of view",
-                p.display(),
-                bg.width,
-                bg.height,
-                movie.fov_width,
-                movie.fov_height
-            );
-        }
-    }
-    // SUN's temporal statistics: the standard-speed movies (α = 1, τ = 1)
-    let mut sun = SunModel::read(&args.sun)?;
-    let training: Vec<Vec<RgbImage>> = backgrounds
-        .par_iter()
-        .map(|bg| {
-            let frames = render(bg, &standard_path(bg, movie, 1.0), movie, 1.0)?;
-            Ok(frames.into_iter().map(|f| f.image).collect())
-        })
-        .collect::<Result<_>>()?;
-    sun.fit_temporal(&training)?;
-    let emi = StaticEmi::new(config.dynamic.emi.clone())?;
-    let itti = Itti::new(IttiSettings {
-        normalization: args.itti_normalization,
-        ..IttiSettings::default()
-    });
-    let raters = MovieRaters {
-        dynamic: config.dynamic.clone(),
-        emi: &emi,
-        itti: &itti,
-        sun: &sun,
-    };
-    let (sweep_diffusion, sweep_policy_speed): (&[f32], &[f64]) = if args.no_policy_sweep {
-        (&[], &[])
-    } else {
-        (&args.sweep_diffusion, &args.sweep_policy_speed)
-    };
-    // Figure 2.4 at the settings is one more point of the sweep's grid: the settings' speed and
-    // diffusion join the swept ones, and every speed's movies are rated once
-    let mut speeds = sweep_policy_speed.to_vec();
-    if !speeds.contains(&movie.policy_speed) {
-        speeds.push(movie.policy_speed);
-    }
-    let mut diffusions = sweep_diffusion.to_vec();
-    if !diffusions.contains(&config.dynamic.diffusion) {
-        diffusions.push(config.dynamic.diffusion);
-    }
-    let per_bg =
-        args.tau.len() * args.alpha.len() + 2 * Policy::ALL.len() * speeds.len() * diffusions.len();
-    let bar = ProgressBar::new((per_bg * backgrounds.len()) as u64);
-    bar.set_style(
-        ProgressStyle::with_template("movies [{bar:40}] {pos}/{len} ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let conditions = [("sharp", args.tau_sharp), ("blur", args.tau_blur)];
-    // per background: the speed grid
-    let ratings: Vec<Vec<MovieRating>> = backgrounds
-        .par_iter()
-        .map(|bg| {
-            let mut speed = Vec::new();
-            for &tau in &args.tau {
-                for &alpha in &args.alpha {
-                    let path = standard_path(bg, movie, alpha);
-                    speed.push(rate_movie(&raters, bg, &path, movie, tau, &bar)?);
-                }
-            }
-            Ok(speed)
-        })
-        .collect::<Result<_>>()?;
-    let mut speed = Vec::new();
-    for (ti, &tau) in args.tau.iter().enumerate() {
-        for (ai, &alpha) in args.alpha.iter().enumerate() {
-            let k = ti * args.alpha.len() + ai;
-            let per: Vec<MovieRating> = ratings.iter().map(|r| r[k]).collect();
-            speed.push(SpeedPoint {
-                tau,
-                alpha,
-                mean: mean_rating(&per),
-                per_background: per,
-            });
-        }
-    }
-    let by_speed: Vec<Vec<Vec<PolicyPoint>>> = speeds
-        .iter()
-        .map(|&policy_speed| {
-            let swept_movie = MovieSettings {
-                policy_speed,
-                ..movie.clone()
-            };
-            rate_policies(
-                &backgrounds,
-                &swept_movie,
-                &raters,
-                &conditions,
-                &diffusions,
-                &bar,
-            )
-        })
-        .collect::<Result<_>>()?;
-    let at = |policy_speed: f64, diffusion: f32| {
-        let v = speeds.iter().position(|&x| x == policy_speed).unwrap_or(0);
-        let d = diffusions.iter().position(|&x| x == diffusion).unwrap_or(0);
-        by_speed[v][d].clone()
-    };
-    let policies = at(movie.policy_speed, config.dynamic.diffusion);
-    let mut policy_sweep = Vec::new();
-    for &diffusion in sweep_diffusion {
-        for &policy_speed in sweep_policy_speed {
-            policy_sweep.push(SweepPoint {
-                diffusion,
-                policy_speed,
-                policies: at(policy_speed, diffusion),
-            });
-        }
-    }
-    bar.finish_and_clear();
-    let results = MovieResults {
-        backgrounds: paths.iter().map(|p| p.display().to_string()).collect(),
-        settings: config,
-        speed,
-        policies,
-        policy_sweep,
-    };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    perceive::io::write_atomic(
-        &args.out.join("results.json"),
-        &serde_json::to_vec_pretty(&results)?,
-    )?;
-    plot_speed(&args.out.join("fig_2_3b.svg"), &results, &args.tau)?;
-    plot_policies(&args.out.join("fig_2_4.svg"), &results)?;
-    let md = report(&results, &args);
-    perceive::io::write_atomic(&args.out.join("report.md"), md.as_bytes())?;
-    println!("{md}");
-    eprintln!("wrote {}", args.out.join("report.md").display());
     Ok(())
-}
-
-/// Renders and rates one movie over `bg`, ticking the bar.
-fn rate_movie(
-    raters: &MovieRaters,
-    bg: &RgbImage,
-    trajectory: &Trajectory,
-    movie: &MovieSettings,
-    tau: f64,
-    bar: &ProgressBar,
-) -> Result<MovieRating> {
-    let frames = render(bg, trajectory, movie, tau)?;
-    let rating = raters.rate(&frames, bg.width, bg.height)?;
-    bar.inc(1);
-    Ok(rating)
-}
-
-/// Figure 2.4's ratings, every policy under every camera condition averaged over the
-/// backgrounds, once per dynamic-EMI diffusion in `diffusions` (the other models, which do
-/// not depend on it, rate each movie once).
-fn rate_policies(
-    backgrounds: &[RgbImage],
-    movie: &MovieSettings,
-    raters: &MovieRaters,
-    conditions: &[(&'static str, f64)],
-    diffusions: &[f32],
-    bar: &ProgressBar,
-) -> Result<Vec<Vec<PolicyPoint>>> {
-    // per background, per movie: one rating per diffusion
-    let ratings: Vec<Vec<Vec<MovieRating>>> = backgrounds
-        .par_iter()
-        .map(|bg| {
-            let mut out = Vec::new();
-            for &(_, tau) in conditions {
-                for policy in Policy::ALL {
-                    let path = policy_trajectory(policy, bg, movie);
-                    let frames = render(bg, &path, movie, tau)?;
-                    let all = raters.rate(&frames, bg.width, bg.height)?;
-                    let per_diffusion = diffusions
-                        .iter()
-                        .map(|&diffusion| {
-                            if diffusion == raters.dynamic.diffusion {
-                                bar.inc(1);
-                                return Ok(all);
-                            }
-                            let settings = DynamicSettings {
-                                diffusion,
-                                ..raters.dynamic.clone()
-                            };
-                            let (emi, emi_gain) =
-                                raters.rate_dynamic(&frames, bg.width, bg.height, &settings)?;
-                            bar.inc(1);
-                            Ok(MovieRating {
-                                emi,
-                                emi_gain,
-                                ..all
-                            })
-                        })
-                        .collect::<Result<Vec<_>>>()?;
-                    out.push(per_diffusion);
-                }
-            }
-            Ok(out)
-        })
-        .collect::<Result<_>>()?;
-    let mut by_diffusion = Vec::new();
-    for d in 0..diffusions.len() {
-        let mut policies = Vec::new();
-        for (ci, &(condition, tau)) in conditions.iter().enumerate() {
-            for (pi, &policy) in Policy::ALL.iter().enumerate() {
-                let k = ci * Policy::ALL.len() + pi;
-                let per: Vec<MovieRating> = ratings.iter().map(|r| r[k][d]).collect();
-                policies.push(PolicyPoint {
-                    condition,
-                    tau,
-                    policy,
-                    mean: mean_rating(&per),
-                    per_background: per,
-                });
-            }
-        }
-        by_diffusion.push(policies);
-    }
-    Ok(by_diffusion)
 }
 
 /// The policy each model rates highest under `condition`.
@@ -441,6 +224,18 @@ fn report(r: &MovieResults, args: &MovieArgs) -> String {
         r.settings.dynamic.diffusion,
         r.settings.dynamic.emi.eta_w,
     );
+    md.push_str(&speed_section(r, args));
+    md.push_str(&policy_section(r));
+    if !r.policy_sweep.is_empty() {
+        md.push_str(&sweep_table(&r.policy_sweep));
+    }
+    md.push_str("\n![Figure 2.3(b)](fig_2_3b.svg)\n\n![Figure 2.4](fig_2_4.svg)\n");
+    md
+}
+
+/// Figure 2.3(b): each model's salience along the standard path by speed, and its trend.
+fn speed_section(r: &MovieResults, args: &MovieArgs) -> String {
+    let mut md = String::new();
     md.push_str("\n## Figure 2.3(b): speed along the standard path\n\n| τ | α |");
     for m in MODELS {
         md.push_str(&format!(" {m} |"));
@@ -494,6 +289,12 @@ fn report(r: &MovieResults, args: &MovieArgs) -> String {
         md.push('\n');
     }
     md.push_str("\nThe seed: Itti's and SUN's salience rise with speed; EMI's falls under blur.\n");
+    md
+}
+
+/// Figure 2.4: each model's salience by camera policy, and the policy it prefers.
+fn policy_section(r: &MovieResults) -> String {
+    let mut md = String::new();
     md.push_str("\n## Figure 2.4: camera policies\n\n| camera | policy |");
     for m in MODELS {
         md.push_str(&format!(" {m} |"));
@@ -538,10 +339,6 @@ fn report(r: &MovieResults, args: &MovieArgs) -> String {
         "\nThe seed: without blur all three models prefer M; with blur Itti and SUN still prefer M \
          while EMI prefers S.\n",
     );
-    if !r.policy_sweep.is_empty() {
-        md.push_str(&sweep_table(&r.policy_sweep));
-    }
-    md.push_str("\n![Figure 2.3(b)](fig_2_3b.svg)\n\n![Figure 2.4](fig_2_4.svg)\n");
     md
 }
 

@@ -144,23 +144,7 @@ fn run_shard(
     grid: &GainGrid,
 ) -> Result<()> {
     let stage = match &args.after {
-        Some(dir) => {
-            let path = dir.join("stage.json");
-            let bytes = perceive::io::read_bounded(&path, perceive::io::MAX_INPUT_BYTES)
-                .with_context(|| format!("reading {}", path.display()))?;
-            let stage: TuneStage = serde_json::from_slice(&bytes).map_err(|e| {
-                anyhow::anyhow!(
-                    "{}: not a stage written by `perceive tune-merge`: {e}",
-                    path.display()
-                )
-            })?;
-            anyhow::ensure!(
-                stage.settings == settings,
-                "{}: a stage of another search (its arm, scenario, rods, grid, α or seed differ)",
-                path.display()
-            );
-            stage
-        }
+        Some(dir) => read_stage(dir, &settings)?,
         None => TuneStage {
             settings,
             config,
@@ -200,6 +184,25 @@ fn run_shard(
     let path = perceive::shard::write_part(&args.out, PART_FORMAT, shard, &part)?;
     println!("joint {j}, shard {shard}: {}", path.display());
     Ok(())
+}
+
+/// The stage `tune-merge` wrote in `dir`, which must be of the search of `settings`.
+fn read_stage(dir: &std::path::Path, settings: &TuneSettings) -> Result<TuneStage> {
+    let path = dir.join("stage.json");
+    let bytes = perceive::io::read_bounded(&path, perceive::io::MAX_INPUT_BYTES)
+        .with_context(|| format!("reading {}", path.display()))?;
+    let stage: TuneStage = serde_json::from_slice(&bytes).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: not a stage written by `perceive tune-merge`: {e}",
+            path.display()
+        )
+    })?;
+    anyhow::ensure!(
+        stage.settings == *settings,
+        "{}: a stage of another search (its arm, scenario, rods, grid, α or seed differ)",
+        path.display()
+    );
+    Ok(stage)
 }
 
 /// Runs `perceive tune-merge`.

@@ -11,6 +11,7 @@ pub mod gain_search;
 pub mod identify;
 pub mod oculomotor;
 pub mod record;
+pub mod saliency_movie;
 pub mod scenario;
 
 pub use gain_search::{search_gains, GainGrid, JointGains, TunePart, TuneSettings, TuneStage};
@@ -56,6 +57,9 @@ pub enum ExperimentError {
     /// A density estimate that failed (the message names the trial).
     #[error("{0}")]
     Identify(String),
+    /// The saliency models.
+    #[error(transparent)]
+    Saliency(#[from] crate::saliency::SaliencyError),
     /// A planned eye movement that failed (the message names the saccade).
     #[error("{0}")]
     Eye(String),

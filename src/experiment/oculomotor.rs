@@ -227,3 +227,69 @@ fn pursue(
         velocity,
     })
 }
+
+/// One condition of the eye-hand experiment (seed 3.16, Figure 3.6): where the eye and the
+/// hand end when the hand's endpoint is rewarded, or the eye's.
+#[derive(Debug, Clone, Serialize)]
+pub struct EyeHandResult {
+    /// Which endpoint is rewarded.
+    pub condition: crate::oculomotor::Condition,
+    /// Where the eye ends (°).
+    pub eye_end: f64,
+    /// How far short of the target it ends (°).
+    pub eye_undershoot: f64,
+    /// Where the hand ends, when it moves (°).
+    pub hand_end: Option<f64>,
+    /// σ_Z at the end (deg²).
+    pub end_variance: f64,
+    /// Iterations of the solver.
+    pub iterations: usize,
+    /// How the solver ended.
+    pub status: Status,
+    /// Sample times (ms).
+    pub time_ms: Vec<f64>,
+    /// Eye position (°).
+    pub eye: Vec<f64>,
+    /// Hand position (°).
+    pub hand: Vec<f64>,
+}
+
+/// Plans the reach of `task` under each of `conditions`, in parallel.
+pub fn plan_eye_hand(
+    params: &InfomaxParams,
+    task: &SaccadeTask,
+    conditions: &[crate::oculomotor::Condition],
+) -> Result<Vec<EyeHandResult>, ExperimentError> {
+    use crate::oculomotor::{Condition, EyeHand, Hand};
+    conditions
+        .par_iter()
+        .map(|&condition| {
+            let failed =
+                |reason: String| ExperimentError::Eye(format!("the {condition:?} reach: {reason}"));
+            let problem = EyeHand::new(params.clone(), Hand::default(), task.clone(), condition)
+                .map_err(|e| failed(e.to_string()))?;
+            let s = problem
+                .solve(&Settings::default())
+                .map_err(|e| failed(e.to_string()))?;
+            let end = s
+                .states
+                .last()
+                .cloned()
+                .unwrap_or_else(|| problem.initial_state());
+            Ok(EyeHandResult {
+                condition,
+                eye_end: end[0],
+                eye_undershoot: task.amplitude - end[0],
+                hand_end: (condition == Condition::EyeAndHand).then_some(end[4]),
+                end_variance: end[3],
+                iterations: s.history.len(),
+                status: s.status,
+                time_ms: (0..s.states.len())
+                    .map(|k| k as f64 * task.dt * 1e3)
+                    .collect(),
+                eye: s.states.iter().map(|x| x[0]).collect(),
+                hand: s.states.iter().map(|x| x[4]).collect(),
+            })
+        })
+        .collect()
+}

@@ -176,89 +176,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             dataset,
             with_features,
             stream,
-        } => {
-            let (mut cfg, out) = (run.config()?, &run.out);
-            cfg.data.stream |= stream;
-            let r = perceive_train::expert::train_expert(
-                &cfg,
-                &dataset,
-                out,
-                run.session(),
-                with_features,
-            )?;
-            println!(
-                "{}: validation Pearson r {:.4}, nMSE {:.4}{} (best epoch {} of {})",
-                out.display(),
-                r.network.overall_r,
-                r.network.overall_nmse,
-                r.physics
-                    .as_ref()
-                    .map(|p| format!(
-                        "; physics model r {:.4}, nMSE {:.4}",
-                        p.overall_r, p.overall_nmse
-                    ))
-                    .unwrap_or_default(),
-                r.best_epoch + 1,
-                r.epochs
-            );
-        }
+        } => expert(&run, &dataset, with_features, stream),
         Command::Gating {
             run,
             expert,
             dataset,
-        } => {
-            let (cfg, out) = (run.config()?, &run.out);
-            let r =
-                perceive_train::gating::train_gating(&cfg, &expert, &dataset, out, run.session())?;
-            println!(
-                "{}: validation Pearson r {:.4}, nMSE {:.4} (best epoch {} of {})",
-                out.display(),
-                r.mixture.overall_r,
-                r.mixture.overall_nmse,
-                r.best_epoch + 1,
-                r.epochs
-            );
-            for d in &r.per_dataset {
-                println!(
-                    "  {}: weights {:.3?}, r {:.4}",
-                    d.dataset, d.mean_weights, d.metrics.overall_r
-                );
-            }
-        }
+        } => gating(&run, &expert, &dataset),
         Command::Evaluate {
             checkpoint,
             dataset,
             out,
-        } => {
-            perceive_train::set_threads(1);
-            let mut results = Vec::new();
-            for c in &checkpoint {
-                for d in &dataset {
-                    results.push((c.clone(), perceive_train::gating::evaluate(c, d)?));
-                }
-            }
-            let table = perceive_train::report::evaluation_table(&results);
-            println!("{table}");
-            if let Some(dir) = out {
-                perceive_train::report::write_evaluation(&dir, &results, &table)?;
-            }
-        }
+        } => evaluate(&checkpoint, &dataset, out.as_deref()),
         Command::Emi {
             dataset,
             held_out,
             config,
             out,
-        } => {
-            let cfg = match &config {
-                Some(p) => perceive_train::emi::EmiFitConfig::load(p)?,
-                None => perceive_train::emi::EmiFitConfig::default(),
-            };
-            let r = perceive_train::emi::fit(&dataset, held_out.as_deref(), &cfg, &out)?;
-            for (k, b, a) in &r.metrics {
-                println!("{k:<10} {b:.4} → {a:.4}");
-            }
-            println!("wrote {}", out.join("report.md").display());
-        }
+        } => emi(&dataset, held_out.as_deref(), config.as_deref(), &out),
         Command::OculomotorFit {
             recordings,
             amplitudes,
@@ -285,8 +219,96 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 )
             },
             &out,
-        )?,
+        ),
     }
+}
+
+/// `perceive-train expert`: trains an expert and prints its validation figures.
+fn expert(
+    run: &RunArgs,
+    dataset: &[PathBuf],
+    with_features: bool,
+    stream: bool,
+) -> anyhow::Result<()> {
+    let (mut cfg, out) = (run.config()?, &run.out);
+    cfg.data.stream |= stream;
+    let r = perceive_train::expert::train_expert(&cfg, dataset, out, run.session(), with_features)?;
+    println!(
+        "{}: validation Pearson r {:.4}, nMSE {:.4}{} (best epoch {} of {})",
+        out.display(),
+        r.network.overall_r,
+        r.network.overall_nmse,
+        r.physics
+            .as_ref()
+            .map(|p| format!(
+                "; physics model r {:.4}, nMSE {:.4}",
+                p.overall_r, p.overall_nmse
+            ))
+            .unwrap_or_default(),
+        r.best_epoch + 1,
+        r.epochs
+    );
+    Ok(())
+}
+
+/// `perceive-train gating`: trains the gate over frozen experts and prints its figures.
+fn gating(run: &RunArgs, expert: &[PathBuf], dataset: &[PathBuf]) -> anyhow::Result<()> {
+    let (cfg, out) = (run.config()?, &run.out);
+    let r = perceive_train::gating::train_gating(&cfg, expert, dataset, out, run.session())?;
+    println!(
+        "{}: validation Pearson r {:.4}, nMSE {:.4} (best epoch {} of {})",
+        out.display(),
+        r.mixture.overall_r,
+        r.mixture.overall_nmse,
+        r.best_epoch + 1,
+        r.epochs
+    );
+    for d in &r.per_dataset {
+        println!(
+            "  {}: weights {:.3?}, r {:.4}",
+            d.dataset, d.mean_weights, d.metrics.overall_r
+        );
+    }
+    Ok(())
+}
+
+/// `perceive-train evaluate`: every checkpoint on every recording, as a table.
+fn evaluate(
+    checkpoint: &[PathBuf],
+    dataset: &[PathBuf],
+    out: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    perceive_train::set_threads(1);
+    let mut results = Vec::new();
+    for c in checkpoint {
+        for d in dataset {
+            results.push((c.clone(), perceive_train::gating::evaluate(c, d)?));
+        }
+    }
+    let table = perceive_train::report::evaluation_table(&results);
+    println!("{table}");
+    if let Some(dir) = out {
+        perceive_train::report::write_evaluation(dir, &results, &table)?;
+    }
+    Ok(())
+}
+
+/// `perceive-train emi`: fits EMI's settings to fixations through the differentiable layer.
+fn emi(
+    dataset: &std::path::Path,
+    held_out: Option<&std::path::Path>,
+    config: Option<&std::path::Path>,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    let cfg = match config {
+        Some(p) => perceive_train::emi::EmiFitConfig::load(p)?,
+        None => perceive_train::emi::EmiFitConfig::default(),
+    };
+    let r = perceive_train::emi::fit(dataset, held_out, &cfg, out)?;
+    for (k, b, a) in &r.metrics {
+        println!("{k:<10} {b:.4} → {a:.4}");
+    }
+    println!("wrote {}", out.join("report.md").display());
     Ok(())
 }
 
