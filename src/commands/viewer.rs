@@ -87,7 +87,12 @@ pub fn stream(
             log_camera(&rec, &camera.world_from_camera, &intrinsics)?;
             camera_logged = true;
         }
-        log_frame(&rec, &captured.frame, &camera.world_from_camera, &intrinsics)?;
+        log_frame(
+            &rec,
+            &captured.frame,
+            &camera.world_from_camera,
+            &intrinsics,
+        )?;
     }
     rec.flush_blocking()?;
     Ok(())
