@@ -121,20 +121,7 @@ pub fn write(dir: &Path, report: &SuiteReport) -> Result<(), SuiteError> {
                 e.gate_weights.as_ref().map_or("–".into(), |w| format!("{w:.3?}"))
             );
         }
-        md.push_str("| controller | mean | sd | seed mean | seed sd | trials | model fallbacks |\n|---|---|---|---|---|---|---|\n");
-        for c in &e.controllers {
-            let seed = c.seed.map_or("– | –".into(), |s| {
-                format!("{:.3} | {:.3}", s.mean, s.sd)
-            });
-            let fallbacks: usize = c.trials.iter().map(|t| t.fallbacks).sum();
-            let _ = writeln!(
-                md,
-                "| {} | {} | {seed} | {} | {fallbacks} |",
-                c.controller.label(),
-                sample_cells(c.sample),
-                c.trials.len()
-            );
-        }
+        md.push_str(&controller_table(e));
         let _ = writeln!(md, "\nLearned vs PID: {}.", test_text(e.learned_vs_pid));
         if e.object == "decoy" {
             if let Some(v) = e
@@ -206,6 +193,36 @@ pub fn write(dir: &Path, report: &SuiteReport) -> Result<(), SuiteError> {
     Ok(())
 }
 
+/// Each controller's measure (mean, sd) beside the seed's, its trials and its model's
+/// fallbacks to PID.
+fn controller_table(e: &ExperimentResult) -> String {
+    let mut table = perceive::report::Table::new([
+        "controller",
+        "mean",
+        "sd",
+        "seed mean",
+        "seed sd",
+        "trials",
+        "model fallbacks",
+    ]);
+    for c in &e.controllers {
+        let seed = c.seed.map_or(["–".to_string(), "–".to_string()], |s| {
+            [format!("{:.3}", s.mean), format!("{:.3}", s.sd)]
+        });
+        let fallbacks: usize = c.trials.iter().map(|t| t.fallbacks).sum();
+        let [seed_mean, seed_sd] = seed;
+        table.row([
+            c.controller.label().to_string(),
+            sample_cells(c.sample),
+            seed_mean,
+            seed_sd,
+            c.trials.len().to_string(),
+            fallbacks.to_string(),
+        ]);
+    }
+    table.to_markdown()
+}
+
 /// Table 5.3: each grasp experiment's rod as the camera measured it, beside its true size, and
 /// the gate's weights for it.
 fn feature_table(experiments: &[ExperimentResult]) -> String {
@@ -217,24 +234,31 @@ fn feature_table(experiments: &[ExperimentResult]) -> String {
         return String::new();
     }
     let mut md = String::from(
-        "## Visual features (Table 5.3)\n\nThe rods as the camera pipeline measured them (the features VDNN's gate was given), beside their true sizes.\n\n| rod | measured length (cm) | true length (cm) | measured radius (cm) | true radius (cm) | gate weights |\n|---|---|---|---|---|---|\n",
+        "## Visual features (Table 5.3)\n\nThe rods as the camera pipeline measured them (the features VDNN's gate was given), beside their true sizes.\n\n",
     );
+    let mut table = perceive::report::Table::new([
+        "rod",
+        "measured length (cm)",
+        "true length (cm)",
+        "measured radius (cm)",
+        "true radius (cm)",
+        "gate weights",
+    ]);
     for e in rows {
         let truth = perceive::sim::rod(&e.object);
         let cm = |v: Option<f64>| v.map_or("–".into(), |v| format!("{:.2}", 100.0 * v));
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {} | {} |",
-            e.object,
+        table.row([
+            e.object.clone(),
             cm(Some(e.features[0])),
             cm(truth.as_ref().map(|r| r.length_m)),
             cm(Some(e.features[1])),
             cm(truth.as_ref().map(|r| r.radius_m)),
             e.gate_weights
                 .as_ref()
-                .map_or("–".into(), |w| format!("{w:.3?}"))
-        );
+                .map_or("–".into(), |w| format!("{w:.3?}")),
+        ]);
     }
+    md.push_str(&table.to_markdown());
     md.push('\n');
     md
 }
@@ -243,23 +267,18 @@ fn feature_table(experiments: &[ExperimentResult]) -> String {
 /// model's 0.91), each model once, with the finding that the network fits better.
 fn model_fit_table(experiments: &[ExperimentResult]) -> (String, Vec<Finding>) {
     let mut seen = std::collections::BTreeSet::new();
-    let mut md = String::new();
+    let mut table = perceive::report::Table::new(["checkpoint", "network r", "physics model r"]);
     let mut found = Vec::new();
     for fit in experiments.iter().flat_map(|e| &e.model_fits) {
         if !seen.insert(fit.checkpoint.clone()) {
             continue;
         }
-        if md.is_empty() {
-            md.push_str("## The models' fit (seed 5.2.2)\n\nValidation Pearson r of the predicted pressure differences, from each checkpoint's manifest (the seed: network 0.97, physics model 0.91).\n\n| checkpoint | network r | physics model r |\n|---|---|---|\n");
-        }
         let r = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.4}"));
-        let _ = writeln!(
-            md,
-            "| `{}` | {} | {} |",
-            fit.checkpoint,
+        table.row([
+            format!("`{}`", fit.checkpoint),
             r(fit.network_r),
-            r(fit.physics_r)
-        );
+            r(fit.physics_r),
+        ]);
         if let (Some(n), Some(p)) = (fit.network_r, fit.physics_r) {
             found.push(Finding {
                 claim: format!(
@@ -270,38 +289,43 @@ fn model_fit_table(experiments: &[ExperimentResult]) -> (String, Vec<Finding>) {
             });
         }
     }
-    if !md.is_empty() {
-        md.push('\n');
-        for f in &found {
-            let _ = writeln!(md, "- {} {}", if f.holds { "✓" } else { "✗" }, f.claim);
-        }
-        md.push('\n');
+    if table.is_empty() {
+        return (String::new(), found);
     }
+    let mut md = String::from("## The models' fit (seed 5.2.2)\n\nValidation Pearson r of the predicted pressure differences, from each checkpoint's manifest (the seed: network 0.97, physics model 0.91).\n\n");
+    md.push_str(&table.to_markdown());
+    md.push('\n');
+    for f in &found {
+        let _ = writeln!(md, "- {} {}", if f.holds { "✓" } else { "✗" }, f.claim);
+    }
+    md.push('\n');
     (md, found)
 }
 
 /// Per joint, each controller's mean squared tracking error over its trials (V²).
 fn joint_error_table(e: &ExperimentResult) -> String {
-    let mut md = String::from("\nMean squared tracking error per joint after the first second (V², no delay):\n\n| joint |");
-    for c in &e.controllers {
-        let _ = write!(md, " {} |", c.controller.label());
-    }
-    md.push_str("\n|---|");
-    md.push_str(&"---|".repeat(e.controllers.len()));
-    md.push('\n');
+    let mut md = String::from(
+        "\nMean squared tracking error per joint after the first second (V², no delay):\n\n",
+    );
+    let mut table = perceive::report::Table::new(
+        std::iter::once("joint".to_string()).chain(
+            e.controllers
+                .iter()
+                .map(|c| c.controller.label().to_string()),
+        ),
+    );
     for (j, name) in e.joints.iter().enumerate() {
-        let _ = write!(md, "| {name} |");
-        for c in &e.controllers {
+        let means = e.controllers.iter().map(|c| {
             let v: Vec<f64> = c
                 .trials
                 .iter()
                 .filter_map(|t| t.joint_errors.get(j).copied())
                 .collect();
-            let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
-            let _ = write!(md, " {mean:.5} |");
-        }
-        md.push('\n');
+            format!("{:.5}", v.iter().sum::<f64>() / v.len().max(1) as f64)
+        });
+        table.row(std::iter::once(name.clone()).chain(means));
     }
+    md.push_str(&table.to_markdown());
     md
 }
 

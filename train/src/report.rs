@@ -194,9 +194,13 @@ pub fn write_expert_report(
     md.push_str(
         "Validation fit of the pressure differences (seed 5.2.2: physics 0.91, network 0.97).\n\n",
     );
-    md.push_str(
-        "| joint | network r | network nMSE | physics r | physics nMSE |\n|---|---|---|---|---|\n",
-    );
+    let mut table = perceive::report::Table::new([
+        "joint",
+        "network r",
+        "network nMSE",
+        "physics r",
+        "physics nMSE",
+    ]);
     for (k, name) in joint_names.iter().enumerate() {
         let (pr, pn) = result
             .physics
@@ -207,10 +211,13 @@ pub fn write_expert_report(
                     format!("{:.4}", p.nmse[k]),
                 )
             });
-        md.push_str(&format!(
-            "| {name} | {:.4} | {:.4} | {pr} | {pn} |\n",
-            result.network.pearson_r[k], result.network.nmse[k]
-        ));
+        table.row([
+            name.clone(),
+            format!("{:.4}", result.network.pearson_r[k]),
+            format!("{:.4}", result.network.nmse[k]),
+            pr,
+            pn,
+        ]);
     }
     let (pr, pn) = result
         .physics
@@ -221,10 +228,15 @@ pub fn write_expert_report(
                 format!("{:.4}", p.overall_nmse),
             )
         });
-    md.push_str(&format!(
-        "| **mean** | **{:.4}** | **{:.4}** | **{pr}** | **{pn}** |\n\n![loss](loss.svg)\n",
-        result.network.overall_r, result.network.overall_nmse
-    ));
+    table.row([
+        "**mean**".to_string(),
+        format!("**{:.4}**", result.network.overall_r),
+        format!("**{:.4}**", result.network.overall_nmse),
+        format!("**{pr}**"),
+        format!("**{pn}**"),
+    ]);
+    md.push_str(&table.to_markdown());
+    md.push_str("\n![loss](loss.svg)\n");
     perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     Ok(())
 }
@@ -232,34 +244,37 @@ pub fn write_expert_report(
 /// A markdown table of evaluations: r, nMSE, the mean bias of the predicted pressure
 /// differences and, for a gate, its mean weights over the experts.
 pub fn evaluation_table(results: &[(PathBuf, crate::gating::DatasetEvaluation)]) -> String {
-    let mut t = String::from(
-        "| checkpoint | dataset | rod length, radius (m) | r | nMSE | mean bias (V) | gate weights |\n|---|---|---|---|---|---|---|\n",
-    );
+    let mut t = perceive::report::Table::new([
+        "checkpoint",
+        "dataset",
+        "rod length, radius (m)",
+        "r",
+        "nMSE",
+        "mean bias (V)",
+        "gate weights",
+    ]);
+    let joined = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     for (c, e) in results {
-        t.push_str(&format!(
-            "| {} | {} | {} | {:.4} | {:.4} | {:+.4} | {} |\n",
-            c.display(),
-            e.dataset,
-            e.features
-                .iter()
-                .map(|v| format!("{v:.3}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            e.metrics.overall_r,
-            e.metrics.overall_nmse,
-            e.mean_bias(),
+        t.row([
+            c.display().to_string(),
+            e.dataset.to_string(),
+            joined(&e.features),
+            format!("{:.4}", e.metrics.overall_r),
+            format!("{:.4}", e.metrics.overall_nmse),
+            format!("{:+.4}", e.mean_bias()),
             if e.mean_weights.is_empty() {
                 "–".to_string()
             } else {
-                e.mean_weights
-                    .iter()
-                    .map(|w| format!("{w:.3}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            }
-        ));
+                joined(&e.mean_weights)
+            },
+        ]);
     }
-    t
+    t.to_markdown()
 }
 
 /// `dir/results.json` and `dir/report.md` of an evaluation.
