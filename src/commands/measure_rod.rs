@@ -136,17 +136,7 @@ pub fn run(args: MeasureRodArgs) -> Result<()> {
         return finish(&measured, args.out.as_deref(), &args, &settings).map(|_| ());
     }
     if let Some(color) = &args.color {
-        let (Some(depth), Some(intrinsics)) = (&args.depth, &args.intrinsics) else {
-            bail!("--color needs --depth and --intrinsics");
-        };
-        let k = Intrinsics::load(intrinsics)?;
-        let frame = RgbdFrame::new(
-            ColorImage::read_png(color)?,
-            DepthImage::read_png(depth, k.depth_units_per_metre)?,
-        )
-        .with_context(|| format!("pairing {} with {}", color.display(), depth.display()))?;
-        let measurement = || measure_frame(&frame, &k, args.object, &settings);
-        let measured = single(color, Some((frame.clone(), k)), measurement)?;
+        let measured = color_and_depth(color, &args, &settings)?;
         return finish(&measured, args.out.as_deref(), &args, &settings).map(|_| ());
     }
     if let Some(dataset) = &args.dataset {
@@ -188,6 +178,26 @@ pub fn run(args: MeasureRodArgs) -> Result<()> {
         println!("Table 5.3 in {}", dir.join("report.md").display());
     }
     Ok(())
+}
+
+/// The rod measured from a colour PNG (`color`) and the depth PNG and intrinsics of the
+/// arguments.
+fn color_and_depth(
+    color: &Path,
+    args: &MeasureRodArgs,
+    settings: &MeasureSettings,
+) -> Result<Measured> {
+    let (Some(depth), Some(intrinsics)) = (&args.depth, &args.intrinsics) else {
+        bail!("--color needs --depth and --intrinsics");
+    };
+    let k = Intrinsics::load(intrinsics)?;
+    let frame = RgbdFrame::new(
+        ColorImage::read_png(color)?,
+        DepthImage::read_png(depth, k.depth_units_per_metre)?,
+    )
+    .with_context(|| format!("pairing {} with {}", color.display(), depth.display()))?;
+    let measurement = || measure_frame(&frame, &k, args.object, settings);
+    single(color, Some((frame.clone(), k)), measurement)
 }
 
 /// Every camera frame of a recording, measured; the truth is the presented rod named on its
@@ -479,33 +489,46 @@ fn write_report(
         md.push_str("\n![radius and length per frame](frames.svg)\n");
     }
     if let Some((frame, k)) = first {
-        frame.color.write_png(&dir.join("frame_color.png"))?;
-        frame
-            .depth
-            .write_png(&dir.join("frame_depth.png"), k.depth_units_per_metre)?;
-        frame
-            .depth
-            .to_view()
-            .write_png(&dir.join("frame_depth_view.png"))?;
-        if report.object == ObjectMode::Red {
-            if let Some(mask) = segment_red(&frame.color, &settings.red)? {
-                let mut overlay = frame.color.clone();
-                let points = back_project(frame, k, Some(&mask))?.len();
-                for (i, &m) in mask.data.iter().enumerate() {
-                    if m != 0 {
-                        overlay.rgb[3 * i..3 * i + 3].copy_from_slice(&[0, 255, 0]);
-                    }
-                }
-                overlay.write_png(&dir.join("frame_mask.png"))?;
-                md.push_str(&format!(
-                    "\nFirst frame: ![colour](frame_color.png) ![depth](frame_depth_view.png) ![red mask, {} px, {points} with depth](frame_mask.png)\n",
-                    mask.area()
-                ));
-            }
-        }
+        md.push_str(&write_first_frame(dir, report.object, frame, k, settings)?);
     }
     perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     Ok(())
+}
+
+/// The first frame's colour and depth images and, in red mode, its mask over the colour: the
+/// report's line that shows them.
+fn write_first_frame(
+    dir: &Path,
+    object: ObjectMode,
+    frame: &RgbdFrame,
+    k: &Intrinsics,
+    settings: &MeasureSettings,
+) -> Result<String> {
+    frame.color.write_png(&dir.join("frame_color.png"))?;
+    frame
+        .depth
+        .write_png(&dir.join("frame_depth.png"), k.depth_units_per_metre)?;
+    frame
+        .depth
+        .to_view()
+        .write_png(&dir.join("frame_depth_view.png"))?;
+    if object == ObjectMode::Red {
+        if let Some(mask) = segment_red(&frame.color, &settings.red)? {
+            let mut overlay = frame.color.clone();
+            let points = back_project(frame, k, Some(&mask))?.len();
+            for (i, &m) in mask.data.iter().enumerate() {
+                if m != 0 {
+                    overlay.rgb[3 * i..3 * i + 3].copy_from_slice(&[0, 255, 0]);
+                }
+            }
+            overlay.write_png(&dir.join("frame_mask.png"))?;
+            return Ok(format!(
+                "\nFirst frame: ![colour](frame_color.png) ![depth](frame_depth_view.png) ![red mask, {} px, {points} with depth](frame_mask.png)\n",
+                mask.area()
+            ));
+        }
+    }
+    Ok(String::new())
 }
 
 fn plot_frames(frames: &[FrameRecord], truth: Option<&Rod>) -> Result<String> {
