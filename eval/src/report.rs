@@ -8,6 +8,8 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::Serialize;
 
+use perceive::report::ReportError;
+
 use crate::stats::{Sample, TTest};
 use crate::suite::{ArmStrip, ControllerKind, ExperimentResult, SuiteError, TRACKING_TRACE_SECS};
 
@@ -356,24 +358,27 @@ fn line_chart(
                 plotters::coord::types::RangedCoordf64,
             >,
         >,
-    ) -> Result<(), SuiteError>,
+    ) -> Result<(), ReportError>,
 ) -> Result<String, SuiteError> {
-    perceive::report::render_svg((900, 450), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(caption, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x, y)?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .draw()?;
-        draw(&mut chart)?;
-        perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
-        Ok(())
-    })
+    Ok(perceive::report::render_svg::<ReportError>(
+        (900, 450),
+        |root| {
+            let mut chart = ChartBuilder::on(root)
+                .caption(caption, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(36)
+                .y_label_area_size(56)
+                .build_cartesian_2d(x, y)?;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc(y_desc)
+                .draw()?;
+            draw(&mut chart)?;
+            perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+            Ok(())
+        },
+    )?)
 }
 
 /// The tracking traces of each controller's first trial: desired (black) and measured readings.
@@ -561,49 +566,52 @@ fn plot_arm_strip(strip: &ArmStrip) -> Result<String, SuiteError> {
         )));
     }
     let panels = strip.times.len().max(1);
-    perceive::report::render_svg((260 * panels as u32, 300), |root| {
-        for (k, area) in root.split_evenly((1, panels)).iter().enumerate() {
-            let (Some(chain), Some(time)) = (strip.chains.get(k), strip.times.get(k)) else {
-                continue;
-            };
-            let mut chart = ChartBuilder::on(area)
-                .caption(format!("t = {time:+.1} s"), ("sans-serif", 15))
-                .margin(6)
-                .x_label_area_size(24)
-                .y_label_area_size(if k == 0 { 36 } else { 6 })
-                .build_cartesian_2d(xr.clone(), yr.clone())?;
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .x_labels(3)
-                .y_labels(if k == 0 { 3 } else { 0 })
-                .x_desc(format!("{} (m), {} receding", name[h], name[d]))
-                .y_desc(if k == 0 {
-                    format!("{} (m)", name[v])
-                } else {
-                    String::new()
-                })
-                .draw()?;
-            chart.draw_series(LineSeries::new(
-                strip.trace.iter().map(project),
-                RGBColor(170, 170, 170),
-            ))?;
-            chart.draw_series(LineSeries::new(
-                chain.iter().map(project),
-                BLACK.stroke_width(3),
-            ))?;
-            chart.draw_series(
-                chain
-                    .iter()
-                    .map(|p| Circle::new(project(p), 3, BLACK.filled())),
-            )?;
-            if let Some(Some([a, b])) = strip.rods.get(k) {
+    Ok(perceive::report::render_svg::<ReportError>(
+        (260 * panels as u32, 300),
+        |root| {
+            for (k, area) in root.split_evenly((1, panels)).iter().enumerate() {
+                let (Some(chain), Some(time)) = (strip.chains.get(k), strip.times.get(k)) else {
+                    continue;
+                };
+                let mut chart = ChartBuilder::on(area)
+                    .caption(format!("t = {time:+.1} s"), ("sans-serif", 15))
+                    .margin(6)
+                    .x_label_area_size(24)
+                    .y_label_area_size(if k == 0 { 36 } else { 6 })
+                    .build_cartesian_2d(xr.clone(), yr.clone())?;
+                chart
+                    .configure_mesh()
+                    .disable_mesh()
+                    .x_labels(3)
+                    .y_labels(if k == 0 { 3 } else { 0 })
+                    .x_desc(format!("{} (m), {} receding", name[h], name[d]))
+                    .y_desc(if k == 0 {
+                        format!("{} (m)", name[v])
+                    } else {
+                        String::new()
+                    })
+                    .draw()?;
                 chart.draw_series(LineSeries::new(
-                    [project(a), project(b)],
-                    RED.stroke_width(5),
+                    strip.trace.iter().map(project),
+                    RGBColor(170, 170, 170),
                 ))?;
+                chart.draw_series(LineSeries::new(
+                    chain.iter().map(project),
+                    BLACK.stroke_width(3),
+                ))?;
+                chart.draw_series(
+                    chain
+                        .iter()
+                        .map(|p| Circle::new(project(p), 3, BLACK.filled())),
+                )?;
+                if let Some(Some([a, b])) = strip.rods.get(k) {
+                    chart.draw_series(LineSeries::new(
+                        [project(a), project(b)],
+                        RED.stroke_width(5),
+                    ))?;
+                }
             }
-        }
-        Ok(())
-    })
+            Ok(())
+        },
+    )?)
 }

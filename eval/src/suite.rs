@@ -416,14 +416,6 @@ pub enum SuiteError {
     Io(String),
 }
 
-impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>>
-    for SuiteError
-{
-    fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> Self {
-        Self::Report(e.into())
-    }
-}
-
 impl Suite {
     /// Reads a suite file; relative paths in it are relative to the working directory.
     pub fn load(path: &Path) -> SuiteResult<Self> {

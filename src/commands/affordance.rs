@@ -156,13 +156,7 @@ fn whole_report(sections: &[String]) -> String {
          and Bayesian density regression (4.19).\n\n",
     );
     for s in sections {
-        for line in s.lines() {
-            if line.starts_with('#') {
-                md.push('#');
-            }
-            md.push_str(line);
-            md.push('\n');
-        }
+        md.push_str(&perceive::report::nest_headings(s.lines(), 1));
         md.push('\n');
     }
     md

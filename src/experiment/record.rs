@@ -22,12 +22,11 @@ pub fn record_step(
             at: "/pneumatics".into(),
             what: "the robot gives no chamber pressures to record".into(),
         })?;
-    let difference = pressures.difference_volts();
     writer.record_period(&PneumaticPeriod {
         time_secs: step.time_secs,
         names,
         positions_volts: &frame.positions,
-        pressure_difference_volts: &difference,
+        pressure_difference_volts: step.pressure_difference_volts,
         desired_volts: step.q_desired_volts,
         p_ext_volts: &pressures.ext_volts,
         p_flex_volts: &pressures.flex_volts,

@@ -259,6 +259,8 @@ pub struct Step<'a> {
     pub time_secs: f64,
     /// The readings.
     pub frame: &'a SensorFrame,
+    /// Measured pressure differences (V), as the controller computed them from the readings.
+    pub pressure_difference_volts: &'a [f64],
     /// Desired potentiometer readings (V).
     pub q_desired_volts: &'a [f64],
     /// Extension and flexion valve commands sent (V).
@@ -354,6 +356,7 @@ pub fn run_scenario_with<E: From<SimError>>(
         on_step(&Step {
             time_secs: t,
             frame: &done.frame,
+            pressure_difference_volts: &done.pressure_difference_volts,
             q_desired_volts: &done.q_desired_volts,
             ext_volts: ext,
             flex_volts: flex,

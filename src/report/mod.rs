@@ -43,6 +43,21 @@ impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErro
     }
 }
 
+/// `lines` as a section of another report: every markdown heading `levels` deeper, each line
+/// ending in a newline.
+pub fn nest_headings<'a>(lines: impl IntoIterator<Item = &'a str>, levels: usize) -> String {
+    let deeper = "#".repeat(levels);
+    let mut out = String::new();
+    for line in lines {
+        if line.starts_with('#') {
+            out.push_str(&deeper);
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
 /// A markdown table: a header row, then rows of cells, each cell as given.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Table {

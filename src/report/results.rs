@@ -141,16 +141,8 @@ pub const CHAPTERS: &[Chapter] = &[
 /// stay beside the report) left out.
 fn section(title: &str, path: &str, text: &str) -> String {
     let mut out = format!("## {title}\n\nFrom `{path}`.\n\n");
-    for line in text.lines() {
-        if line.starts_with("![") {
-            continue;
-        }
-        if line.starts_with('#') {
-            out.push_str("##");
-        }
-        out.push_str(line);
-        out.push('\n');
-    }
+    let without_figures = text.lines().filter(|line| !line.starts_with("!["));
+    out.push_str(&super::nest_headings(without_figures, 2));
     out.push('\n');
     out
 }

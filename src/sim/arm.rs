@@ -22,7 +22,8 @@ use crate::dynamics::{load_urdf_file, mass_matrix_and_bias, Data, Model, Transfo
 use crate::objects::Rod;
 use crate::pneumatics::{Actuator, ActuatorState, Gas};
 use crate::robot::{
-    backward_difference, Actuation, ChamberPressures, Command, PidGains, Robot, SensorFrame,
+    backward_difference, Actuation, ChamberPressures, Command, CommandError, PidGains, Robot,
+    SensorFrame,
 };
 
 /// The simulated arm.
@@ -437,7 +438,14 @@ impl Robot for PneumaticArm {
             self.time,
             &positions,
         );
-        self.last_reading = Some((self.time, positions.clone()));
+        // the previous reading's buffer is reused: one allocation for the arm, not per period
+        match &mut self.last_reading {
+            Some((t, q)) => {
+                *t = self.time;
+                q.clone_from(&positions);
+            }
+            None => self.last_reading = Some((self.time, positions.clone())),
+        }
         SensorFrame {
             time_secs: self.time,
             positions,
@@ -449,36 +457,22 @@ impl Robot for PneumaticArm {
     }
 
     fn write(&mut self, command: &Command) -> Result<(), SimError> {
-        let Command::Valves {
-            ext_volts,
-            flex_volts,
-        } = command
-        else {
-            return Err(SimError::Command {
-                reason: "the pneumatic arm takes valve voltages, not torques".into(),
-            });
-        };
-        let n = self.names.len();
-        if ext_volts.len() != n || flex_volts.len() != n {
-            return Err(SimError::Command {
-                reason: format!(
-                    "{} extension and {} flexion commands for {n} joints",
-                    ext_volts.len(),
-                    flex_volts.len()
-                ),
-            });
-        }
-        for (j, (&e, &f)) in ext_volts.iter().zip(flex_volts).enumerate() {
-            if !e.is_finite() || !f.is_finite() {
-                return Err(SimError::Command {
-                    reason: format!(
-                        "joint {:?}: valve command ({e}, {f}) is not finite",
-                        self.names[j]
+        command
+            .check(Actuation::Valves, self.names.len())
+            .map_err(|e| SimError::Command {
+                reason: match e {
+                    CommandError::NonFinite { what, joint, value } => format!(
+                        "joint {:?}: {what} valve command {value} is not finite",
+                        self.names[joint]
                     ),
-                });
+                    other => other.to_string(),
+                },
+            })?;
+        if let Some((ext_volts, flex_volts)) = command.valve_volts() {
+            for (j, (&e, &f)) in ext_volts.iter().zip(flex_volts).enumerate() {
+                self.ext_volts[j] = e.clamp(0.0, 10.0);
+                self.flex_volts[j] = f.clamp(0.0, 10.0);
             }
-            self.ext_volts[j] = e.clamp(0.0, 10.0);
-            self.flex_volts[j] = f.clamp(0.0, 10.0);
         }
         Ok(())
     }

@@ -62,14 +62,6 @@ pub enum TrainError {
     TrainerGone,
 }
 
-impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>>
-    for TrainError
-{
-    fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> Self {
-        Self::Report(e.into())
-    }
-}
-
 impl TrainError {
     /// The error under every context added to it.
     pub fn root(&self) -> &TrainError {

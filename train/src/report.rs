@@ -55,49 +55,51 @@ impl RunLog {
 
 /// `loss.svg`: training and validation loss per epoch, log scale.
 pub fn write_loss_plot(path: &Path, history: &[EpochRecord]) -> crate::error::Result<()> {
-    perceive::report::write_svg(path, (720, 420), |root| {
-        let values: Vec<f64> = history
-            .iter()
-            .flat_map(|r| [r.train_loss, r.validation_loss])
-            .filter(|v| v.is_finite() && *v > 0.0)
-            .collect();
-        let lo = values
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min)
-            .max(1e-8);
-        let hi = values.iter().copied().fold(0.0, f64::max).max(lo * 10.0);
-        let epochs = history.len().max(2) as f64;
-        let mut chart = ChartBuilder::on(root)
-            .caption("Loss per epoch (normalised MSE)", ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(60)
-            .build_cartesian_2d(1.0..epochs, (lo * 0.8..hi * 1.2).log_scale())?;
-        chart
-            .configure_mesh()
-            .x_desc("epoch")
-            .y_desc("loss")
-            .draw()?;
-        chart
-            .draw_series(LineSeries::new(
-                history.iter().map(|r| (r.epoch as f64 + 1.0, r.train_loss)),
-                &BLUE,
-            ))?
-            .label("training")
-            .legend(perceive::report::line_swatch(BLUE));
-        chart
-            .draw_series(LineSeries::new(
-                history
-                    .iter()
-                    .map(|r| (r.epoch as f64 + 1.0, r.validation_loss)),
-                &RED,
-            ))?
-            .label("validation")
-            .legend(perceive::report::line_swatch(RED));
-        perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
-        Ok(())
-    })
+    Ok(
+        perceive::report::write_svg::<perceive::report::ReportError>(path, (720, 420), |root| {
+            let values: Vec<f64> = history
+                .iter()
+                .flat_map(|r| [r.train_loss, r.validation_loss])
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .collect();
+            let lo = values
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+                .max(1e-8);
+            let hi = values.iter().copied().fold(0.0, f64::max).max(lo * 10.0);
+            let epochs = history.len().max(2) as f64;
+            let mut chart = ChartBuilder::on(root)
+                .caption("Loss per epoch (normalised MSE)", ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(36)
+                .y_label_area_size(60)
+                .build_cartesian_2d(1.0..epochs, (lo * 0.8..hi * 1.2).log_scale())?;
+            chart
+                .configure_mesh()
+                .x_desc("epoch")
+                .y_desc("loss")
+                .draw()?;
+            chart
+                .draw_series(LineSeries::new(
+                    history.iter().map(|r| (r.epoch as f64 + 1.0, r.train_loss)),
+                    &BLUE,
+                ))?
+                .label("training")
+                .legend(perceive::report::line_swatch(BLUE));
+            chart
+                .draw_series(LineSeries::new(
+                    history
+                        .iter()
+                        .map(|r| (r.epoch as f64 + 1.0, r.validation_loss)),
+                    &RED,
+                ))?
+                .label("validation")
+                .legend(perceive::report::line_swatch(RED));
+            perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+            Ok(())
+        })?,
+    )
 }
 
 /// One series against its index (1-based), linear axes: a loss that may be negative.
@@ -119,48 +121,50 @@ pub fn plot_named_series(
     y_desc: &str,
     series: &[(&str, &[f64])],
 ) -> crate::error::Result<()> {
-    perceive::report::write_svg(path, (720, 420), |root| {
-        let finite = series
-            .iter()
-            .flat_map(|(_, v)| v.iter().copied())
-            .filter(|v| v.is_finite());
-        let lo = finite.clone().fold(f64::INFINITY, f64::min);
-        let hi = finite.fold(f64::NEG_INFINITY, f64::max);
-        let (lo, hi) = if lo.is_finite() && hi > lo {
-            (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
-        } else {
-            (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
-        };
-        let longest = series.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
-        let mut chart = ChartBuilder::on(root)
-            .caption(caption, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(60)
-            .build_cartesian_2d(1.0..longest.max(2) as f64, lo..hi)?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .draw()?;
-        let colours = [BLUE, RED, GREEN, BLACK];
-        for (k, (name, values)) in series.iter().enumerate() {
-            let colour = colours[k % colours.len()];
-            let drawn = chart.draw_series(LineSeries::new(
-                values.iter().enumerate().map(|(i, &v)| (i as f64 + 1.0, v)),
-                colour,
-            ))?;
-            if !name.is_empty() {
-                drawn
-                    .label(*name)
-                    .legend(perceive::report::line_swatch(colour));
+    Ok(
+        perceive::report::write_svg::<perceive::report::ReportError>(path, (720, 420), |root| {
+            let finite = series
+                .iter()
+                .flat_map(|(_, v)| v.iter().copied())
+                .filter(|v| v.is_finite());
+            let lo = finite.clone().fold(f64::INFINITY, f64::min);
+            let hi = finite.fold(f64::NEG_INFINITY, f64::max);
+            let (lo, hi) = if lo.is_finite() && hi > lo {
+                (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+            } else {
+                (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
+            };
+            let longest = series.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
+            let mut chart = ChartBuilder::on(root)
+                .caption(caption, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(36)
+                .y_label_area_size(60)
+                .build_cartesian_2d(1.0..longest.max(2) as f64, lo..hi)?;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc(y_desc)
+                .draw()?;
+            let colours = [BLUE, RED, GREEN, BLACK];
+            for (k, (name, values)) in series.iter().enumerate() {
+                let colour = colours[k % colours.len()];
+                let drawn = chart.draw_series(LineSeries::new(
+                    values.iter().enumerate().map(|(i, &v)| (i as f64 + 1.0, v)),
+                    colour,
+                ))?;
+                if !name.is_empty() {
+                    drawn
+                        .label(*name)
+                        .legend(perceive::report::line_swatch(colour));
+                }
             }
-        }
-        if series.iter().any(|(name, _)| !name.is_empty()) {
-            perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
-        }
-        Ok(())
-    })
+            if series.iter().any(|(name, _)| !name.is_empty()) {
+                perceive::report::draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
+            }
+            Ok(())
+        })?,
+    )
 }
 
 /// `report.md`, `metrics.json` and `loss.svg` of an expert run.
