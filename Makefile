@@ -74,6 +74,7 @@ demo: deps
 	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed $$rod --seconds 600 -o datasets/free_holding_obj$$rod.mcap || exit 1; \
 	done
 	$(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object decoy --seed 7 -o datasets/free_holding_objdecoy.mcap
+	$(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object 3 --seed 33 -o datasets/free_holding_obj3_held_out.mcap
 	$(TARGET_DIR)/release/perceive record --scenario scenarios/mounoud_bower.toml --object 3 --seed 1 -o datasets/mounoud_bower_obj3.mcap
 	$(TARGET_DIR)/release/perceive inspect datasets/mounoud_bower_obj3.mcap
 	for rod in 1 2 3 4; do \
@@ -82,8 +83,9 @@ demo: deps
 	$(TARGET_DIR)/release/perceive-train gating --config train/configs/gating.toml --expert checkpoints/expert_obj1 checkpoints/expert_obj2 checkpoints/expert_obj3 --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/gating
 	$(TARGET_DIR)/release/perceive-train expert --with-features --config train/configs/expert.toml --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/expert_with_features
 	$(TARGET_DIR)/release/perceive-train gating --config train/configs/gating_linear.toml --expert checkpoints/expert_obj1 checkpoints/expert_obj2 checkpoints/expert_obj3 --dataset datasets/free_holding_obj1.mcap datasets/free_holding_obj2.mcap datasets/free_holding_obj3.mcap --out checkpoints/gating_linear
-	$(TARGET_DIR)/release/perceive-train evaluate --checkpoint checkpoints/expert_obj3 checkpoints/gating checkpoints/gating_linear checkpoints/expert_with_features --dataset datasets/free_holding_obj3.mcap datasets/free_holding_obj4.mcap datasets/free_holding_objdecoy.mcap --out reports/training/held_out
-	$(TARGET_DIR)/release/perceive-eval run --suite eval/suites/mounoud_bower.toml -o eval/reports/mounoud_bower
+	$(TARGET_DIR)/release/perceive-train evaluate --checkpoint checkpoints/expert_obj3 checkpoints/gating checkpoints/gating_linear checkpoints/expert_with_features --dataset datasets/free_holding_obj3_held_out.mcap datasets/free_holding_obj4.mcap datasets/free_holding_objdecoy.mcap datasets/free_holding_obj3.mcap --out reports/training/held_out
+	$(TARGET_DIR)/release/perceive-eval run --suite eval/suites/mounoud_bower.toml -o eval/reports/mounoud_bower_single
+	$(TARGET_DIR)/release/perceive-eval replicate --suite eval/suites/mounoud_bower.toml --pipelines 3 --work reports/replication -o eval/reports/mounoud_bower
 	$(TARGET_DIR)/release/perceive saliency fit-sun --images tests/fixtures/saliency-mit1003/stimuli -o checkpoints/sun_mit1003/sun.json
 	$(TARGET_DIR)/release/perceive saliency map tests/fixtures/saliency-nus-scene/stimuli/001.jpg --model emi --heat -o reports/saliency/emi_001.png
 	$(TARGET_DIR)/release/perceive saliency eval --dataset tests/fixtures/saliency-nus-scene --sun checkpoints/sun_mit1003/sun.json -o reports/saliency/nus_scene

@@ -498,6 +498,16 @@ pub struct CheckpointFile {
     pub sha256: String,
 }
 
+/// The run directory of a checkpoint given as `path` (the directory itself, or the one holding
+/// its `model.safetensors`): where a gate's experts are named from.
+pub fn run_directory(path: &Path) -> std::path::PathBuf {
+    if path.is_dir() {
+        path.to_path_buf()
+    } else {
+        path.parent().map(Path::to_path_buf).unwrap_or_default()
+    }
+}
+
 impl CheckpointFile {
     /// Reads `path` (a `model.safetensors`, or a run directory holding one) and checks it.
     pub fn open(path: &Path) -> Result<Self, CheckpointError> {

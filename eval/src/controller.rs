@@ -3,10 +3,12 @@
 //! window, and visual computed torque (VCT / VDNN, Figure 5.7), the gating network's mixture of
 //! experts weighted by the rod's visual features. Before the grasp the arm holds nothing:
 //! VDNN runs PID alone, the empty-hand expert, or the mixture already ([`BeforeGrasp`]); the
-//! mixture at the grasp is its anticipatory force.
+//! mixture at the grasp is its anticipatory force. When the grasp happens VDNN learns from its
+//! own signals through a [`GraspCue`] (the hand's potentiometer or its closure command), never
+//! from the simulator.
 
 use perceive::checkpoint::{InputForm, Manifest};
-use perceive::robot::{InverseModel, InverseModelError, ModelRequest, ObjectFeatures};
+use perceive::robot::{GraspCue, InverseModel, InverseModelError, ModelRequest, ObjectFeatures};
 
 use crate::{CandleExpert, CandleGating, EvalError};
 
@@ -66,24 +68,27 @@ pub enum BeforeGrasp {
 }
 
 /// Visual computed torque with learned models (VDNN): the gate's mixture for the rod's
-/// measured features once the hand holds it; before, as [`BeforeGrasp`] says.
+/// measured features once its grasp cue says the hand has closed; before, as [`BeforeGrasp`]
+/// says.
 pub struct VisualComputedTorque {
     gating: CandleGating,
     features: ObjectFeatures,
     empty_hand: Option<CandleExpert>,
     before_grasp: BeforeGrasp,
+    cue: GraspCue,
     window: (usize, usize),
 }
 
 impl VisualComputedTorque {
     /// The gate over its experts, fed `features` (the rod's measured length and radius, m);
     /// `empty_hand` is the expert trained with nothing in the hand, which
-    /// [`BeforeGrasp::EmptyHand`] needs.
+    /// [`BeforeGrasp::EmptyHand`] needs; `cue` says when the hand has closed.
     pub fn new(
         gating: CandleGating,
         features: ObjectFeatures,
         empty_hand: Option<CandleExpert>,
         before_grasp: BeforeGrasp,
+        cue: GraspCue,
     ) -> Result<Self, EvalError> {
         if before_grasp == BeforeGrasp::EmptyHand && empty_hand.is_none() {
             return Err(EvalError::Input {
@@ -109,6 +114,7 @@ impl VisualComputedTorque {
             features,
             empty_hand,
             before_grasp,
+            cue,
             window,
         })
     }
@@ -129,7 +135,8 @@ impl InverseModel for VisualComputedTorque {
         request: &ModelRequest,
     ) -> Result<Option<Vec<f64>>, InverseModelError> {
         let window = request.desired_window_volts;
-        let out = match (request.holding, self.before_grasp, &self.empty_hand) {
+        let closed = self.cue.update_with(request);
+        let out = match (closed, self.before_grasp, &self.empty_hand) {
             (true, _, _) | (false, BeforeGrasp::Mixture, _) => self
                 .gating
                 .predict(window, &self.features.values())

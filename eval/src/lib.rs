@@ -9,6 +9,8 @@
 //! fastest on one thread.
 
 pub mod controller;
+pub mod protocol;
+pub mod replicate;
 pub mod report;
 pub mod stats;
 pub mod suite;
@@ -360,11 +362,7 @@ impl CandleGating {
     /// directory, checked against the recorded digests).
     pub fn load(path: &Path) -> Result<Self, EvalError> {
         let file = CheckpointFile::open(path)?;
-        let dir: PathBuf = if path.is_dir() {
-            path.to_path_buf()
-        } else {
-            path.parent().map(Path::to_path_buf).unwrap_or_default()
-        };
+        let dir: PathBuf = perceive::checkpoint::run_directory(path);
         let Architecture::Gating(arch) = file.manifest.architecture.clone() else {
             return Err(CheckpointError::Mismatch {
                 path: path.display().to_string(),

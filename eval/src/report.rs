@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use perceive::report::ReportError;
 
+use crate::protocol::{FindingResult, Protocol};
 use crate::stats::{Sample, TTest};
 use crate::suite::{ArmStrip, ControllerKind, ExperimentResult, SuiteError, TRACKING_TRACE_SECS};
 
@@ -18,8 +19,32 @@ use crate::suite::{ArmStrip, ControllerKind, ExperimentResult, SuiteError, TRACK
 pub struct SuiteReport {
     /// Suite name.
     pub suite: String,
+    /// The protocol its findings were decided by.
+    pub protocol: Protocol,
+    /// Independent pipelines behind it (1 for one suite run).
+    pub pipelines: usize,
+    /// The findings, by the protocol's rules.
+    pub findings: Vec<FindingResult>,
     /// The experiments in the order run.
     pub experiments: Vec<ExperimentResult>,
+}
+
+impl SuiteReport {
+    /// The report of one pipeline's experiments, its findings decided by `protocol`.
+    pub fn decide(
+        suite: String,
+        protocol: Protocol,
+        experiments: Vec<ExperimentResult>,
+    ) -> Result<Self, SuiteError> {
+        let findings = protocol.evaluate(&experiments)?;
+        Ok(Self {
+            suite,
+            protocol,
+            pipelines: 1,
+            findings,
+            experiments,
+        })
+    }
 }
 
 fn sample_cells(s: Option<Sample>) -> String {
@@ -34,70 +59,46 @@ fn test_text(t: Option<TTest>) -> String {
     })
 }
 
-/// One finding of the seed, checked on our trials.
-#[derive(Debug, Clone, Serialize)]
-pub struct Finding {
-    /// What the seed found.
-    pub claim: String,
-    /// Whether our trials show it.
-    pub holds: bool,
-}
-
-fn mean_of(e: &ExperimentResult, kind: ControllerKind) -> Option<f64> {
-    e.controllers
-        .iter()
-        .find(|c| c.controller == kind)
-        .and_then(|c| c.sample)
-        .map(|s| s.mean)
-}
-
-/// The seed's findings (chapter 5.4) as checks on `e`: the direction of the difference, and
-/// Welch's test significant at 0.05 where the seed reports a test between the controllers.
-pub fn findings(e: &ExperimentResult) -> Vec<Finding> {
-    let mut out = Vec::new();
-    let pid = mean_of(e, ControllerKind::Pid);
-    let significant = e.learned_vs_pid.is_some_and(|t| t.p < 0.05);
-    let p_text = e
-        .learned_vs_pid
-        .map_or("no test".to_string(), |t| format!("p = {:.1e}", t.p));
-    if let (Some(dnn), Some(pid)) = (mean_of(e, ControllerKind::DnnCt), pid) {
-        out.push(Finding {
-            claim: format!("DNN CT tracks better than PID ({dnn:.4} < {pid:.4}, {p_text})"),
-            holds: dnn < pid && significant,
-        });
+/// The suite's findings as a table: per rule its test, the corrected p, d_z with its interval
+/// and the verdict.
+pub fn findings_table(findings: &[FindingResult], alpha: f64) -> String {
+    let mut table = perceive::report::Table::new([
+        "finding",
+        "test",
+        "n",
+        "mean difference",
+        "t",
+        "p",
+        "p (Holm)",
+        "d_z [95 % CI]",
+        "holds",
+    ]);
+    let num = |v: Option<f64>, digits: usize| v.map_or("–".into(), |v| format!("{v:.digits$}"));
+    let sci = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2e}"));
+    for f in findings {
+        table.row([
+            f.claim.clone(),
+            f.test.clone(),
+            f.n.to_string(),
+            num(f.mean_difference, 4),
+            num(f.t, 2),
+            sci(f.p),
+            sci(f.p_holm),
+            match (f.effect_size, f.ci95) {
+                (Some(d), Some([lo, hi])) => format!("{d:.2} [{lo:.2}, {hi:.2}]"),
+                _ => "–".into(),
+            },
+            if f.holds { "✓" } else { "✗" }.to_string(),
+        ]);
     }
-    if let (Some(vdnn), Some(pid), Some(target)) =
-        (mean_of(e, ControllerKind::Vdnn), pid, e.target_volts)
-    {
-        if e.object == "decoy" {
-            let over = e
-                .controllers
-                .iter()
-                .find(|c| c.controller == ControllerKind::Vdnn)
-                .and_then(|c| c.against_target);
-            out.push(Finding {
-                claim: format!(
-                    "VDNN over-lifts the decoy (δ {vdnn:.3} > {target}, one-sample {})",
-                    over.map_or("no test".into(), |t| format!("p = {:.1e}", t.p))
-                ),
-                holds: vdnn > target && over.is_some_and(|t| t.p < 0.05),
-            });
-            out.push(Finding {
-                claim: format!("PID sags with the decoy (δ {pid:.3} < {target})"),
-                holds: pid < target,
-            });
-        } else {
-            out.push(Finding {
-                claim: format!(
-                    "VDNN holds the rod closer to the target than PID (|δ − {target}|: {:.3} < {:.3}, {p_text})",
-                    (vdnn - target).abs(),
-                    (pid - target).abs()
-                ),
-                holds: (vdnn - target).abs() < (pid - target).abs() && significant,
-            });
-        }
-    }
-    out
+    let held = findings.iter().filter(|f| f.holds).count();
+    format!(
+        "{}
+{held} of {} findings hold (two-sided, Holm-corrected over the suite's findings, α = {alpha}).
+",
+        table.to_markdown(),
+        findings.len()
+    )
 }
 
 /// Writes `report.md`, `results.json` and the plots into `dir`.
@@ -107,10 +108,10 @@ pub fn write(dir: &Path, report: &SuiteReport) -> Result<(), SuiteError> {
     let mut md = format!("# {}\n\n", report.suite);
     md.push_str(
         "Simulated pneumatic arm; every trial seeded (trial k of each controller uses the same \
-         seed). Ours beside the seed's figures; Welch's two-sample t-test of the learned \
-         controller against PID, two-sided.\n\n",
+         seed, so the trials pair). Ours beside the seed's figures. \"Learned vs PID\" is \
+         Welch's two-sample test, the seed's own analysis, for comparison; the findings are \
+         decided by the protocol's paired tests.\n\n",
     );
-    let mut all = Vec::new();
     for (i, e) in report.experiments.iter().enumerate() {
         let _ = writeln!(md, "## {} ({})\n", e.name, e.table);
         let _ = writeln!(md, "Object: rod {}. Measure: {}.\n", e.object, e.measure);
@@ -140,9 +141,11 @@ pub fn write(dir: &Path, report: &SuiteReport) -> Result<(), SuiteError> {
             }
         }
         md.push('\n');
-        for f in findings(e) {
+        for f in report.findings.iter().filter(|f| f.experiment == e.name) {
             let _ = writeln!(md, "- {} {}", if f.holds { "✓" } else { "✗" }, f.claim);
-            all.push(f);
+        }
+        if let Some(lag) = cue_lag(e) {
+            let _ = writeln!(md, "\n{lag}");
         }
         if e.target_volts.is_none() && !e.joints.is_empty() {
             md.push_str(&joint_error_table(e));
@@ -178,14 +181,12 @@ pub fn write(dir: &Path, report: &SuiteReport) -> Result<(), SuiteError> {
         md.push('\n');
     }
     md.push_str(&feature_table(&report.experiments));
-    let (fits, fit_findings) = model_fit_table(&report.experiments);
-    md.push_str(&fits);
-    all.extend(fit_findings);
-    let held = all.iter().filter(|f| f.holds).count();
+    md.push_str(&model_fit_table(&report.experiments));
     let _ = writeln!(
         md,
-        "## The seed's findings\n\n{held} of {} hold on our arm.",
-        all.len()
+        "## The seed's findings\n\nEach decided by the rule the suite's protocol fixed before the runs{}: paired t-tests on trials that share a seed, one-sample tests against the target, Cohen's d_z with its 95 % interval.\n\n{}",
+        if report.protocol.fixed.is_empty() { String::new() } else { format!(" ({})", report.protocol.fixed) },
+        findings_table(&report.findings, report.protocol.alpha)
     );
     perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     perceive::io::write_atomic(
@@ -267,10 +268,9 @@ fn feature_table(experiments: &[ExperimentResult]) -> String {
 
 /// The learned models' validation fits (seed 5.2.2: network r 0.97 against the physics
 /// model's 0.91), each model once, with the finding that the network fits better.
-fn model_fit_table(experiments: &[ExperimentResult]) -> (String, Vec<Finding>) {
+fn model_fit_table(experiments: &[ExperimentResult]) -> String {
     let mut seen = std::collections::BTreeSet::new();
     let mut table = perceive::report::Table::new(["checkpoint", "network r", "physics model r"]);
-    let mut found = Vec::new();
     for fit in experiments.iter().flat_map(|e| &e.model_fits) {
         if !seen.insert(fit.checkpoint.clone()) {
             continue;
@@ -281,27 +281,39 @@ fn model_fit_table(experiments: &[ExperimentResult]) -> (String, Vec<Finding>) {
             r(fit.network_r),
             r(fit.physics_r),
         ]);
-        if let (Some(n), Some(p)) = (fit.network_r, fit.physics_r) {
-            found.push(Finding {
-                claim: format!(
-                    "the network fits better than the physics model ({}: r {n:.3} > {p:.3})",
-                    fit.checkpoint
-                ),
-                holds: n > p,
-            });
-        }
     }
     if table.is_empty() {
-        return (String::new(), found);
+        return String::new();
     }
-    let mut md = String::from("## The models' fit (seed 5.2.2)\n\nValidation Pearson r of the predicted pressure differences, from each checkpoint's manifest (the seed: network 0.97, physics model 0.91).\n\n");
+    let mut md = String::from("## The models' fit (seed 5.2.2)\n\nValidation Pearson r of the predicted pressure differences, from each checkpoint's manifest (the seed: network 0.97, physics model 0.91); the protocol's fit rule compares them joint by joint.\n\n");
     md.push_str(&table.to_markdown());
     md.push('\n');
-    for f in &found {
-        let _ = writeln!(md, "- {} {}", if f.holds { "✓" } else { "✗" }, f.claim);
-    }
-    md.push('\n');
-    (md, found)
+    md
+}
+
+/// The lag between the protocol's grasp cue and the load on the simulated arm, over the
+/// trials that have both.
+fn cue_lag(e: &ExperimentResult) -> Option<String> {
+    let lags: Vec<f64> = e
+        .controllers
+        .iter()
+        .flat_map(|c| &c.trials)
+        .filter_map(|t| Some(t.grasp_secs? - t.cue_secs?))
+        .collect();
+    let (mean, sd) = perceive::metrics::mean_sd(&lags)?;
+    let (lo, hi) = lags
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    Some(format!(
+        "The load followed the grasp cue by {:.0} ± {:.0} ms (range {:.0} to {:.0} ms, {} trials): the controller's own signal against the moment the simulated hand took the rod's weight.\n",
+        1e3 * mean,
+        1e3 * sd,
+        1e3 * lo,
+        1e3 * hi,
+        lags.len()
+    ))
 }
 
 /// Per joint, each controller's mean squared tracking error over its trials (V²).
@@ -614,4 +626,173 @@ fn plot_arm_strip(strip: &ArmStrip) -> Result<String, SuiteError> {
             Ok(())
         },
     )?)
+}
+
+/// Each controller's mean measure in each pipeline of one experiment, beside the seed's mean
+/// (dashed).
+fn plot_pipeline_spread(
+    experiment: &str,
+    spreads: &[&crate::replicate::MeasureSpread],
+    pipelines: usize,
+) -> Result<String, SuiteError> {
+    let values = spreads
+        .iter()
+        .flat_map(|s| s.means.iter().copied().chain(s.seed_mean));
+    let y = perceive::report::padded_range(experiment, values, 0.1, 1e-3)?;
+    let x = -0.5..pipelines as f64 - 0.5;
+    line_chart(
+        format!("{experiment}: each pipeline's mean"),
+        x,
+        y,
+        ("pipeline", "mean measure"),
+        |chart| {
+            for s in spreads {
+                let colour = controller_colour(s.controller);
+                chart
+                    .draw_series(
+                        s.means
+                            .iter()
+                            .enumerate()
+                            .map(|(k, m)| Circle::new((k as f64, *m), 5, colour.filled())),
+                    )?
+                    .label(s.controller.label())
+                    .legend(perceive::report::line_swatch(colour));
+                if let Some(seed) = s.seed_mean {
+                    chart.draw_series(DashedLineSeries::new(
+                        [(-0.5, seed), (pipelines as f64 - 0.5, seed)],
+                        6,
+                        4,
+                        colour.into(),
+                    ))?;
+                }
+            }
+            Ok(())
+        },
+    )
+}
+
+/// Writes a replication into `dir`: `report.md` (the primary result per finding, the spread of
+/// δ and ρ over the pipelines, the pooled figures), `results.json`, a plot per experiment,
+/// each pipeline's own report in `pipeline-K/` and the pooled one in `pooled/`.
+pub fn write_replication(
+    dir: &Path,
+    r: &crate::replicate::ReplicationReport,
+) -> Result<(), SuiteError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| SuiteError::Io(format!("creating {}: {e}", dir.display())))?;
+    let mut md = format!(
+        "# {}: {} independent pipelines\n\nEach pipeline has its own seed and runs the whole chain: the gains procedure, the recordings, the experts and the gate, then Experiments 1-4 on what it trained. The primary result, fixed in the protocol{}: a finding replicates when its rule holds (two-sided, Holm-corrected within its pipeline, α = {}) in at least {} of the {} pipelines. Pooled figures, every pipeline's trials together, are secondary.\n\n",
+        r.suite,
+        r.pipelines,
+        if r.protocol.fixed.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", r.protocol.fixed)
+        },
+        r.protocol.alpha,
+        r.protocol.pipelines_needed(r.pipelines),
+        r.pipelines
+    );
+    md.push_str("## The findings\n\n");
+    let mut table = perceive::report::Table::new([
+        "finding",
+        "test",
+        "pipelines holding",
+        "needed",
+        "replicates",
+        "d_z per pipeline",
+    ]);
+    for f in &r.findings {
+        table.row([
+            f.claim.clone(),
+            f.test.clone(),
+            format!("{} of {}", f.pipelines_holding, r.pipelines),
+            f.pipelines_needed.to_string(),
+            if f.holds { "✓" } else { "✗" }.to_string(),
+            f.per_pipeline
+                .iter()
+                .map(|p| p.effect_size.map_or("–".into(), |d| format!("{d:.2}")))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ]);
+    }
+    md.push_str(&table.to_markdown());
+    let replicated = r.findings.iter().filter(|f| f.holds).count();
+    let _ = writeln!(
+        md,
+        "\n{replicated} of {} findings replicate.\n",
+        r.findings.len()
+    );
+    md.push_str("## δ and ρ across the pipelines\n\nEach controller's mean measure per pipeline, beside the seed's.\n\n");
+    let mut spread = perceive::report::Table::new([
+        "experiment",
+        "controller",
+        "seed",
+        "per pipeline",
+        "min",
+        "max",
+    ]);
+    for m in &r.measures {
+        let (lo, hi) = m
+            .means
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        let num = |v: f64| {
+            if v.is_finite() {
+                format!("{v:.4}")
+            } else {
+                "–".into()
+            }
+        };
+        spread.row([
+            m.experiment.clone(),
+            m.controller.label().to_string(),
+            m.seed_mean.map_or("–".into(), |v| format!("{v:.3}")),
+            m.means
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            num(lo),
+            num(hi),
+        ]);
+    }
+    md.push_str(&spread.to_markdown());
+    let mut experiments: Vec<&str> = Vec::new();
+    for m in &r.measures {
+        if !experiments.contains(&m.experiment.as_str()) {
+            experiments.push(&m.experiment);
+        }
+    }
+    for (i, e) in experiments.iter().enumerate() {
+        let of: Vec<&crate::replicate::MeasureSpread> =
+            r.measures.iter().filter(|m| m.experiment == *e).collect();
+        let name = format!("pipelines_{}.svg", i + 1);
+        let svg = plot_pipeline_spread(e, &of, r.pipelines)?;
+        perceive::io::write_atomic(&dir.join(&name), svg.as_bytes())?;
+        let _ = writeln!(md, "\n![{e}: each pipeline's mean]({name})\n");
+    }
+    if let Some(pooled) = &r.pooled {
+        let _ = writeln!(
+            md,
+            "## Pooled (secondary)\n\nEvery pipeline's trials together; paired by seed as within a pipeline. The whole pooled report is in [pooled/](pooled/report.md).\n\n{}",
+            findings_table(&pooled.findings, r.protocol.alpha)
+        );
+        write(&dir.join("pooled"), pooled)?;
+    }
+    md.push_str("## Each pipeline\n\n");
+    for (k, p) in r.per_pipeline.iter().enumerate() {
+        let held = p.findings.iter().filter(|f| f.holds).count();
+        let _ = writeln!(
+            md,
+            "- [pipeline {k}](pipeline-{k}/report.md): {held} of {} findings hold",
+            p.findings.len()
+        );
+        write(&dir.join(format!("pipeline-{k}")), p)?;
+    }
+    perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    perceive::io::write_atomic(&dir.join("results.json"), &serde_json::to_vec_pretty(r)?)?;
+    Ok(())
 }

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use perceive::experiment::capture::measure_holding;
 use perceive::experiment::scenario::{run_scenario_with, Scenario, Trace};
-use perceive::robot::{InverseModel, ObjectFeatures, PidOnly, Robot};
+use perceive::robot::{GraspCue, InverseModel, ObjectFeatures, PidOnly, Robot};
 pub use perceive::shard::Shard;
 use perceive::sim::{rod, ArmConfig, PneumaticArm, Rod, SimError};
 use perceive::vision::capture::CaptureSettings;
@@ -35,9 +35,17 @@ pub struct Suite {
     /// An expert trained with nothing in the hand, for `before_grasp = "empty_hand"`.
     #[serde(default)]
     pub empty_hand_expert: Option<PathBuf>,
-    /// What VDNN feeds forward before the grasp: "pid" (nothing), "empty_hand" or "mixture".
+    /// What VDNN feeds forward before its grasp cue says the hand has closed: "pid"
+    /// (nothing), "empty_hand" or "mixture".
     #[serde(default)]
     pub before_grasp: BeforeGrasp,
+    /// The protocol, fixed before the runs: the grasp cue, the decision rules, the
+    /// correction.
+    #[serde(default)]
+    pub protocol: crate::protocol::Protocol,
+    /// What each pipeline of `perceive-eval replicate` records and trains.
+    #[serde(default)]
+    pub replication: Option<crate::replicate::Replication>,
     /// Seed of the first trial; trial k of every controller uses seed + k.
     #[serde(default)]
     pub seed: u64,
@@ -179,8 +187,12 @@ pub struct Trial {
     pub measure: f64,
     /// For tracking, the delay s of (5.14) (control periods).
     pub delay: Option<usize>,
-    /// When the grasp happened (s).
+    /// When the grasp happened (s), as the simulation has it (for the report only).
     pub grasp_secs: Option<f64>,
+    /// When the protocol's grasp cue (the controller's own signal) said the hand had closed
+    /// (s); the load follows it by `grasp_secs − cue_secs`.
+    #[serde(default)]
+    pub cue_secs: Option<f64>,
     /// Periods where the model failed and PID ran alone.
     pub fallbacks: usize,
     /// The measured joint's readings from 1 s before to 2 s after the grasp (V), one per period.
@@ -440,6 +452,15 @@ impl Suite {
                 )));
             }
         }
+        let names: Vec<&str> = suite
+            .tracking
+            .iter()
+            .map(|t| t.name.as_str())
+            .chain(suite.grasps.iter().map(|g| g.name.as_str()))
+            .collect();
+        suite.protocol.validate(&names).map_err(|e| {
+            SuiteError::Invalid(format!("suite {}: [protocol]: {e}", path.display()))
+        })?;
         if let Some(t) = &suite.tracking {
             if t.trials < 2 {
                 return Err(SuiteError::Invalid(format!(
@@ -513,6 +534,12 @@ pub fn recorded_features(path: &Path) -> SuiteResult<ObjectFeatures> {
         })
 }
 
+/// The protocol's grasp cue on the arm of `config`, from what a controller is told of it.
+fn grasp_cue(config: &ArmConfig, protocol: &crate::protocol::Protocol) -> SuiteResult<GraspCue> {
+    Ok(PneumaticArm::new(config.clone(), 0)?
+        .grasp_cue(protocol.grasp_signal, protocol.grasp_closed_fraction))
+}
+
 /// The arm's joint names, in the order of a trace's columns.
 fn joint_names(config: &ArmConfig) -> SuiteResult<Vec<String>> {
     Ok(PneumaticArm::new(config.clone(), 0)?.joint_names().to_vec())
@@ -564,7 +591,7 @@ type MeasureFn<'a> = dyn Fn(&Trace) -> Option<(f64, Option<usize>)> + Sync + 'a;
 /// PID's trials, then the learned controller's, by trial number) and each shard runs its
 /// share; every trial keeps its own seed, so the shards together run exactly the trials of one
 /// whole run.
-pub const PART_FORMAT: &str = "perceive-eval suite part 1";
+pub const PART_FORMAT: &str = "perceive-eval suite part 2";
 
 /// What an experiment is, apart from its trials: every shard computes the same.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -606,14 +633,34 @@ pub struct ModelFit {
     pub network_r: Option<f64>,
     /// The physics model's validation r, where the run fitted one.
     pub physics_r: Option<f64>,
+    /// The network's validation r per joint (`pearson_r.JOINT` in the manifest).
+    #[serde(default)]
+    pub network_r_joints: Vec<f64>,
+    /// The physics model's validation r per joint.
+    #[serde(default)]
+    pub physics_r_joints: Vec<f64>,
 }
 
 impl ModelFit {
     fn of(checkpoint: impl Into<String>, manifest: &perceive::checkpoint::Manifest) -> Self {
+        let per_joint = |prefix: &str| -> Vec<f64> {
+            let values: Vec<f64> = manifest
+                .joint_names
+                .iter()
+                .filter_map(|j| manifest.metrics.get(&format!("{prefix}.{j}")).copied())
+                .collect();
+            if values.len() == manifest.joint_names.len() {
+                values
+            } else {
+                Vec::new()
+            }
+        };
         Self {
             checkpoint: checkpoint.into(),
             network_r: manifest.metrics.get("pearson_r").copied(),
             physics_r: manifest.metrics.get("physics_pearson_r").copied(),
+            network_r_joints: per_joint("pearson_r"),
+            physics_r_joints: per_joint("physics_pearson_r"),
         }
     }
 }
@@ -651,6 +698,8 @@ pub struct ExperimentPart {
 pub struct SuitePart {
     /// Suite name.
     pub suite: String,
+    /// The suite's protocol (the same in every part).
+    pub protocol: crate::protocol::Protocol,
     /// The experiments in the order run.
     pub experiments: Vec<ExperimentPart>,
 }
@@ -668,6 +717,8 @@ struct Prepared<'a> {
     trace_from: Option<f64>,
     measure: Box<MeasureFn<'a>>,
     makers: Vec<Box<MakeController<'a>>>,
+    /// The protocol's grasp cue on this arm.
+    cue: GraspCue,
 }
 
 /// Runs `prepared`'s trials that `shard` takes, numbering them from `*unit` on.
@@ -744,6 +795,16 @@ fn run_trial(
         measure: value,
         delay,
         grasp_secs: trace.grasp_time_secs,
+        cue_secs: prepared
+            .cue
+            .first_closed(
+                trace
+                    .q_desired_volts
+                    .iter()
+                    .zip(&trace.q_volts)
+                    .map(|(d, q)| (d.as_slice(), q.as_slice())),
+            )
+            .map(|k| trace.time_secs[k]),
         fallbacks: trace.feed_forward_fallbacks,
         around_grasp: around_grasp(&trace, prepared.joint),
         tracking_trace: match prepared.trace_from {
@@ -815,6 +876,7 @@ fn prepare_grasp<'a>(
     let measure = move |trace: &Trace| trace.delta_after_grasp(joint, window).map(|d| (d, None));
     let pid = || -> SuiteResult<Box<dyn InverseModel>> { Ok(Box::new(PidOnly)) };
     let vdnn_features = features;
+    let cue = grasp_cue(config, &suite.protocol)?;
     let vdnn = move || -> SuiteResult<Box<dyn InverseModel>> {
         let gating = CandleGating::load(&suite.gating)?;
         let empty = match &suite.empty_hand_expert {
@@ -826,6 +888,7 @@ fn prepare_grasp<'a>(
             vdnn_features,
             empty,
             suite.before_grasp,
+            cue,
         )?))
     };
     let (weights, model_fits) = {
@@ -838,7 +901,7 @@ fn prepare_grasp<'a>(
             .map(|(r, e)| ModelFit::of(expert_dir(&suite.gating, &r.dir), &e.manifest))
             .collect::<Vec<_>>();
         let weights =
-            VisualComputedTorque::new(gating, features, None, BeforeGrasp::Pid)?.weights()?;
+            VisualComputedTorque::new(gating, features, None, BeforeGrasp::Pid, cue)?.weights()?;
         (weights, fits)
     };
     Ok(Prepared {
@@ -869,6 +932,7 @@ fn prepare_grasp<'a>(
         trace_from: None,
         measure: Box::new(measure),
         makers: vec![Box::new(pid), Box::new(vdnn)],
+        cue,
     })
 }
 
@@ -926,6 +990,7 @@ fn prepare_tracking<'a>(
         trace_from: Some(t.skip_secs),
         measure: Box::new(measure),
         makers: vec![Box::new(pid), Box::new(dnn)],
+        cue: grasp_cue(config, &suite.protocol)?,
     })
 }
 
@@ -949,6 +1014,7 @@ pub fn run_suite(
     }
     Ok(SuitePart {
         suite: suite.name.clone(),
+        protocol: suite.protocol.clone(),
         experiments,
     })
 }
@@ -961,7 +1027,7 @@ pub fn run_grasp(
     progress: &(dyn Fn(&str) + Sync),
 ) -> SuiteResult<ExperimentResult> {
     let prepared = prepare_grasp(suite, config, g, progress)?;
-    run_alone(&suite.name, config, prepared, progress)
+    run_alone(suite, config, prepared, progress)
 }
 
 /// Runs a tracking experiment of `suite`, all its trials, on its own.
@@ -972,12 +1038,12 @@ pub fn run_tracking(
     progress: &(dyn Fn(&str) + Sync),
 ) -> SuiteResult<ExperimentResult> {
     let prepared = prepare_tracking(suite, config, t)?;
-    run_alone(&suite.name, config, prepared, progress)
+    run_alone(suite, config, prepared, progress)
 }
 
 /// The result of one prepared experiment run whole.
 fn run_alone(
-    suite: &str,
+    suite: &Suite,
     config: &ArmConfig,
     prepared: Prepared<'_>,
     progress: &(dyn Fn(&str) + Sync),
@@ -985,10 +1051,11 @@ fn run_alone(
     let name = prepared.meta.name.clone();
     let experiment = run_prepared(config, prepared, Shard::WHOLE, &mut 0, progress)?;
     let part = SuitePart {
-        suite: suite.to_string(),
+        suite: suite.name.clone(),
+        protocol: suite.protocol.clone(),
         experiments: vec![experiment],
     };
-    let (_, mut results) = assemble(&[(name.clone(), Shard::WHOLE, part)])?;
+    let (_, _, mut results) = assemble(&[(name.clone(), Shard::WHOLE, part)])?;
     results
         .pop()
         .ok_or_else(|| SuiteError::Invalid(format!("{name}: no result")))
@@ -1001,13 +1068,14 @@ fn run_alone(
 /// missing or run twice are errors naming the part.
 pub fn assemble(
     parts: &[(String, Shard, SuitePart)],
-) -> SuiteResult<(String, Vec<ExperimentResult>)> {
+) -> SuiteResult<(String, crate::protocol::Protocol, Vec<ExperimentResult>)> {
     perceive::shard::check_complete(parts.iter().map(|(name, shard, _)| (name.as_str(), *shard)))?;
     let Some((first_name, _, first)) = parts.first() else {
         return Err(SuiteError::Invalid("no parts to merge".to_string()));
     };
     for (name, _, part) in parts {
         let same = part.suite == first.suite
+            && part.protocol == first.protocol
             && part.experiments.len() == first.experiments.len()
             && part
                 .experiments
@@ -1076,5 +1144,5 @@ pub fn assemble(
             strip,
         });
     }
-    Ok((first.suite.clone(), results))
+    Ok((first.suite.clone(), first.protocol.clone(), results))
 }

@@ -39,7 +39,7 @@ fn a_part_whose_measures_overflow_merges_without_a_test_of_them() {
         perceive::shard::read_part::<SuitePart>(&path, PART_FORMAT).expect("a readable part");
     // It also gives one visual feature, which the merge now refuses first (the test below).
     part.experiments[0].meta.features.clear();
-    let (_, experiments) = assemble(&[("regression".into(), shard, part)]).expect("merged");
+    let (_, _, experiments) = assemble(&[("regression".into(), shard, part)]).expect("merged");
     let controllers = &experiments[0].controllers;
     assert!(controllers[0].sample.is_some(), "PID's measures are finite");
     assert!(controllers[0].against_target.is_some());
@@ -58,8 +58,9 @@ fn parts_that_the_report_could_not_draw_are_clear_errors_and_the_rest_is_written
         let (shard, part) =
             perceive::shard::read_part::<SuitePart>(&corpus.join(name), PART_FORMAT)
                 .expect("a readable part");
-        assemble(&[(name.into(), shard, part)])
-            .map(|(suite, experiments)| SuiteReport { suite, experiments })
+        assemble(&[(name.into(), shard, part)]).and_then(|(suite, protocol, experiments)| {
+            SuiteReport::decide(suite, protocol, experiments)
+        })
     };
     // One visual feature, where the report printed two: the merge refuses it.
     let one = merged("regression_one_visual_feature_report_index_panic.json")

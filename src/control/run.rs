@@ -84,13 +84,12 @@ impl<'m> ControlLoop<'m> {
     }
 
     /// One control period at time `t`: reads `robot`, feeds the model the window of the
-    /// desired readings `desired` (V) with the grasp signal `holding`, writes the valves.
+    /// desired readings `desired` (V) and the readings, writes the valves.
     pub fn step<R: Robot>(
         &mut self,
         robot: &mut R,
         t: f64,
         desired: &dyn Fn(f64) -> Vec<f64>,
-        holding: bool,
     ) -> Result<Period, ControlError<R::Error>> {
         let frame = robot.read_sensors();
         let q_desired = desired(t);
@@ -99,7 +98,8 @@ impl<'m> ControlLoop<'m> {
         let ff = match self.model.pressure_differences(&ModelRequest {
             time_secs: t,
             desired_window_volts: &self.window,
-            holding,
+            desired_now_volts: &q_desired,
+            sensors: &frame,
         }) {
             Ok(Some(f)) if f.len() == joints && f.iter().all(|v| v.is_finite()) => Some(f),
             Ok(None) => None,

@@ -176,7 +176,7 @@ pub struct Trace {
     pub u_volts: Vec<Vec<f64>>,
     /// True joint angles (rad), simulation only.
     pub angles_rad: Vec<Vec<f64>>,
-    /// Whether the rod is held.
+    /// Whether the rod is held, as the simulation has it (for reports; no controller sees it).
     pub holding: Vec<bool>,
     /// When the rod was grasped (s).
     pub grasp_time_secs: Option<f64>,
@@ -343,15 +343,12 @@ pub fn run_scenario_with<E: From<SimError>>(
                 }
             }
         }
-        let holding = arm.held().is_some();
-        let done = control
-            .step(arm, t, &desired, holding)
-            .map_err(|e| match e {
-                ControlError::Robot(e) => e,
-                ControlError::NoPressures => SimError::Command {
-                    reason: e.to_string(),
-                },
-            })?;
+        let done = control.step(arm, t, &desired).map_err(|e| match e {
+            ControlError::Robot(e) => e,
+            ControlError::NoPressures => SimError::Command {
+                reason: e.to_string(),
+            },
+        })?;
         let (ext, flex) = done.command.valve_volts().unwrap_or_default();
         on_step(&Step {
             time_secs: t,

@@ -132,7 +132,14 @@ pub const CHAPTERS: &[Chapter] = &[
                 "Held-out evaluation of the experts and the gate",
                 "reports/training/held_out/report.md",
             ),
-            ("Experiments 1-4", "eval/reports/mounoud_bower/report.md"),
+            (
+                "Experiments 1-4, one pipeline (the checkpoints above)",
+                "eval/reports/mounoud_bower_single/report.md",
+            ),
+            (
+                "Experiments 1-4 over independent pipelines",
+                "eval/reports/mounoud_bower/report.md",
+            ),
         ],
     },
 ];

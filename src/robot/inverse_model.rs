@@ -1,10 +1,15 @@
 //! The inverse-model interface of computed-torque control (seed 5.2.2): each control period a
-//! model is shown the desired trajectory's window and answers with the pressure differences
-//! to feed forward. `control::ControlLoop` runs the cascaded PID with one; `perceive-eval`
-//! implements it with candle (DNN computed torque, VDNN) and `control::PhysicsInverseModel`
-//! with the rigid-body regressor.
+//! model is shown the desired trajectory's window and the robot's sensor readings, and answers
+//! with the pressure differences to feed forward. A model sees only what a real controller
+//! has: its own commands (the desired trajectory, the hand's closure among them) and its
+//! sensors; never the simulator's state (whether the hand holds the rod, true angles): when
+//! the grasp happens it learns from a [`super::GraspCue`] on those signals.
+//! `control::ControlLoop` runs the cascaded PID with one; `perceive-eval` implements it with
+//! candle (DNN computed torque, VDNN) and `control::PhysicsInverseModel` with the rigid-body
+//! regressor.
 
-/// What a feed-forward model is given each control period (seed 5.13).
+/// What a feed-forward model is given each control period (seed 5.13): the controller's own
+/// desired trajectory and the robot's readings, nothing else.
 #[derive(Debug)]
 pub struct ModelRequest<'a> {
     /// Time (s).
@@ -13,8 +18,11 @@ pub struct ModelRequest<'a> {
     /// `before + after + 1` samples one control period apart, centred on now
     /// ([`super::ModelWindow`]).
     pub desired_window_volts: &'a [f64],
-    /// Whether the hand holds the rod (the grasp signal).
-    pub holding: bool,
+    /// Desired potentiometer readings now (V), one per joint: among them the hand's closure
+    /// command.
+    pub desired_now_volts: &'a [f64],
+    /// This period's sensor readings, as the robot reported them ([`super::Robot::read_sensors`]).
+    pub sensors: &'a super::SensorFrame,
 }
 
 /// Why an inverse model gave no answer this period (the controller then runs PID alone and

@@ -10,11 +10,13 @@
 
 pub mod features;
 pub mod gains;
+pub mod grasp_cue;
 pub mod inverse_model;
 pub mod window;
 
 pub use features::ObjectFeatures;
 pub use gains::PidGains;
+pub use grasp_cue::{GraspCue, GraspSignal};
 pub use inverse_model::{InverseModel, InverseModelError, ModelRequest, PidOnly};
 pub use window::{InputForm, ModelWindow};
 

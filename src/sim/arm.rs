@@ -22,8 +22,8 @@ use crate::dynamics::{load_urdf_file, mass_matrix_and_bias, Data, Model, Transfo
 use crate::objects::Rod;
 use crate::pneumatics::{Actuator, ActuatorState, Gas};
 use crate::robot::{
-    backward_difference, Actuation, ChamberPressures, Command, CommandError, PidGains, Robot,
-    SensorFrame,
+    backward_difference, Actuation, ChamberPressures, Command, CommandError, GraspCue, GraspSignal,
+    PidGains, Robot, SensorFrame,
 };
 
 /// The simulated arm.
@@ -225,6 +225,16 @@ impl PneumaticArm {
     /// The nominal potentiometer calibrations (what a controller is told), per joint.
     pub fn nominal_potentiometers(&self) -> &[LinearSensor] {
         &self.nominal_pots
+    }
+
+    /// A cue on the hand's `signal` that the hand has closed on an object, from what a
+    /// controller is told of the arm: the hand's nominal calibration, open at its lower limit
+    /// and closed at `closed_fraction` of its upper one.
+    pub fn grasp_cue(&self, signal: GraspSignal, closed_fraction: f64) -> GraspCue {
+        let pot = &self.nominal_pots[self.hand];
+        let (lo, hi) = self.limits[self.hand];
+        let volts = |angle: f64| pot.gain * angle + pot.offset;
+        GraspCue::new(signal, self.hand, volts(lo), volts(closed_fraction * hi))
     }
 
     /// Joint ranges (rad).

@@ -459,9 +459,11 @@ impl perceive::control::InverseModel for Faulty {
     }
 }
 
-/// Feed-forward of a constant lift at the elbow while the rod is held.
+/// Feed-forward of a constant lift at the elbow once the hand's potentiometer says it has
+/// closed.
 struct ElbowLift {
     elbow: usize,
+    cue: perceive::robot::GraspCue,
 }
 
 impl perceive::control::InverseModel for ElbowLift {
@@ -474,7 +476,7 @@ impl perceive::control::InverseModel for ElbowLift {
         request: &perceive::control::ModelRequest,
     ) -> Result<Option<Vec<f64>>, perceive::robot::InverseModelError> {
         let mut ff = vec![0.0; 9];
-        if request.holding {
+        if self.cue.update_with(request) {
             ff[self.elbow] = 1.5;
         }
         Ok(Some(ff))
@@ -507,7 +509,8 @@ fn feed_forward_failures_fall_back_to_pid_and_are_counted() {
     // A lift at the elbow once the rod is held: a smaller drop than PID's.
     let arm = PneumaticArm::new(arm_config(), 3).unwrap();
     let elbow = joint(&arm, "elbow_flexion");
-    let lifted = run(&mut ElbowLift { elbow });
+    let cue = arm.grasp_cue(perceive::robot::GraspSignal::HandPotentiometer, 0.8);
+    let lifted = run(&mut ElbowLift { elbow, cue });
     let delta =
         |t: &perceive::experiment::scenario::Trace| t.delta_after_grasp(elbow, 0.5).unwrap();
     assert!(
@@ -567,7 +570,7 @@ fn a_model_sees_in_control_the_window_it_was_trained_on() {
     let mut control = ControlLoop::new(arm.pid_gains().to_vec(), period, &mut model);
     for _ in 0..samples.len() - after {
         let t = arm.time();
-        control.step(&mut arm, t, &desired, false).unwrap();
+        control.step(&mut arm, t, &desired).unwrap();
         arm.advance().unwrap();
     }
     drop(control);
@@ -599,4 +602,139 @@ fn a_model_sees_in_control_the_window_it_was_trained_on() {
         compared += 1;
     }
     assert!(compared >= 50, "{compared} windows compared");
+}
+
+/// A model that keeps everything it is given, field by field: a field added to
+/// `ModelRequest` fails to compile here until the test below accounts for it.
+#[derive(Default)]
+struct RequestRecorder {
+    seen: Vec<(u64, Vec<u64>, Vec<u64>, perceive::robot::SensorFrame)>,
+}
+
+impl perceive::robot::InverseModel for RequestRecorder {
+    fn window(&self) -> (usize, usize) {
+        (3, 3)
+    }
+
+    fn pressure_differences(
+        &mut self,
+        request: &perceive::robot::ModelRequest,
+    ) -> Result<Option<Vec<f64>>, perceive::robot::InverseModelError> {
+        let perceive::robot::ModelRequest {
+            time_secs,
+            desired_window_volts,
+            desired_now_volts,
+            sensors,
+        } = request;
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        self.seen.push((
+            time_secs.to_bits(),
+            bits(desired_window_volts),
+            bits(desired_now_volts),
+            (*sensors).clone(),
+        ));
+        Ok(None)
+    }
+}
+
+/// A robot that passes everything through to the simulated arm and keeps each sensor frame it
+/// gave out.
+struct FrameLogger<'a> {
+    arm: &'a mut PneumaticArm,
+    frames: Vec<perceive::robot::SensorFrame>,
+}
+
+impl Robot for FrameLogger<'_> {
+    type Error = SimError;
+    fn joint_names(&self) -> &[String] {
+        self.arm.joint_names()
+    }
+    fn actuation(&self) -> perceive::robot::Actuation {
+        self.arm.actuation()
+    }
+    fn control_period_secs(&self) -> f64 {
+        self.arm.control_period_secs()
+    }
+    fn read_sensors(&mut self) -> perceive::robot::SensorFrame {
+        let frame = self.arm.read_sensors();
+        self.frames.push(frame.clone());
+        frame
+    }
+    fn write(&mut self, command: &Command) -> Result<(), SimError> {
+        self.arm.write(command)
+    }
+    fn advance(&mut self) -> Result<(), SimError> {
+        self.arm.advance()
+    }
+}
+
+#[test]
+fn no_model_input_carries_simulator_state() {
+    use perceive::control::ControlLoop;
+    use perceive::experiment::scenario::desired_trajectory;
+    // The Mounoud & Bower trial with the rod presented and without: until the hand's own
+    // sensors feel the rod, a model must be shown exactly the same, and what it is shown of
+    // the robot is exactly what the robot's sensors reported.
+    let s = scenario("mounoud_bower");
+    let run = |object: bool| {
+        let mut arm = PneumaticArm::new(arm_config(), 5).unwrap();
+        let angles = desired_trajectory(&s, &arm, 5).unwrap();
+        let pots = arm.nominal_potentiometers().to_vec();
+        let desired = move |t: f64| -> Vec<f64> {
+            angles(t)
+                .iter()
+                .zip(&pots)
+                .map(|(a, p)| p.gain * a + p.offset)
+                .collect()
+        };
+        let period = arm.control_period_secs();
+        let gains = arm.pid_gains().to_vec();
+        let mut model = RequestRecorder::default();
+        let mut grasped = None;
+        {
+            let mut robot = FrameLogger {
+                arm: &mut arm,
+                frames: Vec::new(),
+            };
+            let mut control = ControlLoop::new(gains, period, &mut model);
+            let mut presented = !object;
+            for k in 0..(s.duration_secs / period).round() as usize {
+                let t = robot.arm.time();
+                if !presented && t + 1e-9 >= s.present_object_at_secs.unwrap() {
+                    robot.arm.present(rod("3").unwrap());
+                    presented = true;
+                }
+                control.step(&mut robot, t, &desired).unwrap();
+                robot.advance().unwrap();
+                if robot.arm.held().is_some() && grasped.is_none() {
+                    // attached during this period's physics steps
+                    grasped = Some(k);
+                }
+            }
+            drop(control);
+            let frames = robot.frames;
+            (std::mem::take(&mut model.seen), frames, grasped)
+        }
+    };
+    let (with_rod, frames, grasped) = run(true);
+    let (without, _, never) = run(false);
+    let grasped = grasped.expect("the hand closed on the rod");
+    assert!(never.is_none());
+    assert_eq!(with_rod.len(), frames.len());
+    for (seen, frame) in with_rod.iter().zip(&frames) {
+        assert_eq!(&seen.3, frame, "a model is shown the robot's own readings");
+    }
+    // The grasp changes nothing a model is shown in its own period; it shows from the next
+    // reading on, through the sensors.
+    let first_difference = with_rod
+        .iter()
+        .zip(&without)
+        .position(|(a, b)| a != b)
+        .expect("the rod's load shows in the readings");
+    assert!(
+        first_difference > grasped,
+        "a model saw the grasp at period {first_difference}, the simulator attached the rod at \
+         {grasped}"
+    );
+    assert!(frames[first_difference] != without[first_difference].3);
 }

@@ -446,7 +446,17 @@ fn train_on(
         .metrics
         .insert("pearson_r".into(), network.overall_r);
     manifest.metrics.insert("nmse".into(), network.overall_nmse);
+    // Per joint, for the suite's network-versus-physics rule.
+    let joints = data.joint_names().to_vec();
+    for (name, r) in joints.iter().zip(&network.pearson_r) {
+        manifest.metrics.insert(format!("pearson_r.{name}"), *r);
+    }
     if let Some(p) = &physics {
+        for (name, r) in joints.iter().zip(&p.pearson_r) {
+            manifest
+                .metrics
+                .insert(format!("physics_pearson_r.{name}"), *r);
+        }
         manifest
             .metrics
             .insert("physics_pearson_r".into(), p.overall_r);

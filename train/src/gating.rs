@@ -122,6 +122,11 @@ pub struct DatasetEvaluation {
     pub mean_prediction: Vec<f64>,
     /// Mean measured pressure difference per joint (V).
     pub mean_measured: Vec<f64>,
+    /// SHA-256 of the recording.
+    pub sha256: String,
+    /// Whether the recording trained the model or any of its experts (by digest, from the
+    /// manifests): in sample, not held out.
+    pub in_sample: bool,
 }
 
 impl DatasetEvaluation {
@@ -408,6 +413,8 @@ impl DatasetEvaluation {
             metrics: fit_metrics(predicted, measured, joints),
             mean_prediction: column_means(predicted, joints),
             mean_measured: column_means(measured, joints),
+            sha256: String::new(),
+            in_sample: false,
         }
     }
 }
@@ -442,14 +449,7 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> crate::error::Result<Datas
                     "inconsistent gating manifest".to_string(),
                 ));
             };
-            let dir = if checkpoint.is_dir() {
-                checkpoint.to_path_buf()
-            } else {
-                checkpoint
-                    .parent()
-                    .map(Path::to_path_buf)
-                    .unwrap_or_default()
-            };
+            let dir = perceive::checkpoint::run_directory(checkpoint);
             let mut per_expert = Vec::new();
             for r in &m.experts {
                 let (net, ef) = load_expert(&dir.join(&r.dir), &device)?;
@@ -488,7 +488,32 @@ pub fn evaluate(checkpoint: &Path, dataset: &Path) -> crate::error::Result<Datas
         .ok()
         .and_then(|f| f.get(..OBJECT_FEATURES.len()).map(<[f64]>::to_vec))
         .unwrap_or_default();
-    Ok(DatasetEvaluation::new(
-        dataset, feats, weights, &predicted, &measured, j,
-    ))
+    let sha256 = perceive::checkpoint::sha256_hex(
+        &std::fs::read(dataset).with_context(|| format!("dataset {}", dataset.display()))?,
+    );
+    let trained_on = training_digests(checkpoint)?;
+    Ok(DatasetEvaluation {
+        in_sample: trained_on.contains(&sha256),
+        sha256,
+        ..DatasetEvaluation::new(dataset, feats, weights, &predicted, &measured, j)
+    })
+}
+
+/// The SHA-256 of every recording that trained the checkpoint at `checkpoint` or, for a gate,
+/// any of its experts (their manifests' `datasets`).
+pub fn training_digests(
+    checkpoint: &Path,
+) -> crate::error::Result<std::collections::BTreeSet<String>> {
+    let file = CheckpointFile::open(checkpoint)?;
+    let dir = perceive::checkpoint::run_directory(checkpoint);
+    let mut out: std::collections::BTreeSet<String> = file
+        .manifest
+        .datasets
+        .iter()
+        .map(|d| d.sha256.clone())
+        .collect();
+    for e in &file.manifest.experts {
+        out.extend(training_digests(&dir.join(&e.dir))?);
+    }
+    Ok(out)
 }

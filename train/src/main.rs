@@ -44,6 +44,10 @@ struct RunArgs {
     /// runs CPU workers); the first holds the model. Overrides training.devices.
     #[arg(long, value_delimiter = ',', num_args = 1..)]
     devices: Vec<String>,
+    /// Training seed (initial weights, shuffling, validation blocks); overrides
+    /// training.seed.
+    #[arg(long)]
+    seed: Option<u64>,
 }
 
 impl RunArgs {
@@ -56,6 +60,9 @@ impl RunArgs {
         }
         if !self.devices.is_empty() {
             cfg.training.devices = self.devices.clone();
+        }
+        if let Some(seed) = self.seed {
+            cfg.training.seed = seed;
         }
         cfg.validate().with_context(|| {
             format!(
@@ -288,7 +295,7 @@ fn evaluate(
     let table = perceive_train::report::evaluation_table(&results);
     println!("{table}");
     if let Some(dir) = out {
-        perceive_train::report::write_evaluation(dir, &results, &table)?;
+        perceive_train::report::write_evaluation(dir, &results)?;
     }
     Ok(())
 }

@@ -251,6 +251,7 @@ pub fn evaluation_table(results: &[(PathBuf, crate::gating::DatasetEvaluation)])
     let mut t = perceive::report::Table::new([
         "checkpoint",
         "dataset",
+        "sample",
         "rod length, radius (m)",
         "r",
         "nMSE",
@@ -267,6 +268,7 @@ pub fn evaluation_table(results: &[(PathBuf, crate::gating::DatasetEvaluation)])
         t.row([
             c.display().to_string(),
             e.dataset.to_string(),
+            if e.in_sample { "in sample" } else { "held out" }.to_string(),
             joined(&e.features),
             format!("{:.4}", e.metrics.overall_r),
             format!("{:.4}", e.metrics.overall_nmse),
@@ -281,11 +283,12 @@ pub fn evaluation_table(results: &[(PathBuf, crate::gating::DatasetEvaluation)])
     t.to_markdown()
 }
 
-/// `dir/results.json` and `dir/report.md` of an evaluation.
+/// `dir/results.json` and `dir/report.md` of an evaluation: the held-out table holds only
+/// recordings that no part of the model saw (by digest); recordings that trained the model or
+/// its experts are listed apart, as in-sample.
 pub fn write_evaluation(
     dir: &Path,
     results: &[(PathBuf, crate::gating::DatasetEvaluation)],
-    table: &str,
 ) -> crate::error::Result<()> {
     let json: Vec<serde_json::Value> = results
         .iter()
@@ -295,9 +298,20 @@ pub fn write_evaluation(
         &dir.join("results.json"),
         serde_json::to_string_pretty(&json)?.as_bytes(),
     )?;
-    let md = format!(
-        "# Learned inverse models on held-out recordings\n\nPearson r and nMSE of the predicted pressure differences over every window; the mean bias is the mean over joints of (mean predicted − mean measured): positive when a model expects a heavier object than it holds (seed 5.3: the decoy is over-lifted). Gate weights are the mean mixture weights over the experts, in the gate's order.\n\n{table}"
+    let (in_sample, held_out): (Vec<_>, Vec<_>) =
+        results.iter().cloned().partition(|(_, e)| e.in_sample);
+    let mut md = String::from(
+        "# Learned inverse models on held-out recordings\n\nPearson r and nMSE of the predicted pressure differences over every window; the mean bias is the mean over joints of (mean predicted − mean measured): positive when a model expects a heavier object than it holds (seed 5.3: the decoy is over-lifted). Gate weights are the mean mixture weights over the experts, in the gate's order. A recording is held out when its SHA-256 is in no training manifest of the model or of its experts.\n\n",
     );
+    if held_out.is_empty() {
+        md.push_str("No recording here is held out from every model.\n");
+    } else {
+        md.push_str(&evaluation_table(&held_out));
+    }
+    if !in_sample.is_empty() {
+        md.push_str("\n## In sample (not held out)\n\nRecordings that trained the model or one of its experts, for reference.\n\n");
+        md.push_str(&evaluation_table(&in_sample));
+    }
     perceive::io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
     Ok(())
 }

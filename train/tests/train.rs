@@ -152,6 +152,32 @@ fn gate_picks_the_expert_of_the_held_rod() {
     let e = perceive_train::gating::evaluate(&out, &held_out).unwrap();
     assert_eq!(e.mean_weights.len(), 2);
     assert!(e.metrics.overall_r > 0.2, "{:?}", e.metrics);
+    // Held out by construction: the gate's and its experts' training recordings are in
+    // sample, by digest, and the held-out table of the report lists only the others.
+    assert!(!e.in_sample);
+    let seen = perceive_train::gating::evaluate(&out, &datasets[1]).unwrap();
+    assert!(seen.in_sample);
+    let copy = dir.path().join("renamed.mcap");
+    std::fs::copy(&datasets[0], &copy).unwrap();
+    let renamed = perceive_train::gating::evaluate(&experts[0], &copy).unwrap();
+    assert!(
+        renamed.in_sample,
+        "a renamed copy is still the expert's own data"
+    );
+    let report = dir.path().join("evaluation");
+    std::fs::create_dir_all(&report).unwrap();
+    let results = vec![(out.clone(), e), (out.clone(), seen)];
+    perceive_train::report::write_evaluation(&report, &results).unwrap();
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    let (held, rest) = md.split_once("## In sample").expect("an in-sample section");
+    assert!(
+        held.contains("obj2.mcap") && !held.contains("obj3.mcap"),
+        "{md}"
+    );
+    assert!(
+        rest.contains("obj3.mcap") && rest.contains("in sample"),
+        "{md}"
+    );
 }
 
 #[test]

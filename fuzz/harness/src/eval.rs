@@ -13,14 +13,15 @@ pub(crate) fn suite_part(data: &[u8]) {
         let Ok((shard, part)) = perceive::shard::read_part::<SuitePart>(p, PART_FORMAT) else {
             return;
         };
-        let Ok((suite, experiments)) = assemble(&[("fuzz".into(), shard, part)]) else {
+        let Ok((suite, protocol, experiments)) = assemble(&[("fuzz".into(), shard, part)]) else {
+            return;
+        };
+        let Ok(report) = perceive_eval::report::SuiteReport::decide(suite, protocol, experiments)
+        else {
             return;
         };
         with_dir(|dir| {
-            let _ = perceive_eval::report::write(
-                dir,
-                &perceive_eval::report::SuiteReport { suite, experiments },
-            );
+            let _ = perceive_eval::report::write(dir, &report);
         });
     });
 }
