@@ -69,7 +69,7 @@ demo: deps
 	$(TARGET_DIR)/release/perceive measure-rod --scenario scenarios/mounoud_bower.toml --rod 1 2 3 decoy 4 --seed 1 -o reports/vision/table_5_3
 	$(TARGET_DIR)/release/perceive measure-rod --pcd tests/fixtures/pcl-table-cylinders/table_scene_mug_stereo_textured.pcd --object any -o reports/vision/mug
 	$(TARGET_DIR)/release/perceive sim --scenario scenarios/free_120s.toml -o reports/sim/free_120s
-	$(TARGET_DIR)/release/perceive tune --scenario scenarios/free_holding_40s.toml --kp 3,6,9 --ki 1,3,5 --kd 0.1,0.3,0.6 -o reports/tuning
+	$(TARGET_DIR)/release/perceive tune --adaptive --scenario scenarios/mounoud_bower.toml --objects 1 2 3 -o reports/tuning
 	for rod in 1 2 3 4; do \
 	  $(TARGET_DIR)/release/perceive record --scenario scenarios/free_holding_120s.toml --object $$rod --seed $$rod --seconds 600 -o datasets/free_holding_obj$$rod.mcap || exit 1; \
 	done

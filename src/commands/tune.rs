@@ -4,7 +4,12 @@
 //! experiments hold out). Writes the arm configuration with the chosen gains (`arm.toml`,
 //! used by PID and VDNN alike), `report.md` and `gains.json`.
 //!
-//! On a cluster the search runs joint by joint: `perceive tune --joint J --shard K/N [--after
+//! `--adaptive` runs the seed's procedure instead: each joint in isolation, its grids adapted
+//! by a written rule until the minimum is interior (at most `--rounds` rounds; see
+//! `gain_search::AdaptiveSettings`), and writes each joint's rounds as well (`rounds.json` and
+//! the report's table).
+//!
+//! On a cluster the fixed-grid search runs joint by joint: `perceive tune --joint J --shard K/N [--after
 //! STAGE] -o PARTS` scores shard K's share of joint J's grid, and `perceive tune-merge PARTS
 //! -o STAGE` picks joint J's gains, writing `STAGE/stage.json` for joint J + 1, or after the
 //! last joint the same outputs, byte for byte, as one unsharded `perceive tune`.
@@ -14,7 +19,9 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use perceive::experiment::gain_search::{self, merge_parts, score_points, PART_FORMAT};
+use perceive::experiment::gain_search::{
+    self, adaptive_search, merge_parts, score_points, AdaptiveJoint, AdaptiveSettings, PART_FORMAT,
+};
 use perceive::experiment::Scenario;
 use perceive::experiment::{search_gains, GainGrid, JointGains, TunePart, TuneSettings, TuneStage};
 use perceive::shard::Shard;
@@ -50,6 +57,16 @@ pub struct TuneArgs {
     /// Seed of the trials.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The seed's procedure: each joint in isolation on grids around the arm's gains, adapted
+    /// until the minimum is interior (--kp, --ki and --kd are not used).
+    #[arg(long, conflicts_with = "shard")]
+    pub adaptive: bool,
+    /// With --adaptive: most rounds per joint.
+    #[arg(long, default_value_t = 4, requires = "adaptive")]
+    pub rounds: usize,
+    /// With --adaptive: the first rounds' ratio between neighbouring grid values.
+    #[arg(long, default_value_t = 2.0, requires = "adaptive")]
+    pub ratio: f64,
     /// Score only shard K of N (K from 0) of one joint's grid and write the part,
     /// `OUT/part-K-of-N.json`, for `perceive tune-merge`.
     #[arg(long, value_name = "K/N")]
@@ -111,6 +128,32 @@ pub fn run(args: TuneArgs) -> Result<()> {
         seed: args.seed,
     };
     let (rods, scenario, config, grid) = load(&settings)?;
+    if args.adaptive {
+        let adaptive = AdaptiveSettings {
+            rounds: args.rounds,
+            ratio: args.ratio,
+            alpha: args.alpha,
+            max_delay: args.max_delay,
+            skip_rows: grid.skip_rows,
+            seed: args.seed,
+        };
+        let bar = ProgressBar::new_spinner();
+        bar.set_style(
+            ProgressStyle::with_template("tune (adaptive) {spinner} {pos} points scored {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+        );
+        let (config, joints) =
+            adaptive_search(&config, &scenario, &rods, &adaptive, &|| bar.inc(1))?;
+        bar.finish_and_clear();
+        let results: Vec<JointGains> = joints.iter().map(|j| j.gains.clone()).collect();
+        return write_outputs(
+            &settings,
+            config,
+            &results,
+            Some((&adaptive, &joints)),
+            &args.out,
+        );
+    }
     if let Some(shard) = &args.shard {
         return run_shard(
             &args,
@@ -130,7 +173,7 @@ pub fn run(args: TuneArgs) -> Result<()> {
     );
     let (config, results) = search_gains(&config, &scenario, &rods, &grid, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    write_outputs(&settings, config, &results, &args.out)
+    write_outputs(&settings, config, &results, None, &args.out)
 }
 
 /// `tune --shard`: this shard's share of the next joint's grid into `OUT/part-K-of-N.json`.
@@ -221,29 +264,41 @@ pub fn merge(args: TuneMergeArgs) -> Result<()> {
         );
         return Ok(());
     }
-    write_outputs(&stage.settings, stage.config, &stage.results, &args.out)
+    write_outputs(
+        &stage.settings,
+        stage.config,
+        &stage.results,
+        None,
+        &args.out,
+    )
 }
 
-/// Writes the tuned arm, `gains.json` and `report.md` into `out`.
+/// Writes the tuned arm, `gains.json` and `report.md` into `out` (and, for the adaptive
+/// search, `rounds.json` and its rounds in the report).
 fn write_outputs(
     settings: &TuneSettings,
     mut config: ArmConfig,
     results: &[JointGains],
+    adaptive: Option<(&AdaptiveSettings, &[AdaptiveJoint])>,
     out: &std::path::Path,
 ) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let urdf = std::fs::canonicalize(&config.urdf)
         .with_context(|| format!("finding {}", config.urdf.display()))?;
     config.urdf = urdf;
+    let procedure = match adaptive {
+        Some((a, _)) => format!(
+            "each joint in isolation, grids adapted from the arm's gains (ratio {}, at most {} rounds)",
+            a.ratio, a.rounds
+        ),
+        None => format!(
+            "grid kp {:?}, ki {:?}, kd {:?}, joint by joint",
+            settings.kp, settings.ki, settings.kd
+        ),
+    };
     let mut toml_text = format!(
-        "# Written by `perceive tune` from {} on {} with rods {:?}: grid kp {:?}, ki {:?}, kd {:?},\n# α = {}, joint by joint (seed 5.2.3).\n",
-        settings.arm,
-        settings.scenario,
-        settings.objects,
-        settings.kp,
-        settings.ki,
-        settings.kd,
-        settings.alpha
+        "# Written by `perceive tune` from {} on {} with rods {:?}: {procedure},\n# α = {} (seed 5.2.3).\n",
+        settings.arm, settings.scenario, settings.objects, settings.alpha
     );
     toml_text.push_str(&toml::to_string(&config).context("writing the tuned configuration")?);
     perceive::io::write_atomic(&out.join("arm.toml"), toml_text.as_bytes())?;
@@ -252,7 +307,7 @@ fn write_outputs(
         &serde_json::to_vec_pretty(results)?,
     )?;
     let mut md = format!(
-        "# PID gains by grid search (seed 5.2.3)\n\nScenario {}, rods {:?}, ρ of (5.14) with α = {} per control period, joint by joint.\n\n| joint | kp, ki, kd before | ρ before | kp, ki, kd after | ρ after | delay (periods) |\n|---|---|---|---|---|---|\n",
+        "# PID gains by grid search (seed 5.2.3)\n\nScenario {}, rods {:?}, ρ of (5.14) with α = {} per control period; {procedure}.\n\n| joint | kp, ki, kd before | ρ before | kp, ki, kd after | ρ after | delay (periods) |\n|---|---|---|---|---|---|\n",
         settings.scenario,
         settings.objects,
         settings.alpha
@@ -276,7 +331,68 @@ fn write_outputs(
             r.joint, r.rho_before, r.rho_after, r.after.kp, r.after.ki, r.after.kd
         );
     }
+    if let Some((_, joints)) = adaptive {
+        md.push_str(&adaptive_rounds(joints));
+        perceive::io::write_atomic(
+            &out.join("rounds.json"),
+            &serde_json::to_vec_pretty(joints)?,
+        )?;
+    }
     perceive::io::write_atomic(&out.join("report.md"), md.as_bytes())?;
     println!("tuned arm in {}", out.join("arm.toml").display());
     Ok(())
+}
+
+/// The adaptive search's rounds per joint, and which joints ended at a border.
+fn adaptive_rounds(joints: &[AdaptiveJoint]) -> String {
+    let mut table = perceive::report::Table::new([
+        "joint",
+        "round",
+        "kp grid",
+        "ki grid",
+        "kd grid",
+        "best",
+        "ρ",
+        "at border",
+        "then",
+    ]);
+    let grid = |g: &[f64; 3]| {
+        g.iter()
+            .map(|v| format!("{v:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for j in joints {
+        for (k, r) in j.rounds.iter().enumerate() {
+            table.row([
+                j.gains.joint.clone(),
+                (k + 1).to_string(),
+                grid(&r.grids[0]),
+                grid(&r.grids[1]),
+                grid(&r.grids[2]),
+                grid(&r.best),
+                format!("{:.5}", r.rho),
+                if r.at_border.is_empty() {
+                    "–".to_string()
+                } else {
+                    r.at_border.join(", ")
+                },
+                r.step.clone(),
+            ]);
+        }
+    }
+    let border: Vec<&str> = joints
+        .iter()
+        .filter(|j| !j.interior)
+        .map(|j| j.gains.joint.as_str())
+        .collect();
+    format!(
+        "\n## The adaptive search's rounds\n\nEach joint in isolation (the others at their starting gains): three-value grids around a centre; a minimum at a border moves the centre to it, an interior one is refined once (ratio √r) and ends the search.\n\n{}\n{}\n",
+        table.to_markdown(),
+        if border.is_empty() {
+            "Every joint's minimum is interior.".to_string()
+        } else {
+            format!("Kept at a border after the last round: {}.", border.join(", "))
+        }
+    )
 }

@@ -376,3 +376,234 @@ pub fn merge_parts(
     stage.results.push(outcome);
     Ok(stage)
 }
+
+/// The seed's procedure (5.2.3), with its hand adaptation written down as a rule: each joint
+/// in isolation (the other joints at their starting gains), on three-value geometric grids of
+/// k_p, k_i and k_d around a centre, `c / r, c, c · r`. After each round, when the minimum lies
+/// at a border of any grid, the grids are centred on it (shifted toward the border minimum,
+/// the same ratio); once it is interior, the grids are refined once around it (ratio √r) and
+/// the search stops. After `rounds` rounds a minimum still at a border is kept, and reported
+/// as such. The joints' chosen gains are combined into the whole arm's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AdaptiveSettings {
+    /// Most rounds per joint (the first included).
+    pub rounds: usize,
+    /// The first rounds' ratio r between neighbouring grid values.
+    pub ratio: f64,
+    /// Delay penalty α of (5.14), per control period.
+    pub alpha: f64,
+    /// Longest delay tried (control periods).
+    pub max_delay: usize,
+    /// Rows left out at the start of each trial.
+    pub skip_rows: usize,
+    /// Seed of the first trial; the trial with rod k uses seed + k.
+    pub seed: u64,
+}
+
+/// What one round of a joint's adaptive search tried and decided.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AdaptiveRound {
+    /// The k_p, k_i and k_d grids.
+    pub grids: [[f64; 3]; 3],
+    /// The best point of the round.
+    pub best: [f64; 3],
+    /// Its ρ (infinite, written as null, when every point blew up).
+    #[serde(deserialize_with = "null_as_infinity")]
+    pub rho: f64,
+    /// The gains whose best value lay at a border of their grid.
+    pub at_border: Vec<String>,
+    /// What followed: "shift", "refine", "stop" or "kept at the border".
+    pub step: String,
+}
+
+/// One joint's adaptive search.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AdaptiveJoint {
+    /// The outcome, as a fixed grid reports it.
+    pub gains: JointGains,
+    /// Its rounds.
+    pub rounds: Vec<AdaptiveRound>,
+    /// Whether the minimum was interior (false: kept at the border after the last round).
+    pub interior: bool,
+}
+
+impl AdaptiveSettings {
+    fn grid(&self) -> GainGrid {
+        GainGrid {
+            kp: Vec::new(),
+            ki: Vec::new(),
+            kd: Vec::new(),
+            alpha: self.alpha,
+            max_delay: self.max_delay,
+            skip_rows: self.skip_rows,
+            seed: self.seed,
+        }
+    }
+}
+
+const GAIN_NAMES: [&str; 3] = ["kp", "ki", "kd"];
+
+/// Joint `j`'s adaptive search from `config`'s gains, the other joints as they are there.
+fn adaptive_joint(
+    config: &ArmConfig,
+    scenario: &Scenario,
+    rods: &[Rod],
+    j: usize,
+    settings: &AdaptiveSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<AdaptiveJoint, SimError> {
+    let names = joint_names(config)?;
+    let name = names
+        .get(j)
+        .ok_or_else(|| bad_grid(format!("the arm has no joint {j}")))?;
+    let entry = entry_of(config, name)?;
+    let before = config.joint[entry].pid;
+    let start = [before.kp, before.ki, before.kd];
+    if let Some(g) = start.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(bad_grid(format!(
+            "{name}: the adaptive search scales the starting gains, and {} is {}",
+            GAIN_NAMES[g], start[g]
+        )));
+    }
+    let grid = settings.grid();
+    let at_before = score_of(objective(config, scenario, rods, j, &grid));
+    let rho = |s: Score| s.0.unwrap_or(f64::INFINITY);
+    let mut cache: Vec<([f64; 3], Score)> = vec![(start, at_before)];
+    let (mut centre, mut ratio, mut refined) = (start, settings.ratio, false);
+    let mut rounds = Vec::new();
+    let mut interior = false;
+    for round in 0..settings.rounds {
+        let grids = centre.map(|c| [c / ratio, c, c * ratio]);
+        let mut points = Vec::with_capacity(27);
+        for a in grids[0] {
+            for b in grids[1] {
+                for c in grids[2] {
+                    points.push([a, b, c]);
+                }
+            }
+        }
+        let known = |cache: &[([f64; 3], Score)], p: &[f64; 3]| {
+            cache.iter().find(|(q, _)| q == p).map(|(_, s)| *s)
+        };
+        let new: Vec<[f64; 3]> = points
+            .iter()
+            .filter(|p| known(&cache, p).is_none())
+            .copied()
+            .collect();
+        let scored: Vec<([f64; 3], Score)> = new
+            .par_iter()
+            .map(|&[kp, ki, kd]| {
+                let mut trial = config.clone();
+                trial.joint[entry].pid = PidGains {
+                    kp,
+                    ki,
+                    kd,
+                    ..before
+                };
+                let score = score_of(objective(&trial, scenario, rods, j, &grid));
+                progress();
+                ([kp, ki, kd], score)
+            })
+            .collect();
+        cache.extend(scored);
+        let (best, best_score) = points
+            .iter()
+            .map(|p| (*p, known(&cache, p).unwrap_or((None, 0))))
+            .fold(None, |acc: Option<([f64; 3], Score)>, (p, s)| match acc {
+                Some((_, b)) if rho(b) <= rho(s) => acc,
+                _ => Some((p, s)),
+            })
+            .ok_or_else(|| bad_grid("an empty grid".into()))?;
+        let at_border: Vec<String> = (0..3)
+            .filter(|&g| best[g] != grids[g][1])
+            .map(|g| GAIN_NAMES[g].to_string())
+            .collect();
+        let last = round + 1 == settings.rounds;
+        let step = if !at_border.is_empty() && !refined {
+            if last {
+                "kept at the border"
+            } else {
+                "shift"
+            }
+        } else if !refined && !last {
+            "refine"
+        } else {
+            interior = true;
+            "stop"
+        };
+        rounds.push(AdaptiveRound {
+            grids,
+            best,
+            rho: rho(best_score),
+            at_border,
+            step: step.to_string(),
+        });
+        match step {
+            "shift" => centre = best,
+            "refine" => {
+                centre = best;
+                ratio = ratio.sqrt();
+                refined = true;
+            }
+            _ => break,
+        }
+    }
+    // The best point seen, if it beats the starting gains.
+    let (best, best_score) = cache.iter().fold((start, at_before), |(p, s), (q, t)| {
+        if rho(*t) < rho(s) {
+            (*q, *t)
+        } else {
+            (p, s)
+        }
+    });
+    let after = PidGains {
+        kp: best[0],
+        ki: best[1],
+        kd: best[2],
+        ..before
+    };
+    Ok(AdaptiveJoint {
+        gains: JointGains {
+            joint: name.clone(),
+            before,
+            after,
+            rho_before: rho(at_before),
+            rho_after: rho(best_score),
+            delay_after: best_score.1,
+        },
+        rounds,
+        interior,
+    })
+}
+
+/// The seed's gain search ([`AdaptiveSettings`]): every joint in isolation from `config`'s
+/// gains, then the chosen gains together; returns the tuned configuration and each joint's
+/// search. `progress` is called once per point scored.
+pub fn adaptive_search(
+    config: &ArmConfig,
+    scenario: &Scenario,
+    rods: &[Rod],
+    settings: &AdaptiveSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(ArmConfig, Vec<AdaptiveJoint>), SimError> {
+    if rods.is_empty() || !(settings.alpha.is_finite() && settings.alpha >= 0.0) {
+        return Err(bad_grid("needs rods and a finite α of at least 0".into()));
+    }
+    if !(settings.ratio.is_finite() && settings.ratio > 1.0) || settings.rounds == 0 {
+        return Err(bad_grid(format!(
+            "the adaptive search needs a ratio above 1 (got {}) and at least one round",
+            settings.ratio
+        )));
+    }
+    let joints = joint_names(config)?.len();
+    let results: Vec<AdaptiveJoint> = (0..joints)
+        .into_par_iter()
+        .map(|j| adaptive_joint(config, scenario, rods, j, settings, progress))
+        .collect::<Result<_, _>>()?;
+    let mut tuned = config.clone();
+    for r in &results {
+        let entry = entry_of(&tuned, &r.gains.joint)?;
+        tuned.joint[entry].pid = r.gains.after;
+    }
+    Ok((tuned, results))
+}

@@ -48,6 +48,14 @@ pub struct PneumaticArm {
     /// Joint rates (rad/s).
     pub qd: Vec<f64>,
     ext_volts: Vec<f64>,
+    /// The valve commands on their way down the lines: `delay + 1` slots of n joints, the
+    /// extension then the flexion commands (see `config::LinesConfig`).
+    line_ext: Vec<f64>,
+    line_flex: Vec<f64>,
+    /// Physics steps of transport delay.
+    line_delay_steps: usize,
+    /// Physics steps taken (the lines' ring position).
+    steps_taken: usize,
     flex_volts: Vec<f64>,
     time: f64,
     rng: ChaCha8Rng,
@@ -99,6 +107,9 @@ impl PneumaticArm {
             if !config.effects.seal_friction {
                 ac.friction = None;
             }
+            let extra = config.lines.extra_volume_m3();
+            ac.cylinder.dead_volume_ext_m3 += extra;
+            ac.cylinder.dead_volume_flex_m3 += extra;
             let actuator = Actuator::new(&joint.name, ac, config.supply, Gas::default(), range)?;
             let mid = 0.5 * (range.0 + range.1);
             let arm = actuator.config.linkage.moment_arm(mid);
@@ -170,6 +181,7 @@ impl PneumaticArm {
         })?;
         let pneumatic = actuators.iter().map(|a| a.rest_state()).collect();
         let n = names.len();
+        let line_delay_steps = (config.lines.delay_secs() * config.physics_hz).round() as usize;
         let pressure = LinearSensor {
             gain: config.sensors.pressure_volts_per_pa,
             offset: config.sensors.pressure_offset_volts,
@@ -195,6 +207,10 @@ impl PneumaticArm {
             q,
             ext_volts: vec![5.0; n],
             flex_volts: vec![5.0; n],
+            line_ext: vec![5.0; n * (line_delay_steps + 1)],
+            line_flex: vec![5.0; n * (line_delay_steps + 1)],
+            line_delay_steps,
+            steps_taken: 0,
             time: 0.0,
             rng,
             hand,
@@ -350,16 +366,25 @@ impl PneumaticArm {
             self.qd[j] += dqd[j];
             self.q[j] += h * self.qd[j];
         }
+        // The commands enter the lines now and reach the chambers `line_delay_steps` later.
+        let slots = self.line_delay_steps + 1;
+        let (write, read) = (
+            (self.steps_taken % slots) * n,
+            ((self.steps_taken + 1) % slots) * n,
+        );
+        self.line_ext[write..write + n].copy_from_slice(&self.ext_volts);
+        self.line_flex[write..write + n].copy_from_slice(&self.flex_volts);
         for (j, act) in self.actuators.iter().enumerate() {
             act.advance(
                 &mut self.pneumatic[j],
                 h,
                 self.q[j],
                 self.qd[j],
-                self.ext_volts[j],
-                self.flex_volts[j],
+                self.line_ext[read + j],
+                self.line_flex[read + j],
             );
         }
+        self.steps_taken += 1;
         self.tau = tau;
         self.arms = arms;
         self.time += h;

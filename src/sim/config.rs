@@ -43,6 +43,55 @@ impl Default for SensorConfig {
     }
 }
 
+/// The pneumatic lines from each valve to its cylinder chamber beyond the 0.3 m of tubing that
+/// each chamber's dead volume already holds (PARAMETERS.md §1): their volume adds to every
+/// chamber's dead volume, and the pressure wave takes the line's whole length over the speed
+/// of sound to travel it, a transport delay `τ = L/c` (PARAMETERS.md §2, after Richer &
+/// Hurmuzlu 2000; 0.5 m ≈ 1.5 ms) applied to the valve commands, rounded to physics steps.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinesConfig {
+    /// Tubing per chamber beyond what the dead volumes hold (m).
+    pub extra_length_m: f64,
+    /// Inner diameter of that tubing (m): 2.5 mm for 4/2.5 tube, 4 mm for 6/4.
+    pub inner_diameter_m: f64,
+    /// Whether the valve commands reach the chambers `τ = L/c` late, L the whole line
+    /// (0.3 m + `extra_length_m`).
+    pub transport_delay: bool,
+}
+
+impl Default for LinesConfig {
+    fn default() -> Self {
+        Self {
+            extra_length_m: 0.0,
+            inner_diameter_m: 0.0025,
+            transport_delay: false,
+        }
+    }
+}
+
+/// The tubing a chamber's configured dead volume already holds (m).
+pub const TUBING_IN_DEAD_VOLUME_M: f64 = 0.3;
+
+/// The speed of sound in the lines' air at 20 °C (m/s), √(kRT).
+pub const SPEED_OF_SOUND_M_S: f64 = 343.2;
+
+impl LinesConfig {
+    /// The volume each chamber gains from the extra tubing (m³).
+    pub fn extra_volume_m3(&self) -> f64 {
+        std::f64::consts::FRAC_PI_4 * self.inner_diameter_m.powi(2) * self.extra_length_m
+    }
+
+    /// The transport delay (s), zero when switched off.
+    pub fn delay_secs(&self) -> f64 {
+        if self.transport_delay {
+            (TUBING_IN_DEAD_VOLUME_M + self.extra_length_m) / SPEED_OF_SOUND_M_S
+        } else {
+            0.0
+        }
+    }
+}
+
 /// Switches for the effects a parametric model leaves out (see [`super::effects`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -123,6 +172,9 @@ pub struct ArmConfig {
     /// Unmodelled effects.
     #[serde(default)]
     pub effects: EffectsConfig,
+    /// The pneumatic lines from valves to cylinders.
+    #[serde(default)]
+    pub lines: LinesConfig,
     /// Hoses and cable bundles.
     #[serde(default)]
     pub hose: Vec<Hose>,
@@ -219,6 +271,22 @@ impl ArmConfig {
             return bad(
                 "max_joint_speed_rad_s",
                 format!("{} must be positive", self.max_joint_speed_rad_s),
+            );
+        }
+        let l = &self.lines;
+        if !(l.extra_length_m.is_finite() && (0.0..=20.0).contains(&l.extra_length_m)) {
+            return bad(
+                "lines.extra_length_m",
+                format!("{} m must be in [0, 20]", l.extra_length_m),
+            );
+        }
+        if !(l.inner_diameter_m.is_finite()
+            && l.inner_diameter_m > 0.0
+            && l.inner_diameter_m <= 0.05)
+        {
+            return bad(
+                "lines.inner_diameter_m",
+                format!("{} m must be in (0, 0.05]", l.inner_diameter_m),
             );
         }
         Ok(())

@@ -168,6 +168,99 @@ fn tune_writes_a_loadable_arm_with_gains_from_its_grid_and_refuses_held_out_rods
 }
 
 #[test]
+fn adaptive_tune_follows_its_rule_round_by_round() {
+    // The seed's procedure on the Mounoud & Bower trial with one rod, two rounds: each joint's
+    // first grids are its gains ÷ 2, × 1, × 2; a best point at a border centres the next
+    // round's grids on it, an interior one refines them (ratio √2); the chosen gains are the
+    // best point scored, never worse than the start.
+    let dir = tempfile::tempdir().unwrap();
+    let out = perceive()
+        .args([
+            "tune",
+            "--adaptive",
+            "--rounds",
+            "2",
+            "--scenario",
+            &repo_path("scenarios/mounoud_bower.toml")
+                .display()
+                .to_string(),
+            "--objects",
+            "1",
+            "-o",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let original = perceive::sim::ArmConfig::load(&repo_path("robots/pneumatic_arm.toml")).unwrap();
+    let rounds: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("rounds.json")).unwrap()).unwrap();
+    let close = |a: &serde_json::Value, b: f64| (a.as_f64().unwrap() - b).abs() < 1e-9 * b.max(1.0);
+    for joint in rounds.as_array().unwrap() {
+        let name = joint["gains"]["joint"].as_str().unwrap();
+        let start = original.joint.iter().find(|o| o.name == name).unwrap().pid;
+        let rs = joint["rounds"].as_array().unwrap();
+        assert!(
+            !rs.is_empty() && rs.len() <= 2,
+            "{name}: {} rounds",
+            rs.len()
+        );
+        let first = &rs[0]["grids"];
+        for (g, c) in [start.kp, start.ki, start.kd].into_iter().enumerate() {
+            assert!(
+                close(&first[g][0], c / 2.0)
+                    && close(&first[g][1], c)
+                    && close(&first[g][2], 2.0 * c),
+                "{name}: {first}"
+            );
+        }
+        let step = rs[0]["step"].as_str().unwrap();
+        let border = !rs[0]["at_border"].as_array().unwrap().is_empty();
+        match (border, step) {
+            (true, "shift") => {
+                let (next, best) = (&rs[1]["grids"], rs[0]["best"].as_array().unwrap());
+                for (g, b) in best.iter().enumerate() {
+                    assert!(close(&next[g][1], b.as_f64().unwrap()), "{name}");
+                }
+            }
+            (false, "refine") => {
+                let kp = rs[0]["best"][0].as_f64().unwrap();
+                assert!(close(&rs[1]["grids"][0][2], kp * 2f64.sqrt()), "{name}");
+            }
+            other => panic!("{name}: round 1 {other:?}"),
+        }
+        let last = rs.last().unwrap()["step"].as_str().unwrap();
+        assert!(
+            matches!(last, "stop" | "kept at the border"),
+            "{name}: {last}"
+        );
+        assert_eq!(
+            joint["interior"].as_bool().unwrap(),
+            last == "stop",
+            "{name}"
+        );
+        assert!(
+            joint["gains"]["rho_after"].as_f64().unwrap()
+                <= joint["gains"]["rho_before"].as_f64().unwrap()
+        );
+    }
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(md.contains("adaptive search's rounds"), "{md}");
+    perceive::sim::ArmConfig::load(&dir.path().join("arm.toml")).expect("the tuned arm loads");
+    // --adaptive scales the starting gains and refuses to shard.
+    let sharded = perceive()
+        .args(["tune", "--adaptive", "--shard", "0/2", "-o"])
+        .arg(dir.path().join("x"))
+        .output()
+        .unwrap();
+    assert!(!sharded.status.success());
+}
+
+#[test]
 fn tune_sharded_joint_by_joint_writes_the_whole_searchs_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let grid = [

@@ -738,3 +738,49 @@ fn no_model_input_carries_simulator_state() {
     );
     assert!(frames[first_difference] != without[first_difference].3);
 }
+
+#[test]
+fn long_lines_delay_and_soften_the_chambers() {
+    // 3.43 m of extra line: with the 0.3 m the dead volumes hold, τ = 3.73 m / 343.2 m/s
+    // = 10.9 ms, 11 physics steps. A valve opened now reaches the chamber after the first
+    // control period (10 ms), and the extra volume makes the pressure rise more slowly.
+    let dir = tempfile::tempdir().unwrap();
+    let run = |lines: &str| {
+        let path = edited_arm_config(dir.path(), |t| format!("{t}\n[lines]\n{lines}\n"));
+        let config = ArmConfig::load(&path).unwrap();
+        let mut arm = PneumaticArm::new(config, 2).unwrap();
+        let n = arm.joint_names().len();
+        let before = arm.read_sensors().pressures.unwrap().ext_volts[0];
+        let mut ext = vec![5.0; n];
+        ext[0] = 10.0;
+        arm.write(&Command::Valves {
+            ext_volts: ext,
+            flex_volts: vec![5.0; n],
+        })
+        .unwrap();
+        let mut rise = Vec::new();
+        for _ in 0..4 {
+            arm.advance().unwrap();
+            rise.push(arm.read_sensors().pressures.unwrap().ext_volts[0] - before);
+        }
+        rise
+    };
+    let direct = run("extra_length_m = 0.0");
+    let delayed = run("extra_length_m = 3.43\ninner_diameter_m = 0.004\ntransport_delay = true");
+    let softer = run("extra_length_m = 3.43\ninner_diameter_m = 0.004");
+    assert!(
+        direct[0] > 0.05,
+        "the open valve fills the chamber: {direct:?}"
+    );
+    assert!(
+        delayed[0].abs() < 0.02,
+        "the command is still in the line: {delayed:?}"
+    );
+    assert!(delayed[1] > 0.02, "and arrives: {delayed:?}");
+    assert!(
+        softer[0] < direct[0] && softer[0] > 0.0,
+        "{softer:?} vs {direct:?}"
+    );
+    let err = config_error(|t| format!("{t}\n[lines]\nextra_length_m = -1.0\n"));
+    assert!(err.contains("lines.extra_length_m"), "{err}");
+}
