@@ -286,10 +286,13 @@ fn paired_measures(e: &ExperimentResult) -> SuiteResult<(Vec<f64>, Vec<f64>)> {
             e.name
         )));
     }
-    Ok((
-        pid.into_iter().map(|x| x.1).collect(),
-        learned.into_iter().map(|x| x.1).collect(),
-    ))
+    // A pair one of whose trials failed (the arm blew up) has no difference to test.
+    Ok(pid
+        .into_iter()
+        .zip(learned)
+        .filter(|(a, b)| a.1.is_finite() && b.1.is_finite())
+        .map(|(a, b)| (a.1, b.1))
+        .unzip())
 }
 
 impl Protocol {

@@ -1,7 +1,7 @@
 //! Whole-pipeline replication (`perceive-eval replicate`): K independent pipelines, each with
-//! its own seed, each running the protocol's gains procedure (`perceive tune`), recording the
-//! rods (`perceive record`), training the experts and the gate (`perceive-train`) and running
-//! the suite's Experiments 1-4 on what it trained. The recorders and trainers run as programs,
+//! its own seed, each recording the rods on the starting arm (`perceive record`), training the
+//! experts and the gate (`perceive-train`), tuning the gains by the protocol's procedure
+//! (`perceive tune`) and running the suite's Experiments 1-4 with them on what it trained. The recorders and trainers run as programs,
 //! so perceive-eval never links burn. Pipeline k writes its suite part as
 //! `WORK/parts/part-k-of-K.json` ([`perceive::shard`]): a cluster spreads the pipelines as
 //! shards (`--shard I/N` runs the pipelines k with k mod N = I) and `replicate-merge` decides.
@@ -35,7 +35,7 @@ pub struct Replication {
     /// 100 (seed + k) + i for the recording of its i-th rod.
     #[serde(default)]
     pub seed: u64,
-    /// Arm configuration the gains procedure starts from.
+    /// Arm configuration the recordings run on and the gains procedure starts from.
     pub arm: PathBuf,
     /// Arguments of `perceive tune` (the protocol's gains procedure), without `--arm`,
     /// `--seed` and `-o`.
@@ -223,22 +223,6 @@ pub fn run_pipeline(
     let log = dir.join("pipeline.log");
     let seed = replication.seed + k as u64;
     let say = |what: &str| progress(&format!("pipeline {k} (seed {seed}): {what}"));
-    say("gains");
-    let arm = dir.join("tuning").join("arm.toml");
-    let mut tune = replication.tune.clone();
-    tune.extend([
-        "--arm".into(),
-        s(&replication.arm),
-        "--seed".into(),
-        seed.to_string(),
-        "-o".into(),
-        s(&dir.join("tuning")),
-    ]);
-    run_program(
-        &programs.perceive,
-        &[vec!["tune".to_string()], tune].concat(),
-        &log,
-    )?;
     let seconds = shortened
         .record_seconds
         .unwrap_or(replication.record_seconds);
@@ -260,7 +244,7 @@ pub fn run_pipeline(
                 "--scenario".into(),
                 s(&replication.record_scenario),
                 "--arm".into(),
-                s(&arm),
+                s(&replication.arm),
                 "--object".into(),
                 rod.clone(),
                 "--seed".into(),
@@ -306,6 +290,21 @@ pub fn run_pipeline(
     gate.push("--dataset".into());
     gate.extend(replication.gate_rods.iter().map(|r| s(&recording(dir, r))));
     run_program(&programs.train, &gate, &log)?;
+    say("gains");
+    let mut tune = replication.tune.clone();
+    tune.extend([
+        "--arm".into(),
+        s(&replication.arm),
+        "--seed".into(),
+        seed.to_string(),
+        "-o".into(),
+        s(&dir.join("tuning")),
+    ]);
+    run_program(
+        &programs.perceive,
+        &[vec!["tune".to_string()], tune].concat(),
+        &log,
+    )?;
     say("Experiments 1-4");
     let ours = pipeline_suite(suite, dir, k, shortened);
     let config = perceive::sim::ArmConfig::load(&ours.arm)?;
@@ -408,7 +407,12 @@ fn pooled_experiments(reports: &[SuiteReport]) -> Vec<ExperimentResult> {
     }
     for p in &mut pooled {
         for c in &mut p.controllers {
-            let values: Vec<f64> = c.trials.iter().map(|t| t.measure).collect();
+            let values: Vec<f64> = c
+                .trials
+                .iter()
+                .filter(|t| t.failure.is_none())
+                .map(|t| t.measure)
+                .collect();
             c.sample = crate::stats::Sample::of(&values);
             c.against_target = c
                 .sample

@@ -206,6 +206,7 @@ fn controller_table(e: &ExperimentResult) -> String {
         "seed mean",
         "seed sd",
         "trials",
+        "failed (blew up)",
         "model fallbacks",
     ]);
     for c in &e.controllers {
@@ -220,6 +221,11 @@ fn controller_table(e: &ExperimentResult) -> String {
             seed_mean,
             seed_sd,
             c.trials.len().to_string(),
+            c.trials
+                .iter()
+                .filter(|t| t.failure.is_some())
+                .count()
+                .to_string(),
             fallbacks.to_string(),
         ]);
     }
@@ -334,8 +340,12 @@ fn joint_error_table(e: &ExperimentResult) -> String {
                 .trials
                 .iter()
                 .filter_map(|t| t.joint_errors.get(j).copied())
+                .filter(|v| v.is_finite())
                 .collect();
-            format!("{:.5}", v.iter().sum::<f64>() / v.len().max(1) as f64)
+            if v.is_empty() {
+                return "–".to_string();
+            }
+            format!("{:.5}", v.iter().sum::<f64>() / v.len() as f64)
         });
         table.row(std::iter::once(name.clone()).chain(means));
     }
@@ -459,7 +469,12 @@ fn plot_around_grasp(e: &ExperimentResult) -> Result<String, SuiteError> {
         .controllers
         .iter()
         .map(|c| {
-            let rows: Vec<&Vec<f64>> = c.trials.iter().map(|t| &t.around_grasp).collect();
+            let rows: Vec<&Vec<f64>> = c
+                .trials
+                .iter()
+                .filter(|t| !t.around_grasp.is_empty())
+                .map(|t| &t.around_grasp)
+                .collect();
             (c.controller, mean_sd_rows(&rows))
         })
         .collect();

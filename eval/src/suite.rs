@@ -183,8 +183,13 @@ pub struct Trial {
     pub controller: ControllerKind,
     /// Seed.
     pub seed: u64,
-    /// The dependent measure: δ (V) or ρ.
+    /// The dependent measure: δ (V) or ρ; NaN (written as null) when the trial failed.
+    #[serde(deserialize_with = "null_as_nan_one")]
     pub measure: f64,
+    /// Why the trial has no measure: the simulated arm blew up under the controller (an
+    /// unstable controller is a result, not a crash of the suite).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
     /// For tracking, the delay s of (5.14) (control periods).
     pub delay: Option<usize>,
     /// When the grasp happened (s), as the simulation has it (for the report only).
@@ -210,6 +215,12 @@ pub struct Trial {
     /// `results.json`; the report draws the arm from them).
     #[serde(skip)]
     pub window: TrialWindow,
+}
+
+/// Reads a number written by serde_json, which writes NaN as null.
+fn null_as_nan_one<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v: Option<f64> = Deserialize::deserialize(d)?;
+    Ok(v.unwrap_or(f64::NAN))
 }
 
 /// Reads numbers written by serde_json, which writes NaN as null.
@@ -774,7 +785,7 @@ fn run_trial(
 ) -> SuiteResult<Trial> {
     let mut arm = PneumaticArm::new(config.clone(), trial_seed)?;
     let mut controller = make()?;
-    let trace = run_scenario_with(
+    let trace = match run_scenario_with(
         &mut arm,
         &prepared.scenario,
         Some(prepared.object.clone()),
@@ -782,7 +793,26 @@ fn run_trial(
         controller.as_mut(),
         |_| {},
         |_| Ok::<(), SimError>(()),
-    )?;
+    ) {
+        Ok(trace) => trace,
+        Err(e @ SimError::BlowUp { .. }) => {
+            return Ok(Trial {
+                controller: kind,
+                seed: trial_seed,
+                measure: f64::NAN,
+                failure: Some(e.to_string()),
+                delay: None,
+                grasp_secs: None,
+                cue_secs: None,
+                fallbacks: 0,
+                around_grasp: Vec::new(),
+                tracking_trace: Vec::new(),
+                joint_errors: vec![f64::NAN; arm.joint_names().len()],
+                window: TrialWindow::default(),
+            })
+        }
+        Err(e) => return Err(e.into()),
+    };
     let (value, delay) = (prepared.measure)(&trace).ok_or_else(|| {
         SuiteError::Invalid(format!(
             "{} trial with seed {trial_seed}: no measure (was the rod grasped?)",
@@ -793,6 +823,7 @@ fn run_trial(
         controller: kind,
         seed: trial_seed,
         measure: value,
+        failure: None,
         delay,
         grasp_secs: trace.grasp_time_secs,
         cue_secs: prepared
@@ -830,7 +861,11 @@ fn summarise(
     seed: Option<SeedFigure>,
     target: Option<f64>,
 ) -> ControllerResult {
-    let values: Vec<f64> = trials.iter().map(|t| t.measure).collect();
+    let values: Vec<f64> = trials
+        .iter()
+        .filter(|t| t.failure.is_none())
+        .map(|t| t.measure)
+        .collect();
     let sample = Sample::of(&values);
     ControllerResult {
         controller: kind,
@@ -1084,7 +1119,10 @@ pub fn assemble(
                 .all(|(a, b)| {
                     a.meta == b.meta
                         && a.trials.len() == a.meta.controllers.len()
-                        && a.trials.iter().flatten().all(|t| t.measure.is_finite())
+                        && a.trials
+                            .iter()
+                            .flatten()
+                            .all(|t| t.measure.is_finite() != t.failure.is_some())
                 });
         if !same {
             return Err(SuiteError::Invalid(format!("{name}: its experiments differ from {first_name}'s (another suite file, --trials or \

@@ -577,3 +577,88 @@ fn the_cluster_examples_run_shards_and_merge_into_the_whole_runs_report() {
     run_example("sh", &script_of(&pod), &vars);
     same_as_whole("k8s_report");
 }
+
+#[test]
+fn trials_that_blow_up_are_reported_as_failures_not_crashes() {
+    // An elbow gain far past stability: every trial blows up. The suite reports the failures,
+    // with no sample and no test, and writes its report.
+    let dir = tempfile::tempdir().expect("temp dir");
+    stand_in_checkpoints(dir.path());
+    let arm_text = std::fs::read_to_string(repo("robots/pneumatic_arm.toml")).expect("arm");
+    let unstable = arm_text
+        .replace(
+            "urdf = \"pneumatic_arm.urdf\"",
+            &format!(
+                "urdf = {:?}",
+                repo("robots/pneumatic_arm.urdf").display().to_string()
+            ),
+        )
+        .replace("kp = 6\n", "kp = 900\n");
+    assert_ne!(unstable, arm_text, "the arm file sets kp = 6");
+    let arm = dir.path().join("unstable.toml");
+    std::fs::write(&arm, unstable).expect("arm");
+    // The rod's features from a recording on the stable arm (the camera measures it there).
+    let recording = dir.path().join("rod3.mcap");
+    let perceive = Path::new(env!("CARGO_BIN_EXE_perceive-eval")).with_file_name("perceive");
+    let recorded = std::process::Command::new(&perceive)
+        .current_dir(repo(""))
+        .args([
+            "record",
+            "--scenario",
+            "scenarios/mounoud_bower.toml",
+            "--object",
+            "3",
+        ])
+        .args(["--camera-frames", "4", "-o"])
+        .arg(&recording)
+        .output()
+        .expect("perceive record (built with the workspace)");
+    assert!(
+        recorded.status.success(),
+        "{}",
+        String::from_utf8_lossy(&recorded.stderr)
+    );
+    let suite = dir.path().join("suite.toml");
+    let text = suite_text(dir.path(), 2)
+        .replace(
+            &format!("arm = \"{}\"", repo("robots/pneumatic_arm.toml").display()),
+            &format!("arm = \"{}\"", arm.display()),
+        )
+        .replace(
+            "target_volts = 1.4\n",
+            &format!(
+                "target_volts = 1.4\nfeatures_from = {:?}\n",
+                recording.display().to_string()
+            ),
+        );
+    std::fs::write(&suite, text).expect("suite");
+    let out_dir = dir.path().join("report");
+    let out = run(&[
+        "run",
+        "--suite",
+        &suite.display().to_string(),
+        "-o",
+        &out_dir.display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("results.json")).expect("results"))
+            .expect("json");
+    let trials = json["experiments"][0]["controllers"][0]["trials"]
+        .as_array()
+        .expect("trials");
+    assert!(
+        trials.iter().all(
+            |t| t["failure"].as_str().is_some_and(|f| f.contains("blew up"))
+                && t["measure"].is_null()
+        ),
+        "{trials:?}"
+    );
+    assert!(json["experiments"][0]["controllers"][0]["sample"].is_null());
+    let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report");
+    assert!(md.contains("failed (blew up)"), "{md}");
+}

@@ -1,10 +1,12 @@
 //! What a command runs: the experiments of the seed on the simulated robots, above the
 //! controllers and the simulators (ARCHITECTURE.md). A scenario driven by the control loop
 //! ([`scenario`]), its recording into a dataset ([`record`]), the simulated camera beside it
-//! ([`capture`]), the PID gain search over scenarios ([`gain_search`]), the density estimate
+//! ([`capture`]), the PID gain search over scenarios ([`gain_search`]), the calibration of the
+//! simulated arm's physics to the seed's PID figures ([`calibration`]), the density estimate
 //! of a held object ([`identify`], Chapter 4) and the infomax saccades ([`oculomotor`],
 //! Chapter 3).
 
+pub mod calibration;
 #[cfg(feature = "vision")]
 pub mod capture;
 pub mod gain_search;
