@@ -34,6 +34,9 @@ pub enum Command {
     /// Tune the PID gains by grid search on the tracking error (5.14), joint by joint, with
     /// rods 1-3 (seed 5.2.3).
     Tune(crate::commands::tune::TuneArgs),
+    /// Calibrate the simulated arm's physics (line length, supply) to the seed's PID figures,
+    /// each candidate with the seed's gain procedure (Tables 5.4, 5.6-5.8).
+    Calibrate(crate::commands::calibrate::CalibrateArgs),
     /// Merge the parts of one joint of a sharded `tune`: the next stage, or the tuned arm.
     TuneMerge(crate::commands::tune::TuneMergeArgs),
     /// Saliency for active cameras (seed ch. 2): EMI and baseline maps, scores on fixation

@@ -29,6 +29,7 @@ fn main() -> std::process::ExitCode {
         cli::Command::MeasureRod(args) => commands::measure_rod::run(args),
         cli::Command::Tune(args) => commands::tune::run(args),
         cli::Command::TuneMerge(args) => commands::tune::merge(args),
+        cli::Command::Calibrate(args) => commands::calibrate::run(args),
         cli::Command::Saliency(args) => commands::saliency::run(args),
         cli::Command::Oculomotor(args) => commands::oculomotor::run(args),
         cli::Command::Affordance(args) => commands::affordance::run(args),

@@ -1,6 +1,7 @@
 //! One module per `perceive` subcommand.
 
 pub mod affordance;
+pub mod calibrate;
 pub mod identify;
 pub mod inspect;
 pub mod measure_rod;

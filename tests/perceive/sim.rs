@@ -784,3 +784,54 @@ fn long_lines_delay_and_soften_the_chambers() {
     let err = config_error(|t| format!("{t}\n[lines]\nextra_length_m = -1.0\n"));
     assert!(err.contains("lines.extra_length_m"), "{err}");
 }
+
+#[test]
+fn calibration_tunes_each_candidate_and_measures_pid_beside_the_seed() {
+    use perceive::experiment::calibration::{
+        calibrate, nearest, CalibrationSettings, Candidate, PidFigures,
+    };
+    use perceive::experiment::gain_search::AdaptiveSettings;
+    let settings = CalibrationSettings {
+        candidates: vec![Candidate {
+            extra_line_m: 0.5,
+            supply_gauge_pa: 0.6e6,
+        }],
+        inner_diameter_m: 0.004,
+        // One round on a fine grid: gains within 1 % of the arm's, which hold every rod.
+        gains: AdaptiveSettings {
+            rounds: 1,
+            ratio: 1.01,
+            alpha: 0.01,
+            max_delay: 50,
+            skip_rows: 100,
+            seed: 0,
+        },
+        grasp_scenario: scenario("mounoud_bower"),
+        tracking_scenario: scenario("free_holding_40s"),
+        trials: 2,
+        tracking_trials: 1,
+        seed: 3,
+    };
+    let seen = std::sync::Mutex::new(0);
+    let results = calibrate(&arm_config(), &settings, &|_| *seen.lock().unwrap() += 1).unwrap();
+    assert_eq!((results.len(), *seen.lock().unwrap()), (1, 1));
+    let r = &results[0];
+    assert_eq!(r.interior_joints.1, 9);
+    let f = r.figures.expect("PID holds every rod at these gains");
+    assert!(f.delta_rod_3 > 0.5 && f.delta_rod_3 < 1.6, "{f:?}");
+    assert!(
+        f.delta_decoy > f.delta_rod_4,
+        "the light decoy sags less: {f:?}"
+    );
+    assert!(f.rho > 0.0 && f.rho.is_finite());
+    let e = r.max_relative_error.unwrap();
+    assert!((e - f.max_relative_error(&PidFigures::SEED)).abs() < 1e-12);
+    assert_eq!(nearest(&results), Some(0));
+    let exact = PidFigures::SEED;
+    assert_eq!(exact.max_relative_error(&PidFigures::SEED), 0.0);
+    let off = PidFigures {
+        rho: 0.066 * 1.5,
+        ..exact
+    };
+    assert!((off.max_relative_error(&exact) - 0.5).abs() < 1e-12);
+}
