@@ -1,6 +1,6 @@
 //! `perceive calibrate`: the simulated arm's physics calibrated to the seed's real arm on
-//! PID-only figures (`experiment::calibration`): for every candidate pair of line length and
-//! supply pressure, the seed's gain procedure, then PID's δ with rods 3 and 4 and the decoy
+//! PID-only figures (`experiment::calibration`): for every candidate line length, supply
+//! pressure and valve flow area, the seed's gain procedure, then PID's δ with rods 3 and 4 and the decoy
 //! and its ρ holding rod 4, beside the seed's (Tables 5.4, 5.6-5.8). Writes `report.md`,
 //! `results.json` and the nearest candidate's arm (`arm.toml`, with the starting gains).
 
@@ -29,6 +29,10 @@ pub struct CalibrateArgs {
     /// Supply pressures to try (MPa gauge; a lab's range, PARAMETERS.md §1: 0.4-0.7).
     #[arg(long, value_delimiter = ',', default_value = "0.4,0.5,0.6")]
     pub supply_mpa: Vec<f64>,
+    /// Valve flow areas to try (mm², discharge coefficient included; PARAMETERS.md §2: 0.72
+    /// for a small solenoid valve to 2.0 for a Festo MPYE-M5, the arm's).
+    #[arg(long, value_delimiter = ',', default_value = "0.72,1,1.4,2")]
+    pub valve_mm2: Vec<f64>,
     /// Inner diameter of the extra tubing (m): 4 mm, the 6/4 tube of valve manifolds.
     #[arg(long, default_value_t = 0.004)]
     pub inner_diameter_m: f64,
@@ -52,6 +56,12 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
         args.trials >= 1 && args.tracking_trials >= 1,
         "--trials and --tracking-trials must be at least 1"
     );
+    for &v in &args.valve_mm2 {
+        anyhow::ensure!(
+            v.is_finite() && (0.1..=20.0).contains(&v),
+            "--valve-mm2 {v}: an area between 0.1 and 20 mm²"
+        );
+    }
     for &m in &args.supply_mpa {
         anyhow::ensure!(
             m.is_finite() && (0.1..=1.0).contains(&m),
@@ -59,16 +69,18 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
         );
     }
     let base = ArmConfig::load(&args.arm).context("loading the arm configuration")?;
-    let candidates: Vec<Candidate> = args
-        .extra_line_m
-        .iter()
-        .flat_map(|&l| {
-            args.supply_mpa.iter().map(move |&p| Candidate {
-                extra_line_m: l,
-                supply_gauge_pa: p * 1e6,
-            })
-        })
-        .collect();
+    let mut candidates = Vec::new();
+    for &l in &args.extra_line_m {
+        for &p in &args.supply_mpa {
+            for &v in &args.valve_mm2 {
+                candidates.push(Candidate {
+                    extra_line_m: l,
+                    supply_gauge_pa: p * 1e6,
+                    valve_area_m2: v * 1e-6,
+                });
+            }
+        }
+    }
     let settings = CalibrationSettings {
         candidates,
         inner_diameter_m: args.inner_diameter_m,
@@ -117,6 +129,7 @@ fn write(
     let mut table = perceive::report::Table::new([
         "extra line (m)",
         "supply (MPa gauge)",
+        "valve (mm²)",
         "interior gain minima",
         "δ rod 3",
         "δ rod 4",
@@ -127,6 +140,7 @@ fn write(
     let seed = PidFigures::SEED;
     table.row([
         "seed (Diego)".to_string(),
+        "–".into(),
         "–".into(),
         "–".into(),
         format!("{:.3}", seed.delta_rod_3),
@@ -140,6 +154,7 @@ fn write(
         table.row([
             format!("{}", r.candidate.extra_line_m),
             format!("{}", r.candidate.supply_gauge_pa / 1e6),
+            format!("{}", r.candidate.valve_area_m2 * 1e6),
             format!("{} of {}", r.interior_joints.0, r.interior_joints.1),
             f(r.figures.map(|x| x.delta_rod_3), 3),
             f(r.figures.map(|x| x.delta_rod_4), 3),
@@ -165,9 +180,10 @@ fn write(
             text.push_str(&toml::to_string(&c).context("writing the calibrated arm")?);
             perceive::io::write_atomic(&args.out.join("arm.toml"), text.as_bytes())?;
             format!(
-                "Nearest the seed: {} m of extra line at {} MPa gauge, largest relative error {:.0} % ({}).",
+                "Nearest the seed: {} m of extra line at {} MPa gauge, valves of {} mm², largest relative error {:.0} % ({}).",
                 r.candidate.extra_line_m,
                 r.candidate.supply_gauge_pa / 1e6,
+                r.candidate.valve_area_m2 * 1e6,
                 100.0 * e,
                 if e <= 0.3 { "within the 30 % asked" } else { "outside the 30 % asked: the bounds of the candidates are reached" }
             )

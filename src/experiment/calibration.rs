@@ -1,6 +1,6 @@
 //! Calibrating the simulated arm's physics to the seed's real arm on PID-only figures (seed
 //! Tables 5.4 and 5.6-5.8): for each candidate physics (the pneumatic lines' length, the
-//! supply pressure, both within physically plausible bounds), the seed's gain procedure
+//! supply pressure and the valves' flow area, each within physically plausible bounds), the seed's gain procedure
 //! ([`super::gain_search::adaptive_search`]) tunes the PID, and PID alone is measured as the
 //! experiments measure it: δ of (5.15) with rods 3 and 4 and the decoy on the Mounoud & Bower
 //! trial, ρ of (5.14) holding rod 4 along the free trajectory. The candidate whose figures lie
@@ -66,6 +66,9 @@ pub struct Candidate {
     pub extra_line_m: f64,
     /// Supply pressure, gauge (Pa).
     pub supply_gauge_pa: f64,
+    /// Effective area of every valve's fully open port (m², discharge coefficient included;
+    /// PARAMETERS.md §2: 0.72 mm² for a small solenoid valve to 2.0 mm² for an MPYE-M5).
+    pub valve_area_m2: f64,
 }
 
 /// What a calibration runs.
@@ -110,6 +113,9 @@ pub fn candidate_config(base: &ArmConfig, c: &Candidate, inner_diameter_m: f64) 
     config.lines.inner_diameter_m = inner_diameter_m;
     config.lines.transport_delay = true;
     config.supply.supply_pa = config.supply.atmosphere_pa + c.supply_gauge_pa;
+    for j in &mut config.joint {
+        j.actuator.valve.max_area_m2 = c.valve_area_m2;
+    }
     config
 }
 

@@ -795,6 +795,7 @@ fn calibration_tunes_each_candidate_and_measures_pid_beside_the_seed() {
         candidates: vec![Candidate {
             extra_line_m: 0.5,
             supply_gauge_pa: 0.6e6,
+            valve_area_m2: 2.0e-6,
         }],
         inner_diameter_m: 0.004,
         // One round on a fine grid: gains within 1 % of the arm's, which hold every rod.
