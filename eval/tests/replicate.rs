@@ -250,7 +250,7 @@ fn replication_errors_name_what_is_wrong() {
         &["--bin-dir", dir.path().to_str().unwrap()],
     );
     assert!(
-        err.contains("pipeline 0") && err.contains("perceive tune"),
+        err.contains("pipeline 0") && err.contains("perceive record"),
         "{err}"
     );
     assert!(!r.exists());
