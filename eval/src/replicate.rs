@@ -406,28 +406,11 @@ fn pooled_experiments(reports: &[SuiteReport]) -> Vec<ExperimentResult> {
         }
     }
     for p in &mut pooled {
-        for c in &mut p.controllers {
-            let values: Vec<f64> = c
-                .trials
-                .iter()
-                .filter(|t| t.failure.is_none())
-                .map(|t| t.measure)
-                .collect();
-            c.sample = crate::stats::Sample::of(&values);
-            c.against_target = c
-                .sample
-                .as_ref()
-                .zip(p.target_volts)
-                .and_then(|(s, t)| crate::stats::one_sample(s, t));
-        }
-        p.learned_vs_pid = match (p.controllers.first(), p.controllers.get(1)) {
-            (Some(a), Some(b)) => a
-                .sample
-                .as_ref()
-                .zip(b.sample.as_ref())
-                .and_then(|(pid, learned)| crate::stats::welch(learned, pid)),
-            _ => None,
-        };
+        p.controllers = std::mem::take(&mut p.controllers)
+            .into_iter()
+            .map(|c| crate::suite::summarise(c.controller, c.trials, c.seed, p.target_volts))
+            .collect();
+        p.learned_vs_pid = crate::suite::learned_vs_pid(&p.controllers);
         p.strip = None;
     }
     pooled

@@ -855,7 +855,9 @@ fn run_trial(
     })
 }
 
-fn summarise(
+/// A controller's trials summarised: the sample of the trials that did not fail and its test
+/// against `target`.
+pub(crate) fn summarise(
     kind: ControllerKind,
     trials: Vec<Trial>,
     seed: Option<SeedFigure>,
@@ -879,7 +881,8 @@ fn summarise(
     }
 }
 
-fn learned_vs_pid(controllers: &[ControllerResult]) -> Option<TTest> {
+/// Welch's test of the learned controller (the second) against PID (the first).
+pub(crate) fn learned_vs_pid(controllers: &[ControllerResult]) -> Option<TTest> {
     let pid = controllers.first()?.sample?;
     let learned = controllers.get(1)?.sample?;
     welch(&learned, &pid)

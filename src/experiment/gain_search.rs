@@ -153,6 +153,37 @@ fn entry_of(config: &ArmConfig, name: &str) -> Result<usize, SimError> {
         .ok_or_else(|| bad_grid(format!("joint {name:?} has no [[joint]] entry")))
 }
 
+/// Joint `j`'s name, its `[[joint]]` entry and its gains in `config`.
+fn joint_at(config: &ArmConfig, j: usize) -> Result<(String, usize, PidGains), SimError> {
+    let name = joint_names(config)?
+        .into_iter()
+        .nth(j)
+        .ok_or_else(|| bad_grid(format!("the arm has no joint {j}")))?;
+    let entry = entry_of(config, &name)?;
+    let before = config.joint[entry].pid;
+    Ok((name, entry, before))
+}
+
+/// Joint `j`'s score with its `[[joint]]` entry's gains set to `(kp, ki, kd)` and the rest of
+/// its PID as `before`, the other joints as in `config`.
+fn score_with(
+    config: &ArmConfig,
+    scenario: &Scenario,
+    rods: &[Rod],
+    (j, entry, before): (usize, usize, PidGains),
+    (kp, ki, kd): (f64, f64, f64),
+    grid: &GainGrid,
+) -> Score {
+    let mut trial = config.clone();
+    trial.joint[entry].pid = PidGains {
+        kp,
+        ki,
+        kd,
+        ..before
+    };
+    score_of(objective(&trial, scenario, rods, j, grid))
+}
+
 /// Joint `j`'s score at `config`'s gains, and at each grid point of `indices` (into
 /// [`grid_points`]) with the other joints as in `config`; `progress` is called per point.
 pub fn score_points(
@@ -164,26 +195,13 @@ pub fn score_points(
     indices: &[usize],
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Score, Vec<(usize, Score)>), SimError> {
-    let names = joint_names(config)?;
-    let name = names
-        .get(j)
-        .ok_or_else(|| bad_grid(format!("the arm has no joint {j}")))?;
-    let entry = entry_of(config, name)?;
-    let before = config.joint[entry].pid;
+    let (_, entry, before) = joint_at(config, j)?;
     let points = grid_points(grid);
     let at_before = score_of(objective(config, scenario, rods, j, grid));
     let scored = indices
         .par_iter()
         .map(|&p| {
-            let (kp, ki, kd) = points[p];
-            let mut trial = config.clone();
-            trial.joint[entry].pid = PidGains {
-                kp,
-                ki,
-                kd,
-                ..before
-            };
-            let score = score_of(objective(&trial, scenario, rods, j, grid));
+            let score = score_with(config, scenario, rods, (j, entry, before), points[p], grid);
             progress();
             (p, score)
         })
@@ -200,12 +218,7 @@ pub fn choose(
     at_before: Score,
     scored: &[(usize, Score)],
 ) -> Result<JointGains, SimError> {
-    let names = joint_names(config)?;
-    let name = names
-        .get(j)
-        .ok_or_else(|| bad_grid(format!("the arm has no joint {j}")))?;
-    let entry = entry_of(config, name)?;
-    let before = config.joint[entry].pid;
+    let (name, entry, before) = joint_at(config, j)?;
     let points = grid_points(grid);
     let rho = |s: Score| s.0.unwrap_or(f64::INFINITY);
     let mut best = (at_before, before);
@@ -452,12 +465,7 @@ fn adaptive_joint(
     settings: &AdaptiveSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<AdaptiveJoint, SimError> {
-    let names = joint_names(config)?;
-    let name = names
-        .get(j)
-        .ok_or_else(|| bad_grid(format!("the arm has no joint {j}")))?;
-    let entry = entry_of(config, name)?;
-    let before = config.joint[entry].pid;
+    let (name, entry, before) = joint_at(config, j)?;
     let start = [before.kp, before.ki, before.kd];
     if let Some(g) = start.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
         return Err(bad_grid(format!(
@@ -474,14 +482,15 @@ fn adaptive_joint(
     let mut interior = false;
     for round in 0..settings.rounds {
         let grids = centre.map(|c| [c / ratio, c, c * ratio]);
-        let mut points = Vec::with_capacity(27);
-        for a in grids[0] {
-            for b in grids[1] {
-                for c in grids[2] {
-                    points.push([a, b, c]);
-                }
-            }
-        }
+        let points: Vec<[f64; 3]> = grid_points(&GainGrid {
+            kp: grids[0].to_vec(),
+            ki: grids[1].to_vec(),
+            kd: grids[2].to_vec(),
+            ..grid.clone()
+        })
+        .into_iter()
+        .map(|(kp, ki, kd)| [kp, ki, kd])
+        .collect();
         let known = |cache: &[([f64; 3], Score)], p: &[f64; 3]| {
             cache.iter().find(|(q, _)| q == p).map(|(_, s)| *s)
         };
@@ -493,14 +502,8 @@ fn adaptive_joint(
         let scored: Vec<([f64; 3], Score)> = new
             .par_iter()
             .map(|&[kp, ki, kd]| {
-                let mut trial = config.clone();
-                trial.joint[entry].pid = PidGains {
-                    kp,
-                    ki,
-                    kd,
-                    ..before
-                };
-                let score = score_of(objective(&trial, scenario, rods, j, &grid));
+                let at = (j, entry, before);
+                let score = score_with(config, scenario, rods, at, (kp, ki, kd), &grid);
                 progress();
                 ([kp, ki, kd], score)
             })

@@ -49,7 +49,7 @@ pub struct PneumaticArm {
     pub qd: Vec<f64>,
     ext_volts: Vec<f64>,
     /// The valve commands on their way down the lines: `delay + 1` slots of n joints, the
-    /// extension then the flexion commands (see `config::LinesConfig`).
+    /// extension then the flexion commands (see `config::LinesConfig`); empty without a delay.
     line_ext: Vec<f64>,
     line_flex: Vec<f64>,
     /// Physics steps of transport delay.
@@ -207,8 +207,8 @@ impl PneumaticArm {
             q,
             ext_volts: vec![5.0; n],
             flex_volts: vec![5.0; n],
-            line_ext: vec![5.0; n * (line_delay_steps + 1)],
-            line_flex: vec![5.0; n * (line_delay_steps + 1)],
+            line_ext: line_ring(n, line_delay_steps),
+            line_flex: line_ring(n, line_delay_steps),
             line_delay_steps,
             steps_taken: 0,
             time: 0.0,
@@ -366,22 +366,31 @@ impl PneumaticArm {
             self.qd[j] += dqd[j];
             self.q[j] += h * self.qd[j];
         }
-        // The commands enter the lines now and reach the chambers `line_delay_steps` later.
-        let slots = self.line_delay_steps + 1;
-        let (write, read) = (
-            (self.steps_taken % slots) * n,
-            ((self.steps_taken + 1) % slots) * n,
-        );
-        self.line_ext[write..write + n].copy_from_slice(&self.ext_volts);
-        self.line_flex[write..write + n].copy_from_slice(&self.flex_volts);
+        // The commands enter the lines now and reach the chambers `line_delay_steps` later;
+        // without a delay they act at once.
+        let (ext, flex): (&[f64], &[f64]) = if self.line_delay_steps == 0 {
+            (&self.ext_volts, &self.flex_volts)
+        } else {
+            let slots = self.line_delay_steps + 1;
+            let (write, read) = (
+                (self.steps_taken % slots) * n,
+                ((self.steps_taken + 1) % slots) * n,
+            );
+            self.line_ext[write..write + n].copy_from_slice(&self.ext_volts);
+            self.line_flex[write..write + n].copy_from_slice(&self.flex_volts);
+            (
+                &self.line_ext[read..read + n],
+                &self.line_flex[read..read + n],
+            )
+        };
         for (j, act) in self.actuators.iter().enumerate() {
             act.advance(
                 &mut self.pneumatic[j],
                 h,
                 self.q[j],
                 self.qd[j],
-                self.line_ext[read + j],
-                self.line_flex[read + j],
+                ext[j],
+                flex[j],
             );
         }
         self.steps_taken += 1;
@@ -429,6 +438,16 @@ impl PneumaticArm {
     pub fn pot_volts_exact(&self, j: usize) -> f64 {
         let p = &self.pots[j];
         p.gain * self.q[j] + p.offset
+    }
+}
+
+/// The lines' ring of commands for `n` joints and `delay` physics steps (none without a
+/// delay): `delay + 1` slots, all at the closed 5 V.
+fn line_ring(n: usize, delay: usize) -> Vec<f64> {
+    if delay == 0 {
+        Vec::new()
+    } else {
+        vec![5.0; n * (delay + 1)]
     }
 }
 
